@@ -1,0 +1,508 @@
+//! Spline bases `b_i(s)`, `s ∈ [0, 1]`, and their derivatives (paper eq. 3).
+//!
+//! Every kind is stored the same way: a list of spans `[s_j, s_{j+1})`, the
+//! index of the first of the `p + 1` basis functions that are non-zero on the
+//! span, and for each of them the Taylor coefficients of the polynomial in
+//! `x = s − s_j`. Evaluating `b`, `b'`, `b''`, `b'''`, … is then Horner's rule,
+//! whatever the kind. The coefficients come from de Boor's recurrence
+//! (clamped B-splines, any degree, uniform or user knots) or from the constant
+//! basis matrices of the uniform cubic B-spline and of Catmull–Rom.
+
+use crate::error::{Error, Result};
+
+/// Largest supported degree.
+pub const MAX_DEGREE: usize = 9;
+/// Number of basis functions non-zero on a span, at most.
+pub const MAX_SUPPORT: usize = MAX_DEGREE + 1;
+/// Highest derivative order an evaluation returns.
+pub const MAX_DERIV: usize = 4;
+
+/// The kind of a spline curve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CurveKind {
+    /// Clamped B-spline of any degree ≥ 2, uniform or user knots.
+    BSpline,
+    /// Unclamped uniform cubic B-spline.
+    UniformBSpline,
+    /// Uniform Catmull–Rom: interpolates every control point but the first and last.
+    CatmullRom,
+}
+
+impl CurveKind {
+    /// The name used in the Python API and in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            CurveKind::BSpline => "bspline",
+            CurveKind::UniformBSpline => "uniform_bspline",
+            CurveKind::CatmullRom => "catmull_rom",
+        }
+    }
+}
+
+/// Values of the basis functions non-zero at one parameter and their derivatives.
+///
+/// `d[k][j]` is `d^k b_{first + j} / ds^k` for `j < len`.
+#[derive(Clone, Copy, Debug)]
+pub struct BasisEval {
+    /// Index of the first non-zero basis function.
+    pub first: usize,
+    /// Number of non-zero basis functions (`degree + 1`).
+    pub len: usize,
+    /// `d[k][j]`: k-th derivative of basis function `first + j`.
+    pub d: [[f64; MAX_SUPPORT]; MAX_DERIV + 1],
+}
+
+impl BasisEval {
+    /// `Σ_j d[k][j] · x[first + j]` for a 3-vector field `x` (e.g. control points).
+    #[inline]
+    pub fn combine(&self, k: usize, x: &[[f64; 3]]) -> [f64; 3] {
+        let mut out = [0.0; 3];
+        for j in 0..self.len {
+            let w = self.d[k][j];
+            let p = &x[self.first + j];
+            out[0] += w * p[0];
+            out[1] += w * p[1];
+            out[2] += w * p[2];
+        }
+        out
+    }
+}
+
+/// A spline basis on `s ∈ [0, 1]`: `n` functions of degree `degree`.
+#[derive(Clone, Debug)]
+pub struct Basis {
+    kind: CurveKind,
+    degree: usize,
+    n: usize,
+    /// Knot vector rescaled to the domain `[0, 1]` (B-splines only), length `n + degree + 1`.
+    knots: Option<Vec<f64>>,
+    /// Span boundaries, `spans + 1` values from 0 to 1.
+    breaks: Vec<f64>,
+    /// First non-zero basis function of each span.
+    first: Vec<usize>,
+    /// `coef[(span · (p+1) + j) · (p+1) + m]`: coefficient of `x^m` of function `first + j`.
+    coef: Vec<f64>,
+}
+
+impl Basis {
+    /// Clamped B-spline basis of `degree` on `n` control points with uniform knots.
+    pub fn bspline(n: usize, degree: usize) -> Result<Self> {
+        check_degree(degree)?;
+        if n < degree + 1 {
+            return Err(Error::arg(
+                "points",
+                format!("a degree-{degree} B-spline needs at least {} control points, got {n}", degree + 1),
+            ));
+        }
+        let interior = n - degree - 1;
+        let mut knots = vec![0.0; degree + 1];
+        knots.extend((1..=interior).map(|k| k as f64 / (interior + 1) as f64));
+        knots.extend(std::iter::repeat_n(1.0, degree + 1));
+        Self::bspline_with_knots(n, degree, &knots)
+    }
+
+    /// B-spline basis with a user knot vector of length `n + degree + 1`, rescaled so
+    /// that the curve's domain `[t_p, t_n]` becomes `[0, 1]`.
+    pub fn bspline_with_knots(n: usize, degree: usize, knots: &[f64]) -> Result<Self> {
+        check_degree(degree)?;
+        let p = degree;
+        if n < p + 1 {
+            return Err(Error::arg("points", format!("need at least {} control points, got {n}", p + 1)));
+        }
+        if knots.len() != n + p + 1 {
+            return Err(Error::arg(
+                "knots",
+                format!("must have n + degree + 1 = {} values, got {}", n + p + 1, knots.len()),
+            ));
+        }
+        if let Some(k) = knots.iter().position(|t| !t.is_finite()) {
+            return Err(Error::arg("knots", format!("must be finite, knots[{k}] = {}", knots[k])));
+        }
+        if let Some(k) = knots.windows(2).position(|w| w[1] < w[0]) {
+            return Err(Error::arg(
+                "knots",
+                format!("must be non-decreasing, knots[{}] = {} < knots[{k}] = {}", k + 1, knots[k + 1], knots[k]),
+            ));
+        }
+        let (lo, hi) = (knots[p], knots[n]);
+        if hi <= lo {
+            return Err(Error::arg("knots", format!("domain [knots[{p}], knots[{n}]] = [{lo}, {hi}] is empty")));
+        }
+        for i in (p + 1)..n {
+            let mult = knots.iter().filter(|&&t| t == knots[i]).count();
+            if mult > p {
+                return Err(Error::arg(
+                    "knots",
+                    format!("interior knot {} has multiplicity {mult} > degree {p} (the curve would break)", knots[i]),
+                ));
+            }
+        }
+        let u: Vec<f64> = knots.iter().map(|t| (t - lo) / (hi - lo)).collect();
+
+        // One span per non-empty knot interval inside the domain.
+        let mut breaks = vec![0.0];
+        let mut first = Vec::new();
+        let mut coef = Vec::new();
+        for i in p..n {
+            if u[i + 1] <= u[i] {
+                continue;
+            }
+            let ders = ders_basis_funs(i, u[i], p, p, &u);
+            for (j, _) in ders[0].iter().enumerate() {
+                let mut fact = 1.0;
+                for (m, row) in ders.iter().enumerate() {
+                    if m > 0 {
+                        fact *= m as f64;
+                    }
+                    coef.push(row[j] / fact);
+                }
+            }
+            first.push(i - p);
+            breaks.push(u[i + 1]);
+        }
+        *breaks.last_mut().expect("non-empty") = 1.0;
+        Ok(Basis { kind: CurveKind::BSpline, degree: p, n, knots: Some(u), breaks, first, coef })
+    }
+
+    /// Unclamped uniform cubic B-spline basis on `n ≥ 4` control points.
+    pub fn uniform_bspline(n: usize) -> Result<Self> {
+        const C: [[f64; 4]; 4] = [
+            [1.0 / 6.0, -0.5, 0.5, -1.0 / 6.0],
+            [4.0 / 6.0, 0.0, -1.0, 0.5],
+            [1.0 / 6.0, 0.5, 0.5, -0.5],
+            [0.0, 0.0, 0.0, 1.0 / 6.0],
+        ];
+        Self::uniform_cubic(CurveKind::UniformBSpline, n, &C)
+    }
+
+    /// Uniform Catmull–Rom basis on `n ≥ 4` control points; the first and last act as handles.
+    pub fn catmull_rom(n: usize) -> Result<Self> {
+        const C: [[f64; 4]; 4] = [
+            [0.0, -0.5, 1.0, -0.5],
+            [1.0, 0.0, -2.5, 1.5],
+            [0.0, 0.5, 2.0, -1.5],
+            [0.0, 0.0, -0.5, 0.5],
+        ];
+        Self::uniform_cubic(CurveKind::CatmullRom, n, &C)
+    }
+
+    /// A uniform cubic kind given by its basis matrix `c[j][m]` (coefficient of `t^m` of `b_j`).
+    fn uniform_cubic(kind: CurveKind, n: usize, c: &[[f64; 4]; 4]) -> Result<Self> {
+        if n < 4 {
+            return Err(Error::arg("points", format!("a {} curve needs at least 4 points, got {n}", kind.name())));
+        }
+        let spans = n - 3;
+        let h = 1.0 / spans as f64;
+        let mut coef = Vec::with_capacity(spans * 16);
+        for _ in 0..spans {
+            for row in c {
+                for (m, cm) in row.iter().enumerate() {
+                    coef.push(cm / h.powi(m as i32));
+                }
+            }
+        }
+        let breaks = (0..=spans).map(|j| j as f64 * h).collect::<Vec<_>>();
+        Ok(Basis { kind, degree: 3, n, knots: None, breaks, first: (0..spans).collect(), coef })
+    }
+
+    /// The kind of this basis.
+    pub fn kind(&self) -> CurveKind {
+        self.kind
+    }
+    /// Polynomial degree `p`.
+    pub fn degree(&self) -> usize {
+        self.degree
+    }
+    /// Number of basis functions (control points) `n`.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    /// Always false: a basis has at least `degree + 1` functions.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// The knot vector rescaled to `[0, 1]` (B-splines), length `n + p + 1`.
+    pub fn knots(&self) -> Option<&[f64]> {
+        self.knots.as_deref()
+    }
+    /// Span boundaries, from 0 to 1.
+    pub fn breaks(&self) -> &[f64] {
+        &self.breaks
+    }
+    /// Number of polynomial spans.
+    pub fn spans(&self) -> usize {
+        self.first.len()
+    }
+
+    /// The span that contains `s` (the last one for `s = 1`).
+    #[inline]
+    pub fn span_of(&self, s: f64) -> usize {
+        let k = self.breaks.partition_point(|&b| b <= s);
+        k.saturating_sub(1).min(self.spans() - 1)
+    }
+
+    /// First basis function non-zero at `s`; changes only when `s` crosses a span boundary.
+    #[inline]
+    pub fn first_at(&self, s: f64) -> usize {
+        self.first[self.span_of(s)]
+    }
+
+    /// Basis functions non-zero at `s` and their derivatives up to order `nd` (≤ [`MAX_DERIV`]).
+    /// `s` is clamped to `[0, 1]`.
+    pub fn eval(&self, s: f64, nd: usize) -> BasisEval {
+        let s = s.clamp(0.0, 1.0);
+        let span = self.span_of(s);
+        self.eval_in_span(span, s, nd)
+    }
+
+    /// Like [`Basis::eval`] with a known span.
+    pub fn eval_in_span(&self, span: usize, s: f64, nd: usize) -> BasisEval {
+        let p1 = self.degree + 1;
+        let x = s - self.breaks[span];
+        let mut out = BasisEval { first: self.first[span], len: p1, d: [[0.0; MAX_SUPPORT]; MAX_DERIV + 1] };
+        let base = span * p1 * p1;
+        for j in 0..p1 {
+            let c = &self.coef[base + j * p1..base + (j + 1) * p1];
+            for k in 0..=nd.min(MAX_DERIV) {
+                // d^k/dx^k Σ_m c_m x^m = Σ_{m ≥ k} c_m m!/(m−k)! x^{m−k}, by Horner's rule.
+                let mut acc = 0.0;
+                for m in (k..p1).rev() {
+                    let mut f = 1.0;
+                    for r in (m - k + 1)..=m {
+                        f *= r as f64;
+                    }
+                    acc = acc * x + c[m] * f;
+                }
+                out.d[k][j] = acc;
+            }
+        }
+        out
+    }
+
+    /// Gram matrix `G_ij = ∫₀¹ b_i^{(a)} b_j^{(b)} ds`, exact (Gauss–Legendre, `p + 1` points per span).
+    pub fn gram(&self, a: usize, b: usize) -> crate::band::Band {
+        let p = self.degree;
+        let mut g = crate::band::Band::zeros(self.n, p);
+        let (nodes, weights) = gauss_legendre(p + 1);
+        for span in 0..self.spans() {
+            let (lo, hi) = (self.breaks[span], self.breaks[span + 1]);
+            let half = 0.5 * (hi - lo);
+            for (xi, wi) in nodes.iter().zip(&weights) {
+                let s = lo + half * (xi + 1.0);
+                let e = self.eval_in_span(span, s, a.max(b));
+                for i in 0..=p {
+                    for j in 0..=p {
+                        g.add(e.first + i, e.first + j, wi * half * e.d[a][i] * e.d[b][j]);
+                    }
+                }
+            }
+        }
+        g
+    }
+
+    /// `∫₀¹ b_i ds` for every `i`.
+    pub fn integrals(&self) -> Vec<f64> {
+        let p = self.degree;
+        let mut out = vec![0.0; self.n];
+        let (nodes, weights) = gauss_legendre(p + 1);
+        for span in 0..self.spans() {
+            let (lo, hi) = (self.breaks[span], self.breaks[span + 1]);
+            let half = 0.5 * (hi - lo);
+            for (xi, wi) in nodes.iter().zip(&weights) {
+                let e = self.eval_in_span(span, lo + half * (xi + 1.0), 0);
+                for j in 0..=p {
+                    out[e.first + j] += wi * half * e.d[0][j];
+                }
+            }
+        }
+        out
+    }
+}
+
+fn check_degree(degree: usize) -> Result<()> {
+    if (2..=MAX_DEGREE).contains(&degree) {
+        Ok(())
+    } else {
+        Err(Error::arg("degree", format!("must be between 2 and {MAX_DEGREE}, got {degree}")))
+    }
+}
+
+/// Gauss–Legendre nodes and weights on `[−1, 1]` (Newton on the Legendre polynomial).
+pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut nodes = vec![0.0; n];
+    let mut weights = vec![0.0; n];
+    for i in 0..n {
+        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            // Legendre recurrence for P_n(x) and its derivative.
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            let pn = if n == 0 { 1.0 } else if n == 1 { x } else { p1 };
+            let pm = if n == 1 { 1.0 } else { p0 };
+            dp = n as f64 * (x * pn - pm) / (x * x - 1.0);
+            let dx = pn / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        nodes[i] = x;
+        weights[i] = 2.0 / ((1.0 - x * x) * dp * dp);
+    }
+    (nodes, weights)
+}
+
+/// Non-zero basis functions and derivatives at `u` in knot span `i` (The NURBS Book, A2.3).
+/// Returns `ders[k][j]` = k-th derivative of `N_{i−p+j}`, for `k ≤ nd`.
+fn ders_basis_funs(i: usize, u: f64, p: usize, nd: usize, knots: &[f64]) -> Vec<Vec<f64>> {
+    let mut ndu = vec![vec![0.0; p + 1]; p + 1];
+    let mut left = vec![0.0; p + 1];
+    let mut right = vec![0.0; p + 1];
+    ndu[0][0] = 1.0;
+    for j in 1..=p {
+        left[j] = u - knots[i + 1 - j];
+        right[j] = knots[i + j] - u;
+        let mut saved = 0.0;
+        for r in 0..j {
+            ndu[j][r] = right[r + 1] + left[j - r];
+            let temp = ndu[r][j - 1] / ndu[j][r];
+            ndu[r][j] = saved + right[r + 1] * temp;
+            saved = left[j - r] * temp;
+        }
+        ndu[j][j] = saved;
+    }
+    let mut ders = vec![vec![0.0; p + 1]; nd + 1];
+    for j in 0..=p {
+        ders[0][j] = ndu[j][p];
+    }
+    let mut a = vec![vec![0.0; p + 1]; 2];
+    for r in 0..=p {
+        let (mut s1, mut s2) = (0usize, 1usize);
+        a[0][0] = 1.0;
+        for k in 1..=nd {
+            let mut d = 0.0;
+            let rk = r as isize - k as isize;
+            let pk = p - k;
+            if rk >= 0 {
+                a[s2][0] = a[s1][0] / ndu[pk + 1][rk as usize];
+                d = a[s2][0] * ndu[rk as usize][pk];
+            }
+            let j1 = if rk >= -1 { 1 } else { (-rk) as usize };
+            let j2 = if r as isize - 1 <= pk as isize { k - 1 } else { p - r };
+            for j in j1..=j2 {
+                let idx = (rk + j as isize) as usize;
+                a[s2][j] = (a[s1][j] - a[s1][j - 1]) / ndu[pk + 1][idx];
+                d += a[s2][j] * ndu[idx][pk];
+            }
+            if r <= pk {
+                a[s2][k] = -a[s1][k - 1] / ndu[pk + 1][r];
+                d += a[s2][k] * ndu[r][pk];
+            }
+            ders[k][r] = d;
+            std::mem::swap(&mut s1, &mut s2);
+        }
+    }
+    let mut f = p as f64;
+    for (k, row) in ders.iter_mut().enumerate().skip(1) {
+        for v in row.iter_mut() {
+            *v *= f;
+        }
+        f *= (p - k) as f64;
+    }
+    ders
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn all_kinds() -> Vec<Basis> {
+        vec![
+            Basis::bspline(9, 3).unwrap(),
+            Basis::bspline(7, 2).unwrap(),
+            Basis::bspline(12, 5).unwrap(),
+            Basis::bspline_with_knots(6, 3, &[0., 0., 0., 0., 0.2, 0.7, 1., 1., 1., 1.]).unwrap(),
+            Basis::uniform_bspline(8).unwrap(),
+            Basis::catmull_rom(8).unwrap(),
+        ]
+    }
+
+    #[test]
+    fn partition_of_unity_and_zero_derivative_sum() {
+        for b in all_kinds() {
+            for k in 0..=100 {
+                let e = b.eval(k as f64 / 100.0, 2);
+                let s0: f64 = e.d[0][..e.len].iter().sum();
+                let s1: f64 = e.d[1][..e.len].iter().sum();
+                assert!((s0 - 1.0).abs() < 1e-12, "{:?} sum b = {s0}", b.kind());
+                assert!(s1.abs() < 1e-9, "{:?} sum b' = {s1}", b.kind());
+            }
+        }
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let h = 1e-6;
+        for b in all_kinds() {
+            for &s in &[0.13, 0.41, 0.77] {
+                let e = b.eval(s, 3);
+                let (ep, em) = (b.eval(s + h, 3), b.eval(s - h, 3));
+                assert_eq!(ep.first, e.first);
+                for k in 0..3 {
+                    for j in 0..e.len {
+                        let fd = (ep.d[k][j] - em.d[k][j]) / (2.0 * h);
+                        let scale = 1.0 + e.d[k + 1][j].abs();
+                        assert!((fd - e.d[k + 1][j]).abs() < 1e-5 * scale, "{:?} k={k} j={j}", b.kind());
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn clamped_bspline_interpolates_its_ends() {
+        let b = Basis::bspline(6, 3).unwrap();
+        assert!((b.eval(0.0, 0).d[0][0] - 1.0).abs() < 1e-15);
+        let e = b.eval(1.0, 0);
+        assert!((e.d[0][e.len - 1] - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials_exactly() {
+        for n in 1..8 {
+            let (x, w) = gauss_legendre(n);
+            for deg in 0..(2 * n) {
+                let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(deg as i32)).sum();
+                let exact = if deg % 2 == 1 { 0.0 } else { 2.0 / (deg as f64 + 1.0) };
+                assert!((q - exact).abs() < 1e-13, "n={n} deg={deg}");
+            }
+        }
+    }
+
+    #[test]
+    fn mass_rows_sum_to_basis_integrals() {
+        for b in all_kinds() {
+            let g = b.gram(0, 0);
+            let ints = b.integrals();
+            for (i, int) in ints.iter().enumerate() {
+                let row: f64 = (0..b.len()).map(|j| g.get(i, j)).sum();
+                assert!((row - int).abs() < 1e-13);
+            }
+            assert!((ints.iter().sum::<f64>() - 1.0).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn bad_knots_are_named() {
+        let e = Basis::bspline_with_knots(5, 3, &[0.0; 4]).unwrap_err();
+        assert!(e.to_string().starts_with("knots"));
+        let e = Basis::bspline_with_knots(4, 3, &[0., 0., 0., 0., 1., 1., 0.5, 1.]).unwrap_err();
+        assert!(e.to_string().contains("non-decreasing"));
+        assert!(Basis::bspline(5, 1).unwrap_err().to_string().starts_with("degree"));
+    }
+}

@@ -1,0 +1,258 @@
+//! A spline curve body: control points, velocities, mass and stiffness (paper §3.2).
+
+use crate::band::Band;
+use crate::basis::Basis;
+use crate::error::{self, Error, Result};
+use crate::linalg::{SparseLlt, UpperCsc};
+use crate::springs::{SpringParams, Springs};
+
+/// Physical parameters of a curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurveParams {
+    /// Total mass `m` (kg), spread along `s` (eq. 4–6).
+    pub mass: f64,
+    /// Weight `α` of `½ α ∫ |P'|² ds`.
+    pub stretch: f64,
+    /// Weight `β` of `½ β ∫ |P''|² ds`.
+    pub bend: f64,
+    /// Viscous damping `γ` of the force `−γ M q̇` (1/s).
+    pub damping: f64,
+}
+
+impl CurveParams {
+    /// Validate every field, naming the one at fault.
+    pub fn validate(&self) -> Result<()> {
+        error::positive("mass", self.mass)?;
+        error::non_negative("stretch", self.stretch)?;
+        error::non_negative("bend", self.bend)?;
+        error::non_negative("damping", self.damping)?;
+        Ok(())
+    }
+}
+
+/// A curve `P(s) = Σ q_i b_i(s)` with its constant mass and stiffness matrices.
+pub struct Curve {
+    pub(crate) basis: Basis,
+    pub(crate) params: CurveParams,
+    /// Control points `q`, shape `(n, 3)`.
+    pub(crate) q: Vec<[f64; 3]>,
+    /// Velocities `q̇`, shape `(n, 3)`.
+    pub(crate) qd: Vec<[f64; 3]>,
+    /// Mass matrix `M_ij = m ∫ b_i b_j ds` (eq. 6), `(n, n)` band.
+    pub(crate) mass: Band,
+    /// `∫ b_i' b_j'` and `∫ b_i'' b_j''`, `(n, n)` bands.
+    k1: Band,
+    k2: Band,
+    /// `α K1 + β K2`.
+    pub(crate) stiffness: Band,
+    /// `M = L Lᵀ`, factored once.
+    pub(crate) mass_llt: SparseLlt,
+    /// `∫ b_i ds`, `(n,)`: gravity acts as `m g ∫ b_i ds`.
+    pub(crate) integrals: Vec<f64>,
+    pub(crate) springs: Option<Springs>,
+}
+
+impl Curve {
+    /// A curve on `basis` through control points `q` at rest.
+    pub fn new(basis: Basis, q: Vec<[f64; 3]>, params: CurveParams, springs: Option<SpringParams>) -> Result<Self> {
+        params.validate()?;
+        if q.len() != basis.len() {
+            return Err(Error::arg("points", format!("expected {} control points, got {}", basis.len(), q.len())));
+        }
+        if let Some(i) = q.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
+            return Err(Error::arg("points", format!("must be finite, points[{i}] = {:?}", q[i])));
+        }
+        if let Some(sp) = &springs {
+            error::non_negative("springs.stretch", sp.stretch)?;
+            error::non_negative("springs.bend", sp.bend)?;
+            if sp.samples == 0 || sp.samples > 64 {
+                return Err(Error::arg("springs.samples", format!("must be in 1..=64, got {}", sp.samples)));
+            }
+        }
+        let g = basis.gram(0, 0);
+        let mass = Band::combine(params.mass, &g, 0.0, &g);
+        let k1 = basis.gram(1, 1);
+        let k2 = basis.gram(2, 2);
+        let stiffness = Band::combine(params.stretch, &k1, params.bend, &k2);
+        let upper: Vec<_> = mass.upper_triplets().collect();
+        let mass_llt = SparseLlt::new(&UpperCsc::from_triplets(q.len(), &upper))
+            .ok_or_else(|| Error::arg("points", "the mass matrix is singular"))?;
+        let springs = springs.map(|sp| Springs::new(&basis, &q, sp));
+        let n = q.len();
+        Ok(Curve {
+            integrals: basis.integrals(),
+            basis,
+            params,
+            qd: vec![[0.0; 3]; n],
+            q,
+            mass,
+            k1,
+            k2,
+            stiffness,
+            mass_llt,
+            springs,
+        })
+    }
+
+    /// The spline basis.
+    pub fn basis(&self) -> &Basis {
+        &self.basis
+    }
+    /// Number of control points.
+    pub fn len(&self) -> usize {
+        self.q.len()
+    }
+    /// Always false.
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+    /// Physical parameters.
+    pub fn params(&self) -> CurveParams {
+        self.params
+    }
+    /// Spring parameters, if the curve has springs.
+    pub fn spring_params(&self) -> Option<SpringParams> {
+        self.springs.as_ref().map(|s| s.params)
+    }
+    /// Control points `(n, 3)`.
+    pub fn control_points(&self) -> &[[f64; 3]] {
+        &self.q
+    }
+    /// Velocities `(n, 3)`.
+    pub fn velocities(&self) -> &[[f64; 3]] {
+        &self.qd
+    }
+
+    /// Change stretch, bend and damping (the mass is fixed at creation).
+    pub fn set_params(&mut self, stretch: f64, bend: f64, damping: f64) -> Result<()> {
+        let p = CurveParams { stretch, bend, damping, ..self.params };
+        p.validate()?;
+        self.params = p;
+        self.stiffness = Band::combine(stretch, &self.k1, bend, &self.k2);
+        Ok(())
+    }
+
+    /// Replace control points (`which` = "control_points") or velocities; all-or-nothing.
+    pub fn set_state(&mut self, which: &str, x: &[[f64; 3]]) -> Result<()> {
+        if x.len() != self.q.len() {
+            return Err(Error::arg(which, format!("expected shape ({}, 3), got ({}, 3)", self.q.len(), x.len())));
+        }
+        if let Some(i) = x.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(Error::arg(which, format!("must be finite, row {i} = {:?}", x[i])));
+        }
+        match which {
+            "velocities" => self.qd.copy_from_slice(x),
+            _ => self.q.copy_from_slice(x),
+        }
+        Ok(())
+    }
+
+    /// `d^k P / ds^k` at `s`.
+    pub fn eval(&self, s: f64, k: usize) -> [f64; 3] {
+        self.basis.eval(s, k).combine(k, &self.q)
+    }
+
+    /// Generalised forces `B` (right-hand side of eq. 2) without constraints, into `f` `(n, 3)`:
+    /// gravity `m g ∫ b_i`, elastic `−(α K1 + β K2) q`, springs, damping `−γ M q̇`.
+    pub(crate) fn forces(&self, gravity: [f64; 3], f: &mut [[f64; 3]], tmp: &mut [[f64; 3]]) {
+        self.stiffness.mul3(&self.q, f);
+        let m = self.params.mass;
+        for (fi, int) in f.iter_mut().zip(&self.integrals) {
+            for x in 0..3 {
+                fi[x] = m * int * gravity[x] - fi[x];
+            }
+        }
+        if self.params.damping > 0.0 {
+            self.mass.mul3(&self.qd, tmp);
+            let g = self.params.damping;
+            for (fi, t) in f.iter_mut().zip(tmp.iter()) {
+                for x in 0..3 {
+                    fi[x] -= g * t[x];
+                }
+            }
+        }
+        if let Some(sp) = &self.springs {
+            sp.add_forces(&self.q, f);
+        }
+    }
+
+    /// Kinetic energy `½ Σ q̇ᵀ M q̇`.
+    pub fn kinetic_energy(&self) -> f64 {
+        0.5 * self.mass.quad3(&self.qd)
+    }
+    /// Gravity potential `−m g · ∫ P ds`.
+    pub fn gravity_energy(&self, gravity: [f64; 3]) -> f64 {
+        let m = self.params.mass;
+        -self
+            .q
+            .iter()
+            .zip(&self.integrals)
+            .map(|(p, int)| m * int * (p[0] * gravity[0] + p[1] * gravity[1] + p[2] * gravity[2]))
+            .sum::<f64>()
+    }
+    /// Variational energy `½ α ∫|P'|² + ½ β ∫|P''|²`.
+    pub fn elastic_energy(&self) -> f64 {
+        0.5 * self.stiffness.quad3(&self.q)
+    }
+    /// Energy of the discrete springs.
+    pub fn spring_energy(&self) -> f64 {
+        self.springs.as_ref().map_or(0.0, |s| s.energy(&self.q))
+    }
+
+    /// Arc length `∫ |P'| ds` (Gauss–Legendre, 8 points per span).
+    pub fn length(&self) -> f64 {
+        let (x, w) = crate::basis::gauss_legendre(8);
+        let b = self.basis.breaks();
+        let mut total = 0.0;
+        for span in 0..self.basis.spans() {
+            let half = 0.5 * (b[span + 1] - b[span]);
+            for (xi, wi) in x.iter().zip(&w) {
+                let s = b[span] + half * (xi + 1.0);
+                let d = self.basis.eval_in_span(span, s, 1).combine(1, &self.q);
+                total += wi * half * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            }
+        }
+        total
+    }
+
+    /// The parameter of the curve point closest to `target` (dense sampling, then Newton).
+    pub fn closest_parameter(&self, target: [f64; 3]) -> f64 {
+        let dist2 = |s: f64| {
+            let p = self.eval(s, 0);
+            (0..3).map(|x| (p[x] - target[x]).powi(2)).sum::<f64>()
+        };
+        let samples = 32 * self.basis.spans();
+        let mut best = 0.0;
+        let mut best_d = f64::INFINITY;
+        for k in 0..=samples {
+            let s = k as f64 / samples as f64;
+            let d = dist2(s);
+            if d < best_d {
+                best = s;
+                best_d = d;
+            }
+        }
+        // Newton on f(s) = (P(s) − target)·P'(s) = 0, kept inside [0, 1].
+        let mut s = best;
+        for _ in 0..20 {
+            let e = self.basis.eval(s, 2);
+            let (p, d1, d2) = (e.combine(0, &self.q), e.combine(1, &self.q), e.combine(2, &self.q));
+            let r = [p[0] - target[0], p[1] - target[1], p[2] - target[2]];
+            let f = r[0] * d1[0] + r[1] * d1[1] + r[2] * d1[2];
+            let df = d1.iter().map(|v| v * v).sum::<f64>() + r[0] * d2[0] + r[1] * d2[1] + r[2] * d2[2];
+            if df <= 0.0 {
+                break;
+            }
+            let next = (s - f / df).clamp(0.0, 1.0);
+            if (next - s).abs() < 1e-15 {
+                break;
+            }
+            s = next;
+        }
+        if dist2(s) <= best_d {
+            s
+        } else {
+            best
+        }
+    }
+}

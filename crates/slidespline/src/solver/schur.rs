@@ -1,0 +1,182 @@
+//! System (*) by its Schur complement: `(C M⁻¹ Cᵀ + D) λ = E − C A_t`,
+//! `A = A_t + M⁻¹ Cᵀ λ`, `A_t = M⁻¹ B` (the paper's acceleration decomposition, §5).
+//!
+//! Every row of `C` is a combination of few *terms* `w ⊗ e_a` with the same
+//! `M` on x, y and z, so `M⁻¹ Cᵀ` needs one banded solve per term (not per
+//! row): `O(T n)` for the solves, `O(c²)` for the matrix, `O(c³)` for its
+//! Cholesky factorisation — the right choice while `c` is small.
+
+use super::{Rows, Solution};
+use crate::curve::Curve;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::{factor, solve};
+use faer::{Conj, MatMut, MatRef, Par};
+
+/// Reused buffers.
+#[derive(Default)]
+pub struct SchurWs {
+    /// Per body: column-major `n_b × (3 + T_b)`: `B` then the weight columns, solved in place.
+    cols: Vec<Vec<f64>>,
+    /// Per term: (column in its body's buffer).
+    col_of: Vec<usize>,
+    /// Per term: its group and its position in the group.
+    owner: Vec<(usize, usize)>,
+    /// `S`, column-major `c × c`, and the right-hand side.
+    s: Vec<f64>,
+    rhs: Vec<f64>,
+    mem: Option<MemBuffer>,
+}
+
+/// Solve (*) for `A` (into `sol.acc`) and `λ` (into `sol.lambda`).
+pub fn solve(curves: &mut [Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut SchurWs) {
+    let nb = curves.len();
+    // 1. Weight columns next to the forces, per body; one multi-column banded solve per body.
+    ws.cols.resize_with(nb, Vec::new);
+    let mut count = vec![3usize; nb];
+    ws.col_of.clear();
+    for t in &rows.terms {
+        ws.col_of.push(count[t.body]);
+        count[t.body] += 1;
+    }
+    for (b, curve) in curves.iter_mut().enumerate() {
+        let n = curve.len();
+        let buf = &mut ws.cols[b];
+        buf.clear();
+        buf.resize(n * count[b], 0.0);
+        for (i, f) in forces[b].iter().enumerate() {
+            for a in 0..3 {
+                buf[a * n + i] = f[a];
+            }
+        }
+        for (t, td) in rows.terms.iter().enumerate() {
+            if td.body == b {
+                let col = ws.col_of[t];
+                for i in 0..td.len {
+                    buf[col * n + td.first + i] = td.w[i];
+                }
+            }
+        }
+        curve.mass_llt.solve_in_place(buf, count[b]);
+    }
+    // A_t = M⁻¹ B.
+    sol.acc.resize_with(nb, Vec::new);
+    for (b, curve) in curves.iter().enumerate() {
+        let n = curve.len();
+        let buf = &ws.cols[b];
+        sol.acc[b].clear();
+        sol.acc[b].extend((0..n).map(|i| [buf[i], buf[n + i], buf[2 * n + i]]));
+    }
+    let c = rows.nrows;
+    sol.lambda.clear();
+    sol.lambda.resize(c, 0.0);
+    if c == 0 {
+        return;
+    }
+    // 2. S = C (G ⊗ I₃) Cᵀ + D with G_tu = w_tᵀ M⁻¹ w_u (same body only).
+    ws.owner.clear();
+    ws.owner.resize(rows.terms.len(), (0, 0));
+    for (g, group) in rows.groups.iter().enumerate() {
+        for (k, &t) in group.terms.iter().enumerate() {
+            ws.owner[t] = (g, k);
+        }
+    }
+    let gram = |t: usize, u: usize| -> f64 {
+        let (tt, tu) = (&rows.terms[t], &rows.terms[u]);
+        if tt.body != tu.body {
+            return 0.0;
+        }
+        let n = curves[tt.body].len();
+        let col = &ws.cols[tt.body][ws.col_of[u] * n..];
+        (0..tt.len).map(|i| tt.w[i] * col[tt.first + i]).sum()
+    };
+    ws.s.clear();
+    ws.s.resize(c * c, 0.0);
+    for (gi, g) in rows.groups.iter().enumerate() {
+        let w3g = 3 * g.terms.len();
+        for (hi, h) in rows.groups.iter().enumerate().skip(gi) {
+            let w3h = 3 * h.terms.len();
+            for (kt, &t) in g.terms.iter().enumerate() {
+                for (ku, &u) in h.terms.iter().enumerate() {
+                    let gtu = gram(t, u);
+                    if gtu == 0.0 {
+                        continue;
+                    }
+                    for r in 0..g.nrows {
+                        let cr = &g.c[r * w3g + 3 * kt..r * w3g + 3 * kt + 3];
+                        for r2 in 0..h.nrows {
+                            let cr2 = &h.c[r2 * w3h + 3 * ku..r2 * w3h + 3 * ku + 3];
+                            let v = gtu * (cr[0] * cr2[0] + cr[1] * cr2[1] + cr[2] * cr2[2]);
+                            let (i, j) = (g.row0 + r, h.row0 + r2);
+                            ws.s[j * c + i] += v;
+                            if gi != hi {
+                                ws.s[i * c + j] += v;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for r in 0..g.nrows {
+            for r2 in 0..g.nrows {
+                ws.s[(g.row0 + r2) * c + g.row0 + r] += g.d[r * g.nrows + r2];
+            }
+        }
+    }
+    // 3. Right-hand side E − C A_t.
+    ws.rhs.clear();
+    for g in &rows.groups {
+        let w3 = 3 * g.terms.len();
+        for r in 0..g.nrows {
+            ws.rhs.push(g.e[r] - super::apply_row(&g.c[r * w3..(r + 1) * w3], &g.terms, &rows.terms, &sol.acc));
+        }
+    }
+    // 4. Dense Cholesky of S (symmetric positive definite: D ≥ δ I).
+    let req = StackReq::any_of(&[
+        factor::cholesky_in_place_scratch::<f64>(c, Par::Seq, Default::default()),
+        solve::solve_in_place_scratch::<f64>(c, 1, Par::Seq),
+    ]);
+    let mem = ws.mem.get_or_insert_with(|| MemBuffer::new(req));
+    if mem.len() < req.size_bytes() {
+        *mem = MemBuffer::new(req);
+    }
+    let ok = factor::cholesky_in_place(
+        MatMut::from_column_major_slice_mut(&mut ws.s, c, c),
+        Default::default(),
+        Par::Seq,
+        MemStack::new(mem),
+        Default::default(),
+    )
+    .is_ok();
+    if !ok {
+        sol.lambda.iter_mut().for_each(|l| *l = f64::NAN);
+        return;
+    }
+    solve::solve_in_place_with_conj(
+        MatRef::from_column_major_slice(&ws.s, c, c),
+        Conj::No,
+        MatMut::from_column_major_slice_mut(&mut ws.rhs, c, 1),
+        Par::Seq,
+        MemStack::new(mem),
+    );
+    sol.lambda.copy_from_slice(&ws.rhs);
+    // 5. A = A_t + Σ_t (M⁻¹ w_t) ⊗ f_t, with f_t = Σ_r C[r, t] λ_r.
+    for (t, td) in rows.terms.iter().enumerate() {
+        let (gi, k) = ws.owner[t];
+        let g = &rows.groups[gi];
+        let w3 = 3 * g.terms.len();
+        let mut f = [0.0; 3];
+        for r in 0..g.nrows {
+            let l = sol.lambda[g.row0 + r];
+            for (a, fa) in f.iter_mut().enumerate() {
+                *fa += g.c[r * w3 + 3 * k + a] * l;
+            }
+        }
+        let n = curves[td.body].len();
+        let col = &ws.cols[td.body][ws.col_of[t] * n..(ws.col_of[t] + 1) * n];
+        for (acc, u) in sol.acc[td.body].iter_mut().zip(col) {
+            acc[0] += u * f[0];
+            acc[1] += u * f[1];
+            acc[2] += u * f[2];
+        }
+    }
+}

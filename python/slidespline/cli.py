@@ -1,0 +1,371 @@
+"""The ``slidespline`` command line: run shipped or user scenes, list them, draw pictures.
+
+    slidespline scenes
+    slidespline info SCENE
+    slidespline run SCENE [--duration T | --steps N] [--png FILE [--strip T0,T1,...]]
+                          [--gif FILE] [--fps F] [--record FILE.npz] [--save FILE.toml]
+    slidespline plot FILE.npz [--png out.png]
+
+SCENE is a shipped scene name (see ``slidespline scenes``) or a path to a scene file.
+Errors exit with status 2 and one message on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time as _time
+from pathlib import Path
+
+__all__ = ["main"]
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit status 2."""
+
+
+# --------------------------------------------------------------------------------------------
+# progress
+
+
+class Progress:
+    """A one-line progress bar on stderr (simulated time and steps/s), shown on long runs."""
+
+    def __init__(self, t0, t1, steps, enabled, stream=None):
+        self.t0, self.t1, self.steps = t0, t1, max(1, steps)
+        self.stream = stream or sys.stderr
+        self.enabled = enabled
+        self.start = _time.perf_counter()
+        self.last = self.start
+        self.shown = False
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def update(self, t, done, force=False):
+        if not self.enabled:
+            return
+        now = _time.perf_counter()
+        wall = now - self.start
+        if not force and (wall < 1.0 or now - self.last < (0.2 if self.tty else 5.0)):
+            return
+        if force and not self.shown:
+            return
+        self.last = now
+        self.shown = True
+        frac = min(1.0, done / self.steps)
+        width = 24
+        bar = "#" * int(frac * width) + "." * (width - int(frac * width))
+        rate = done / wall if wall > 0 else 0.0
+        msg = (f"[{bar}] t = {t:8.3f} / {self.t1:.3f} s  {done}/{self.steps} steps  "
+               f"{rate:,.0f} steps/s")  # fmt: skip
+        end = "\r" if self.tty and not force else "\n"
+        self.stream.write(msg + end)
+        self.stream.flush()
+
+    def close(self, t, done):
+        self.update(t, done, force=True)
+
+
+# --------------------------------------------------------------------------------------------
+# commands
+
+
+def _load(name, duration=None):
+    from .scene import load_scene
+
+    return load_scene(name, duration=duration)
+
+
+def cmd_scenes(args) -> int:
+    from .scene import scene_descriptions
+
+    desc = scene_descriptions()
+    if not desc:
+        print("no shipped scenes found")
+        return 0
+    width = max(len(n) for n in desc)
+    for name, d in desc.items():
+        print(f"{name:<{width}}  {d}")
+    return 0
+
+
+def cmd_info(args) -> int:
+    from .scene import FREE_PARAMS
+
+    sc = _load(args.scene)
+    spec = sc.spec
+    w = spec["world"]
+    print(f"scene     {sc.name}: {sc.description}")
+    if spec["scene"].get("figure"):
+        print(f"figure    {spec['scene']['figure']}")
+    print(f"file      {sc.source}")
+    world = sc.world
+    tau = world.tau
+    print(f"world     timestep {world.timestep:g} s, gravity {tuple(w['gravity'])}, solver "
+          f"{world.solver}, epsilon {world.epsilon:g}, tau "
+          f"{'default' if tau is None else f'{tau:g} s'}")  # fmt: skip
+    print(f"run       t = {sc.time:g} s to {sc.duration:g} s "
+          f"({max(0, round((sc.duration - sc.time) / world.timestep))} steps)")  # fmt: skip
+    dofs = 0
+    print(f"bodies    {len(spec['bodies'])}")
+    for b in spec["bodies"]:
+        c = sc.bodies[b["name"]]
+        n = int(c.n)
+        dofs += 3 * n
+        deg = f" degree {b['degree']}" if b["kind"] == "bspline" else ""
+        springs = ""
+        if "springs" in b:
+            sp = b["springs"]
+            springs = f", springs {sp['stretch']:g}/{sp['bend']:g} x{sp['samples']}"
+        print(f"  {b['name']:<14} {b['kind']}{deg}, {n} control points ({3 * n} DOFs), "
+              f"mass {b['mass']:g} kg, length {float(c.length()):.4g} m, stretch "
+              f"{b['stretch']:g}, bend {b['bend']:g}, damping {b['damping']:g}{springs}")  # fmt: skip
+    nfree = 0
+    nact = 0
+    print(f"constraints {len(spec['constraints'])}")
+    for c in spec["constraints"]:
+        h = sc.objects[c["name"]]
+        free = FREE_PARAMS.get(c["type"], ())
+        nfree += len(free)
+        nact += bool(h.active)
+        where = c.get("body") or f"on {c['sliding']}"
+        fv = ", ".join(f"{a} = {float(getattr(h, a)):.4f}" for a in free)
+        extra = f"  free: {fv}" if fv else ""
+        state = "active" if h.active else "inactive"
+        print(f"  {c['name']:<14} {c['type']:<17} {where:<10} {state}{extra}")
+    if spec["probes"]:
+        print(f"probes    {len(spec['probes'])}")
+        for p in spec["probes"]:
+            print(f"  {p['name']:<14} on {p['body']} at s = {p['s']:g}, stiffness "
+                  f"{p['stiffness']:g}")  # fmt: skip
+    print(f"total     {dofs} DOFs, {nfree} free variables, {nact} active constraints")
+    scr = spec["script"]
+    if scr["paths"] or scr["events"]:
+        print("script")
+        for p in scr["paths"]:
+            print(f"  path   {p['object']}.{p['property']}: {len(p['times'])} keys, "
+                  f"t = {p['times'][0]:g}..{p['times'][-1]:g} s")  # fmt: skip
+        for e in scr["events"]:
+            print(f"  event  t = {e['time']:g} s: {e['action']} {e['object']}")
+    if spec["scenery"]:
+        kinds = {}
+        for it in spec["scenery"]:
+            kinds[it["type"]] = kinds.get(it["type"], 0) + 1
+        print("scenery   " + ", ".join(f"{v} {k}" for k, v in kinds.items()))
+    return 0
+
+
+def _parse_times(text) -> list:
+    try:
+        times = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise CliError(f"--strip: expected comma-separated times, got {text!r}") from None
+    if not times or any(not math.isfinite(t) or t < 0 for t in times):
+        raise CliError(f"--strip: expected times >= 0, got {text!r}")
+    if any(b <= a for a, b in zip(times, times[1:])):
+        raise CliError(f"--strip: expected increasing times, got {text!r}")
+    return times
+
+
+def cmd_run(args) -> int:
+    from . import render
+    from .record import Recorder
+
+    for opt, ext in (("png", ".png"), ("gif", ".gif"), ("record", ".npz"), ("save", ".toml")):
+        val = getattr(args, opt)
+        if val is not None and Path(val).suffix.lower() != ext:
+            raise CliError(f"--{opt}: expected a file name ending in {ext}, got {val!r}")
+    if args.strip is not None and args.png is None:
+        raise CliError("--strip needs --png FILE")
+    if args.duration is not None and not (args.duration >= 0 and math.isfinite(args.duration)):
+        raise CliError(f"--duration: expected a time >= 0, got {args.duration}")
+    if args.steps is not None and args.steps < 0:
+        raise CliError(f"--steps: expected a number >= 0, got {args.steps}")
+
+    sc = _load(args.scene)
+    world = sc.world
+    dt = float(world.timestep)
+    t0 = sc.time
+    if args.steps is not None:
+        steps = args.steps
+    else:
+        dur = args.duration if args.duration is not None else max(0.0, sc.duration - t0)
+        steps = int(round(dur / dt))
+    t_end = t0 + steps * dt
+
+    strip = _parse_times(args.strip) if args.strip is not None else None
+    if strip is not None:
+        late = [t for t in strip if t > t_end + 0.5 * dt or t < t0 - 0.5 * dt]
+        if late:
+            raise CliError(f"--strip: time {late[0]:g} s is outside the run "
+                           f"[{t0:g}, {t_end:g}] s")  # fmt: skip
+
+    fps = args.fps or float(sc.view.get("fps", 20))
+    if not fps > 0:
+        raise CliError(f"--fps: expected a number > 0, got {fps}")
+    # capture points: step indices at which we need something
+    marks: dict = {}  # step index -> set of needs
+
+    def need(k, what):
+        marks.setdefault(min(max(k, 0), steps), set()).add(what)
+
+    if args.gif:
+        nframes = max(2, int(round((t_end - t0) * fps)) + 1)
+        nframes = min(nframes, 400)
+        for k in range(nframes):
+            need(int(round(k * steps / (nframes - 1))), "gif")
+    if args.record:
+        rec_every = max(1, int(round(1.0 / (float(args.record_rate) * dt))))
+        for k in range(0, steps + 1, rec_every):
+            need(k, "rec")
+        need(steps, "rec")
+    if strip is not None:
+        for t in strip:
+            need(int(round((t - t0) / dt)), ("strip", t))
+
+    gif_frames, strip_frames = [], {}
+    recorder = Recorder(sc) if args.record else None
+
+    def visit():
+        for what in marks.get(done, ()):
+            if what == "gif":
+                gif_frames.append(render.capture(sc))
+            elif what == "rec":
+                recorder(sc)
+            else:
+                strip_frames[what[1]] = render.capture(sc)
+
+    progress = Progress(t0, t_end, steps, enabled=not args.quiet)
+    wall0 = _time.perf_counter()
+    done = 0
+    visit()
+    stops = sorted(k for k in marks if k > 0)
+    tick = max(1, int(round(0.05 / dt)))
+    try:
+        while done < steps:
+            nxt = min([k for k in stops if k > done] + [steps, done + tick])
+            done += sc.advance(steps=nxt - done)
+            visit()
+            progress.update(sc.time, done)
+    except RuntimeError as e:
+        progress.close(sc.time, done)
+        raise CliError(f"simulation failed at t = {sc.time:.4g} s: {e}") from None
+    except KeyboardInterrupt:
+        progress.close(sc.time, done)
+        print(f"interrupted at t = {sc.time:.4g} s", file=sys.stderr)
+        return 130
+    progress.close(sc.time, done)
+    wall = _time.perf_counter() - wall0
+
+    act = sum(bool(h.active) for h in sc.constraints.values())
+    rate = f"{done / wall:,.0f} steps/s" if wall > 0 and done else "-"
+    print(f"{sc.name}: t = {sc.time:.3f} s, {done} steps in {wall:.2f} s ({rate}), "
+          f"{act}/{len(sc.constraints)} constraints active, max residual "
+          f"{float(world.max_residual):.2e}, energy {float(world.energy()):.4g} J")  # fmt: skip
+
+    if args.record:
+        recorder.save(args.record)
+        print(f"wrote {args.record} ({len(recorder)} frames)")
+    if args.png:
+        if strip is not None:
+            render.render_strip(sc, [strip_frames[t] for t in strip], args.png)
+        else:
+            render.render_png(sc, args.png)
+        print(f"wrote {args.png}")
+    if args.gif:
+        render.render_gif(sc, gif_frames, args.gif, fps=fps)
+        print(f"wrote {args.gif} ({len(gif_frames)} frames)")
+    if args.save:
+        from .scene import save_scene
+
+        save_scene(sc, args.save)
+        print(f"wrote {args.save}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from .record import load_record
+    from .render import plot_record
+
+    src = Path(args.record)
+    if not src.is_file():
+        raise CliError(f"{src}: no such file")
+    out = Path(args.png) if args.png else src.with_suffix(".png")
+    if out.suffix.lower() != ".png":
+        raise CliError(f"--png: expected a file name ending in .png, got {str(out)!r}")
+    plot_record(load_record(src), out)
+    print(f"wrote {out}")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# parser
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, status 2 (argparse's default also prints usage)
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="slidespline", description="Dynamic spline curves with sliding constraints: "
+                "run scenes, draw pictures.")  # fmt: skip
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    s = sub.add_parser("scenes", help="list the shipped scenes")
+    s.set_defaults(func=cmd_scenes)
+
+    s = sub.add_parser("info", help="bodies, DOFs, constraints and free variables of a scene")
+    s.add_argument("scene", metavar="SCENE", help="shipped scene name or scene file")
+    s.set_defaults(func=cmd_info)
+
+    s = sub.add_parser("run", help="run a scene headless; optionally draw or record it")
+    s.add_argument("scene", metavar="SCENE", help="shipped scene name or scene file")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--duration", type=float, metavar="T",
+                   help="simulate T seconds (default: to the scene's end time)")  # fmt: skip
+    g.add_argument("--steps", type=int, metavar="N", help="simulate N steps")
+    s.add_argument("--png", metavar="FILE", help="draw the final frame (or --strip) to FILE")
+    s.add_argument("--strip", metavar="T0,T1,...",
+                   help="with --png: a strip of frames at these simulated times")  # fmt: skip
+    s.add_argument("--gif", metavar="FILE", help="animate the run into FILE (Pillow writer)")
+    s.add_argument("--fps", type=float, metavar="F",
+                   help="animation frames per simulated second (default: [view] fps or 20)")
+    s.add_argument("--record", metavar="FILE.npz",
+                   help="save time series (docs/scenes.md, 'Records')")  # fmt: skip
+    s.add_argument("--record-rate", type=float, default=100.0, metavar="HZ",
+                   help="record frames per simulated second (default 100)")  # fmt: skip
+    s.add_argument("--save", metavar="FILE.toml", help="save the final state as a scene file")
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("plot", help="draw residuals and energy over time from a --record file")
+    s.add_argument("record", metavar="FILE.npz")
+    s.add_argument("--png", metavar="FILE", help="output picture (default: FILE.png)")
+    s.set_defaults(func=cmd_plot)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "record_rate", 1.0) is not None and getattr(args, "record_rate", 1.0) <= 0:
+        parser.error("--record-rate: expected a rate > 0")
+    try:
+        return int(args.func(args) or 0)
+    except CliError as e:
+        msg = str(e)
+    except ValueError as e:  # SceneError is a ValueError
+        msg = str(e)
+    except (OSError, RuntimeError) as e:
+        msg = f"{type(e).__name__}: {e}"
+    except ImportError as e:
+        msg = f"cannot import the engine ({e}); is slidespline installed?"
+    print(f"slidespline: error: {msg}", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,435 @@
+"""Headless pictures of scenes (matplotlib, Agg), in the paper's visual language.
+
+The curve is a solid line, the control polygon thin and grey with control points as red crosses,
+fixed points are green spheres, sliding points white spheres with a dark edge, eyelets and rings
+are drawn from the scene's ``[[scenery]]``.  Axes have equal scaling; 3-D scenes are projected
+on the plane given by ``[view]`` (or the best axis-aligned plane).
+
+Drawing works from *frames*: plain dictionaries of NumPy arrays captured from a scene with
+:func:`capture`, so pictures of a run can be made after it has finished.  No physics here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "capture",
+    "Projection",
+    "render_png",
+    "render_strip",
+    "render_gif",
+    "plot_record",
+]
+
+CURVE_COLOR = "#1d3557"
+POLYGON_COLOR = "0.6"
+CROSS_COLOR = "#d62828"
+FIXED_FACE, FIXED_EDGE = "#2a9d3f", "#114d1e"
+SLIDE_FACE, SLIDE_EDGE = "white", "#202020"
+INACTIVE_EDGE = "0.72"
+RING_COLOR = "#6c6c6c"
+SCENERY_COLOR = "0.45"
+PROBE_COLOR = "#e76f51"
+TANGENT_COLOR = "#f4a261"
+BODY_COLORS = (CURVE_COLOR, "#6a4c93", "#2a6f97", "#8d5524", "#3a5a40")
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return matplotlib, plt
+
+
+# --------------------------------------------------------------------------------------------
+# capturing frames
+
+
+def _vec(a) -> np.ndarray:
+    return np.asarray(a, dtype=float).reshape(3)
+
+
+def _point(curve, s) -> np.ndarray:
+    return np.asarray(curve.evaluate(float(s)), dtype=float).reshape(3)
+
+
+def capture(scene) -> dict:
+    """Everything needed to draw the scene now, as plain arrays (no engine handles)."""
+    samples = int(scene.view.get("samples", 200))
+    s = np.linspace(0.0, 1.0, samples)
+    frame: dict = {"time": scene.time, "name": scene.name, "curves": [], "markers": [],
+                   "arrows": [], "probes": [], "scenery": []}  # fmt: skip
+    for i, b in enumerate(scene.spec["bodies"]):
+        curve = scene.bodies[b["name"]]
+        frame["curves"].append({
+            "name": b["name"],
+            "samples": np.asarray(curve.evaluate(s), dtype=float).reshape(-1, 3),
+            "control": np.asarray(curve.control_points, dtype=float).copy(),
+            "color": b.get("color", BODY_COLORS[i % len(BODY_COLORS)]),
+        })  # fmt: skip
+    where: dict = {}
+    for c in scene.spec["constraints"]:
+        h = scene.objects[c["name"]]
+        t = c["type"]
+        active = bool(h.active)
+        pos = None
+        style = "sliding"
+        if t == "FixedPoint":
+            style = "fixed"
+            pos = _vec(h.target) if c.get("axes", "xyz") == "xyz" else _point(h.curve, h.s)
+        elif t == "FixedControlPoint":
+            style = "fixed"
+            cp = np.asarray(scene.bodies[c["body"]].control_points, dtype=float)
+            pos = cp[c["index"]]
+        elif t == "SlidingPoint":
+            pos = _vec(h.target)
+        elif t == "RunningKnot":
+            pos = _point(scene.bodies[c["body"]], h.s)
+        elif t == "DoubleSliding":
+            pos = _point(scene.bodies[c["body"]], h.s1)
+        elif t == "TangentSliding":
+            owner = next(o for o in scene.spec["constraints"] if o["name"] == c["sliding"])
+            body = scene.bodies[owner["body"]]
+            o = scene.objects[c["sliding"]]
+            base = _point(body, o.s)
+            d = np.asarray(body.derivative(float(o.s)), dtype=float).reshape(3)
+            want = _vec(getattr(h, "tangent", c["tangent"]))
+            if d @ want < 0:
+                d = -d
+            frame["arrows"].append({"pos": base, "dir": want, "actual": d, "active": active})
+            continue
+        else:  # CurvatureSliding: nothing to draw beyond its sliding point
+            continue
+        where[c["name"]] = pos
+        frame["markers"].append({"name": c["name"], "kind": t, "style": style, "pos": pos,
+                                 "active": active})  # fmt: skip
+    for p in scene.spec["probes"]:
+        h = scene.objects[p["name"]]
+        body = scene.bodies[p["body"]]
+        frame["probes"].append({"from": _point(body, h.s), "to": _vec(h.target),
+                                "active": bool(h.active)})  # fmt: skip
+    for item in scene.spec["scenery"]:
+        it = dict(item)
+        if "attach" in it:
+            it["center"] = where.get(it["attach"], it.get("center"))
+            if it["center"] is None:
+                continue
+        frame["scenery"].append(it)
+    return frame
+
+
+# --------------------------------------------------------------------------------------------
+# projection
+
+_AXIS = {"x": 0, "y": 1, "z": 2}
+
+
+class Projection:
+    """Orthographic projection onto a plane: screen x = p . right, screen y = p . up."""
+
+    def __init__(self, right, up):
+        r = np.asarray(right, dtype=float)
+        u = np.asarray(up, dtype=float)
+        r = r / np.linalg.norm(r)
+        u = u - r * (u @ r)
+        self.right, self.up = r, u / np.linalg.norm(u)
+
+    @classmethod
+    def for_scene(cls, view: dict, gravity, points) -> Projection:
+        if "right" in view:
+            return cls(view["right"], view["up"])
+        plane = view.get("plane", "auto")
+        if plane == "auto":
+            pts = np.asarray(points, dtype=float).reshape(-1, 3)
+            ext = np.ptp(pts, axis=0) if len(pts) else np.ones(3)
+            g = np.asarray(gravity, dtype=float)
+            drop = int(np.argmin(ext + 1e-12 * np.arange(3)))  # ties: drop x last
+            keep = [k for k in range(3) if k != drop]
+            gk = int(np.argmax(np.abs(g))) if np.any(g) else None
+            if gk in keep:
+                up_axis = gk
+            else:
+                up_axis = keep[1]
+            right_axis = keep[0] if keep[0] != up_axis else keep[1]
+            plane = "xyz"[right_axis] + "xyz"[up_axis]
+        e = np.eye(3)
+        return cls(e[_AXIS[plane[0]]], e[_AXIS[plane[1]]])
+
+    def __call__(self, p) -> np.ndarray:
+        p = np.asarray(p, dtype=float)
+        return np.stack([p @ self.right, p @ self.up], axis=-1)
+
+    @property
+    def normal(self) -> np.ndarray:
+        return np.cross(self.right, self.up)
+
+
+def _frame_points(frame) -> np.ndarray:
+    pts = []
+    for c in frame["curves"]:
+        pts += [c["samples"], c["control"]]
+    for m in frame["markers"]:
+        pts.append(m["pos"][None])
+    for p in frame["probes"]:
+        pts += [p["from"][None], p["to"][None]]
+    for it in frame["scenery"]:
+        pts.append(_scenery_points(it))
+    return np.concatenate(pts) if pts else np.zeros((1, 3))
+
+
+def _ring_points(center, radius, normal, k=64) -> np.ndarray:
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = a - n * (a @ n)
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    t = np.linspace(0, 2 * np.pi, k)
+    return np.asarray(center) + radius * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
+
+
+def _scenery_points(it) -> np.ndarray:
+    t = it["type"]
+    if t == "ring":
+        return _ring_points(it["center"], it["radius"], it.get("normal", [0, 0, 1]))
+    if t == "sphere":
+        c = np.asarray(it["center"], dtype=float)
+        return np.stack([c - it["radius"], c + it["radius"]])
+    if t == "segment":
+        return np.array([it["start"], it["end"]], dtype=float)
+    return np.asarray(it["points"], dtype=float)
+
+
+def _limits(frames, proj: Projection, view: dict):
+    pts = proj(np.concatenate([_frame_points(f) for f in frames]))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    span = max(float(np.max(hi - lo)), 1e-9)
+    pad = 0.06 * span
+    lo, hi = lo - pad, hi + pad
+    # never flatter than 1:4 so a straight curve still gets a sensible picture
+    for k in range(2):
+        if hi[k] - lo[k] < 0.25 * span:
+            mid = 0.5 * (hi[k] + lo[k])
+            lo[k], hi[k] = mid - 0.125 * span, mid + 0.125 * span
+    xlim = tuple(view.get("xlim", (lo[0], hi[0])))
+    ylim = tuple(view.get("ylim", (lo[1], hi[1])))
+    return xlim, ylim
+
+
+# --------------------------------------------------------------------------------------------
+# drawing
+
+
+def _sphere(ax, xy, face, edge, size, z, alpha=1.0):
+    """A marker that reads as a small shaded sphere (disc + highlight)."""
+    ax.plot(*xy, marker="o", ms=size, mfc=face, mec=edge, mew=1.1, ls="none", zorder=z,
+            alpha=alpha)  # fmt: skip
+    if face != "none":
+        import matplotlib.transforms as mtrans
+
+        off = mtrans.offset_copy(ax.transData, fig=ax.figure, x=-size * 0.16, y=size * 0.16,
+                                 units="points")  # fmt: skip
+        ax.plot(*xy, marker="o", ms=size * 0.3, mfc="white", mec="none", alpha=0.75 * alpha,
+                ls="none", zorder=z + 0.1, transform=off)  # fmt: skip
+
+
+def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=None, span=None):
+    ax.clear()
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_axis_off()
+    if span is None:
+        span = max(xlim[1] - xlim[0], ylim[1] - ylim[0])
+    show_inactive = view.get("show_inactive", True)
+
+    for it in frame["scenery"]:
+        t = it["type"]
+        color = it.get("color", RING_COLOR if t == "ring" else SCENERY_COLOR)
+        if t == "sphere":
+            import matplotlib.patches as mpatches
+
+            c = proj(np.asarray(it["center"], dtype=float))
+            ax.add_patch(mpatches.Circle(c, it["radius"], fc=it.get("color", "0.85"),
+                                         ec="0.4", lw=0.8, zorder=1))  # fmt: skip
+            continue
+        pts = proj(_scenery_points(it))
+        if t == "polyline" and it.get("closed"):
+            pts = np.vstack([pts, pts[:1]])
+        lw = it.get("width", 2.6 if t == "ring" else 3.0)
+        ax.plot(pts[:, 0], pts[:, 1], color=color, lw=lw, solid_capstyle="round", zorder=1)
+
+    for c in frame["curves"]:
+        ctl = proj(c["control"])
+        if view.get("show_polygon", True):
+            ax.plot(ctl[:, 0], ctl[:, 1], color=POLYGON_COLOR, lw=0.7, ls=(0, (3, 2)), zorder=2)
+        smp = proj(c["samples"])
+        ax.plot(smp[:, 0], smp[:, 1], color=c["color"], lw=2.2, solid_capstyle="round",
+                zorder=3)  # fmt: skip
+        if view.get("show_control_points", True):
+            ax.plot(ctl[:, 0], ctl[:, 1], ls="none", marker="x", ms=5, mew=1.3,
+                    color=CROSS_COLOR, zorder=4)  # fmt: skip
+
+    for p in frame["probes"]:
+        if not p["active"] and not show_inactive:
+            continue
+        a, b = proj(p["from"]), proj(p["to"])
+        alpha = 1.0 if p["active"] else 0.35
+        ax.plot([a[0], b[0]], [a[1], b[1]], color=PROBE_COLOR, lw=1.2, ls=(0, (4, 2)),
+                zorder=5, alpha=alpha)  # fmt: skip
+        ax.plot(*b, marker="D", ms=5, color=PROBE_COLOR, zorder=6, alpha=alpha, ls="none")
+
+    for a in frame["arrows"]:
+        if not a["active"] and not show_inactive:
+            continue
+        base = proj(a["pos"])
+        d = proj(a["dir"]) - proj(np.zeros(3))
+        nd = np.linalg.norm(d)
+        if nd < 1e-12:
+            continue
+        d = d / nd * 0.08 * span
+        ax.annotate("", xy=base + d, xytext=base - d,
+                    arrowprops={"arrowstyle": "->", "color": TANGENT_COLOR, "lw": 1.6,
+                                "alpha": 1.0 if a["active"] else 0.35},
+                    zorder=6)  # fmt: skip
+
+    for m in frame["markers"]:
+        xy = proj(m["pos"])
+        if not m["active"]:
+            if show_inactive:
+                ax.plot(*xy, marker="o", ms=7, mfc="none", mec=INACTIVE_EDGE, mew=1.0,
+                        ls="none", zorder=7)  # fmt: skip
+            continue
+        if m["style"] == "fixed":
+            _sphere(ax, xy, FIXED_FACE, FIXED_EDGE, 9, 8)
+        else:
+            _sphere(ax, xy, SLIDE_FACE, SLIDE_EDGE, 8, 8)
+    if title:
+        ax.set_title(title, fontsize=11)
+
+
+def _title(frame, view) -> str:
+    return f"{view.get('title', frame['name'])}  —  t = {frame['time']:.2f} s"
+
+
+def _figsize(view, xlim, ylim, panels=1):
+    if "size" in view:
+        w, h = view["size"]
+        return (w * panels, h)
+    aspect = (ylim[1] - ylim[0]) / max(xlim[1] - xlim[0], 1e-12)
+    w = 6.4 if panels == 1 else 3.6
+    h = min(max(w * aspect, 1.6), 7.0) + 0.5
+    return (w * panels, h)
+
+
+def _projection(scene_or_view, frames, gravity=None):
+    view = scene_or_view if isinstance(scene_or_view, dict) else scene_or_view.view
+    if gravity is None and not isinstance(scene_or_view, dict):
+        gravity = scene_or_view.spec["world"]["gravity"]
+    pts = np.concatenate([_frame_points(f) for f in frames])
+    return view, Projection.for_scene(view, gravity if gravity is not None else (0, 0, 0), pts)
+
+
+def render_png(scene, path, frames=None, *, gravity=None):
+    """Draw one frame (the scene's current state unless ``frames=[frame]``) to a PNG."""
+    _, plt = _mpl()
+    if frames is None:
+        frames = [capture(scene)]
+    view, proj = _projection(scene, frames, gravity)
+    xlim, ylim = _limits(frames, proj, view)
+    fig = plt.figure(figsize=_figsize(view, xlim, ylim), dpi=view.get("dpi", 120))
+    ax = fig.add_axes([0.02, 0.02, 0.96, 0.86])
+    draw_frame(ax, frames[-1], proj, view, xlim, ylim, title=_title(frames[-1], view))
+    fig.savefig(path, dpi=view.get("dpi", 120), facecolor="white")
+    plt.close(fig)
+    return Path(path)
+
+
+def render_strip(scene, frames, path, *, gravity=None):
+    """Frames side by side with shared limits (like the paper's multi-picture figures)."""
+    _, plt = _mpl()
+    view, proj = _projection(scene, frames, gravity)
+    xlim, ylim = _limits(frames, proj, view)
+    n = len(frames)
+    fig = plt.figure(figsize=_figsize(view, xlim, ylim, panels=n), dpi=view.get("dpi", 120))
+    for i, fr in enumerate(frames):
+        ax = fig.add_axes([i / n + 0.01, 0.02, 1 / n - 0.02, 0.82])
+        draw_frame(ax, fr, proj, view, xlim, ylim, title=f"t = {fr['time']:.2f} s")
+    name = view.get("title", frames[0]["name"])
+    fig.suptitle(name, fontsize=12, y=0.98)
+    fig.savefig(path, dpi=view.get("dpi", 120), facecolor="white")
+    plt.close(fig)
+    return Path(path)
+
+
+def render_gif(scene, frames, path, *, fps=None, gravity=None):
+    """Animate captured frames into a GIF with matplotlib's Pillow writer."""
+    _, plt = _mpl()
+    from matplotlib.animation import PillowWriter
+
+    view, proj = _projection(scene, frames, gravity)
+    xlim, ylim = _limits(frames, proj, view)
+    fps = float(fps or view.get("fps", 20))
+    dpi = min(int(view.get("dpi", 120)), 100)
+    fig = plt.figure(figsize=_figsize(view, xlim, ylim), dpi=dpi)
+    ax = fig.add_axes([0.02, 0.02, 0.96, 0.86])
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, str(path), dpi):
+        for fr in frames:
+            draw_frame(ax, fr, proj, view, xlim, ylim, title=_title(fr, view))
+            writer.grab_frame(facecolor="white")
+    plt.close(fig)
+    return Path(path)
+
+
+# --------------------------------------------------------------------------------------------
+# records
+
+
+def plot_record(record, path):
+    """Free parameters, constraint residuals and energies over time from a ``--record`` NPZ."""
+    from .record import load_record
+
+    _, plt = _mpl()
+    rec = load_record(record) if not isinstance(record, dict) else record
+    t = rec["time"]
+    has_free = rec["free"].shape[1] > 0
+    rows = 3 if has_free else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(7.5, 2.4 * rows + 0.6), sharex=True, dpi=110)
+    axes = list(np.atleast_1d(axes))
+    ax = axes.pop(0) if has_free else None
+    if ax is not None:
+        for k, name in enumerate(rec["free_names"]):
+            ax.plot(t, rec["free"][:, k], lw=1.2, label=str(name))
+        ax.set_ylabel("free parameter s")
+        ax.set_ylim(-0.05, 1.05)
+        if len(rec["free_names"]) <= 12:
+            ax.legend(fontsize=7, ncol=3, loc="best", frameon=False)
+    ax = axes.pop(0)
+    res = np.where(rec["active"], rec["residual"], np.nan)
+    floor = 1e-16
+    for k, name in enumerate(rec["constraint_names"]):
+        col = res[:, k]
+        if np.any(np.isfinite(col)):
+            ax.semilogy(t, np.maximum(col, floor), lw=0.9, label=str(name))
+    ax.semilogy(t, np.maximum(rec["max_residual"], floor), color="k", lw=1.6, label="max")
+    ax.set_ylabel("residual |g| (active)")
+    if len(rec["constraint_names"]) <= 12:
+        ax.legend(fontsize=7, ncol=4, loc="best", frameon=False)
+    ax = axes.pop(0)
+    for k, name in enumerate(rec["energy_names"]):
+        ax.plot(t, rec["energies"][:, k], lw=1.0, label=str(name))
+    ax.plot(t, rec["energy"], color="k", lw=1.6, label="total")
+    ax.set_ylabel("energy (J)")
+    ax.set_xlabel("time (s)")
+    ax.legend(fontsize=7, ncol=3, loc="best", frameon=False)
+    fig.suptitle(f"{rec['scene_name']}: record of {len(t)} frames", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, facecolor="white")
+    plt.close(fig)
+    return Path(path)

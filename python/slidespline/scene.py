@@ -1,0 +1,1337 @@
+"""Scene files: TOML descriptions of a world, its script and its scenery.
+
+A scene file describes the world (timestep, gravity, solver, ...), the bodies, the constraints and
+probes, the scripted interaction (keyframed paths for targets, enable/disable events, run length),
+the scenery (eyelets, rings, ...) and how to draw it (``[view]``).  The format is documented in
+``docs/scenes.md``.
+
+Loading is strict: an unknown key, a wrong type, a missing field or an impossible value raises
+:class:`SceneError` naming the file, the key path (``constraints[3].target``) and what was
+expected.  The world is only returned once it is completely built.
+
+This module adds no physics: it translates the file into calls of the public API
+(``slidespline.World``, ``add_curve``, the constraint classes) and applies the script between
+steps.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+try:  # Python >= 3.11
+    import tomllib as _toml
+except ModuleNotFoundError:  # pragma: no cover - Python < 3.11
+    import tomli as _toml
+
+__all__ = [
+    "SceneError",
+    "Scene",
+    "load_scene",
+    "save_scene",
+    "list_scenes",
+    "scene_descriptions",
+    "scene_path",
+    "SCENES_DIR",
+]
+
+SCENES_DIR = Path(__file__).resolve().parent / "scenes"
+
+CURVE_KINDS = ("bspline", "uniform_bspline", "catmull_rom")
+SOLVERS = ("epsilon", "exact")
+ON_EXIT = ("release", "clamp")
+CONSTRAINT_TYPES = (
+    "FixedPoint",
+    "FixedControlPoint",
+    "SlidingPoint",
+    "RunningKnot",
+    "DoubleSliding",
+    "TangentSliding",
+    "CurvatureSliding",
+)
+# constraints that own a free parameter that tangent/curvature constraints can share
+SLIDING_OWNERS = ("SlidingPoint", "RunningKnot")
+# free parameters per constraint type (saved as the current state)
+FREE_PARAMS = {"SlidingPoint": ("s",), "RunningKnot": ("s",), "DoubleSliding": ("s1", "s2")}
+# properties a script path may drive, per object type
+PATH_PROPERTIES = {
+    "FixedPoint": ("target",),
+    "FixedControlPoint": ("target",),
+    "SlidingPoint": ("target",),
+    "TangentSliding": ("tangent",),
+    "CurvatureSliding": ("curvature",),
+    "Probe": ("target",),
+}
+SCENERY_TYPES = ("ring", "sphere", "segment", "polyline")
+AXES_CHOICES = ("x", "y", "z", "xy", "xz", "yz", "xyz")
+
+
+class SceneError(ValueError):
+    """A scene file (or scene object) is invalid; the message names the file and key path."""
+
+
+# --------------------------------------------------------------------------------------------
+# validation helpers
+
+
+def _describe(v: Any) -> str:
+    if isinstance(v, bool):
+        return f"the boolean {str(v).lower()}"
+    if isinstance(v, str):
+        return f"the string {v!r}"
+    if isinstance(v, (int, float)):
+        return f"the number {v!r}"
+    if isinstance(v, dict):
+        return "a table"
+    if isinstance(v, list):
+        return f"an array of length {len(v)}"
+    return type(v).__name__
+
+
+def _join(path: str, key: Any) -> str:
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else str(key)
+
+
+class _Checker:
+    """Typed accessors that raise SceneError with ``file: key.path: message``."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, path: str, msg: str):
+        where = f"{self.source}: {path}" if path else self.source
+        raise SceneError(f"{where}: {msg}")
+
+    def table(self, v, path, allowed, required=()):
+        if not isinstance(v, dict):
+            self.fail(path, f"expected a table, got {_describe(v)}")
+        for k in v:
+            if k not in allowed:
+                self.fail(
+                    _join(path, k),
+                    "unknown key (expected one of: " + ", ".join(sorted(allowed)) + ")",
+                )
+        for k in required:
+            if k not in v:
+                self.fail(_join(path, k), f"missing required key ({allowed[k]})")
+        return v
+
+    def array_of_tables(self, v, path):
+        if not isinstance(v, list) or not all(isinstance(x, dict) for x in v):
+            self.fail(path, f"expected an array of tables ([[{path}]]), got {_describe(v)}")
+        return v
+
+    def number(self, v, path, *, gt=None, ge=None, le=None, lt=None, finite=True):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(path, f"expected a number, got {_describe(v)}")
+        v = float(v)
+        if finite and not math.isfinite(v):
+            self.fail(path, f"expected a finite number, got {v!r}")
+        if gt is not None and not v > gt:
+            self.fail(path, f"expected a number > {gt:g}, got {v!r}")
+        if ge is not None and not v >= ge:
+            self.fail(path, f"expected a number >= {ge:g}, got {v!r}")
+        if le is not None and not v <= le:
+            self.fail(path, f"expected a number <= {le:g}, got {v!r}")
+        if lt is not None and not v < lt:
+            self.fail(path, f"expected a number < {lt:g}, got {v!r}")
+        return v
+
+    def param(self, v, path):
+        return self.number(v, path, ge=0.0, le=1.0)
+
+    def integer(self, v, path, *, ge=None):
+        if isinstance(v, bool) or not isinstance(v, int):
+            self.fail(path, f"expected an integer, got {_describe(v)}")
+        if ge is not None and v < ge:
+            self.fail(path, f"expected an integer >= {ge}, got {v}")
+        return int(v)
+
+    def boolean(self, v, path):
+        if not isinstance(v, bool):
+            self.fail(path, f"expected true or false, got {_describe(v)}")
+        return v
+
+    def string(self, v, path, choices=None):
+        if not isinstance(v, str):
+            what = "one of " + ", ".join(repr(c) for c in choices) if choices else "a string"
+            self.fail(path, f"expected {what}, got {_describe(v)}")
+        if choices is not None and v not in choices:
+            self.fail(
+                path, "expected one of " + ", ".join(repr(c) for c in choices) + f", got {v!r}"
+            )
+        return v
+
+    def name(self, v, path):
+        s = self.string(v, path)
+        if not s or s.strip() != s:
+            self.fail(path, f"expected a non-empty name without surrounding spaces, got {s!r}")
+        return s
+
+    def vector(self, v, path, size=3, *, nonzero=False):
+        if (
+            not isinstance(v, list)
+            or len(v) != size
+            or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)
+        ):
+            self.fail(path, f"expected an array of {size} numbers, got {_describe(v)}")
+        out = [float(x) for x in v]
+        if not all(math.isfinite(x) for x in out):
+            self.fail(path, f"expected finite numbers, got {v!r}")
+        if nonzero and not any(out):
+            self.fail(path, "expected a non-zero vector, got [0, 0, 0]")
+        return out
+
+    def points(self, v, path, *, min_count=1):
+        if not isinstance(v, list):
+            self.fail(path, f"expected an array of [x, y, z] points, got {_describe(v)}")
+        if len(v) < min_count:
+            self.fail(path, f"expected at least {min_count} points, got {len(v)}")
+        return [self.vector(p, _join(path, i)) for i, p in enumerate(v)]
+
+    def numbers(self, v, path, *, min_count=0):
+        if not isinstance(v, list):
+            self.fail(path, f"expected an array of numbers, got {_describe(v)}")
+        if len(v) < min_count:
+            self.fail(path, f"expected at least {min_count} numbers, got {len(v)}")
+        return [self.number(x, _join(path, i)) for i, x in enumerate(v)]
+
+
+# --------------------------------------------------------------------------------------------
+# schema
+
+_TOP_KEYS = {
+    "scene": "a table with name and description",
+    "world": "a table",
+    "bodies": "an array of tables [[bodies]]",
+    "constraints": "an array of tables [[constraints]]",
+    "probes": "an array of tables [[probes]]",
+    "script": "a table",
+    "scenery": "an array of tables [[scenery]]",
+    "view": "a table",
+}
+_SCENE_KEYS = {
+    "name": "a string",
+    "description": "a one-line string",
+    "figure": "a string",
+    "notes": "a string",
+}
+_WORLD_KEYS = {
+    "timestep": "a number > 0 (seconds)",
+    "gravity": "an array of 3 numbers",
+    "solver": "'epsilon' or 'exact'",
+    "epsilon": "a number > 0",
+    "tau": "a number > 0 (seconds)",
+    "time": "a number >= 0 (seconds)",
+}
+_BODY_KEYS = {
+    "name": "a name",
+    "kind": "one of " + ", ".join(CURVE_KINDS),
+    "points": "an array of [x, y, z] control points",
+    "generator": "a table (type = line | circle | polyline | helix)",
+    "degree": "an integer >= 1",
+    "knots": "an array of numbers",
+    "mass": "a number > 0 (kg)",
+    "stretch": "a number >= 0",
+    "bend": "a number >= 0",
+    "damping": "a number >= 0",
+    "springs": "a table with stretch, bend, samples",
+    "state": "a table with control_points, velocities",
+    "color": "a matplotlib colour string",
+}
+_SPRINGS_KEYS = {"stretch": "a number >= 0", "bend": "a number >= 0", "samples": "an integer >= 1"}
+_STATE_KEYS = {
+    "control_points": "an array of [x, y, z] points",
+    "velocities": "an array of [x, y, z] vectors",
+}
+_GENERATORS = {
+    "line": ({"type": "", "start": "[x, y, z]", "end": "[x, y, z]", "n": "an integer"}, ("n",)),
+    "circle": (
+        {
+            "type": "",
+            "center": "[x, y, z]",
+            "radius": "a number > 0",
+            "normal": "[x, y, z]",
+            "u": "[x, y, z]",
+            "start_angle": "degrees",
+            "end_angle": "degrees",
+            "n": "an integer",
+        },
+        ("n", "radius"),
+    ),
+    "polyline": ({"type": "", "vertices": "[[x, y, z], ...]", "n": "an integer"}, ("vertices",)),
+    "helix": (
+        {
+            "type": "",
+            "center": "[x, y, z]",
+            "radius": "a number > 0",
+            "pitch": "a number",
+            "turns": "a number > 0",
+            "n": "an integer",
+        },
+        ("n", "radius", "turns"),
+    ),
+}
+_COMMON_CONSTRAINT_KEYS = {"type": "a constraint type", "name": "a name", "active": "true/false"}
+_CONSTRAINT_KEYS = {
+    "FixedPoint": (
+        {"body": "a body name", "s": "a curve parameter in [0, 1]", "target": "[x, y, z]",
+         "axes": "one of " + ", ".join(AXES_CHOICES)},
+        ("body", "s"),
+    ),
+    "FixedControlPoint": (
+        {"body": "a body name", "index": "a control point index", "target": "[x, y, z]",
+         "axes": "one of " + ", ".join(AXES_CHOICES)},
+        ("body", "index"),
+    ),
+    "SlidingPoint": (
+        {"body": "a body name", "target": "[x, y, z]", "s": "a curve parameter in [0, 1]",
+         "on_exit": "'release' or 'clamp'"},
+        ("body",),
+    ),
+    "RunningKnot": (
+        {"body": "a body name", "s": "the free curve parameter in [0, 1]",
+         "anchor": "the fixed curve parameter in [0, 1]", "on_exit": "'release' or 'clamp'"},
+        ("body", "s", "anchor"),
+    ),
+    "DoubleSliding": (
+        {"body": "a body name", "s1": "a curve parameter in [0, 1]",
+         "s2": "a curve parameter in [0, 1]", "on_exit": "'release' or 'clamp'"},
+        ("body", "s1", "s2"),
+    ),
+    "TangentSliding": (
+        {"sliding": "the name of a SlidingPoint or RunningKnot", "tangent": "[x, y, z]",
+         "direction_only": "true/false"},
+        ("sliding", "tangent"),
+    ),
+    "CurvatureSliding": (
+        {"sliding": "the name of a SlidingPoint or RunningKnot", "curvature": "[x, y, z]"},
+        ("sliding", "curvature"),
+    ),
+}  # fmt: skip
+_PROBE_KEYS = {
+    "name": "a name",
+    "body": "a body name",
+    "s": "a curve parameter in [0, 1]",
+    "target": "[x, y, z]",
+    "stiffness": "a number >= 0",
+    "active": "true/false",
+}
+_SCRIPT_KEYS = {
+    "duration": "a number > 0 (the run's end time, seconds)",
+    "paths": "an array of tables [[script.paths]]",
+    "events": "an array of tables [[script.events]]",
+}
+_PATH_KEYS = {
+    "object": "the name of a constraint or probe",
+    "property": "the driven property (default 'target')",
+    "times": "an increasing array of times (seconds)",
+    "points": "an array of [x, y, z] key positions, one per time",
+}
+_EVENT_KEYS = {
+    "time": "a number >= 0 (seconds)",
+    "object": "the name of a constraint or probe",
+    "action": "'enable' or 'disable'",
+}
+_SCENERY_KEYS = {
+    "ring": (
+        {"type": "", "name": "a name", "center": "[x, y, z]", "radius": "a number > 0",
+         "normal": "[x, y, z]", "attach": "a constraint name", "color": "a colour",
+         "width": "a line width (points)"},
+        ("radius",),
+    ),
+    "sphere": (
+        {"type": "", "name": "a name", "center": "[x, y, z]", "radius": "a number > 0",
+         "attach": "a constraint name", "color": "a colour"},
+        ("radius",),
+    ),
+    "segment": (
+        {"type": "", "name": "a name", "start": "[x, y, z]", "end": "[x, y, z]",
+         "color": "a colour", "width": "a line width (points)"},
+        ("start", "end"),
+    ),
+    "polyline": (
+        {"type": "", "name": "a name", "points": "[[x, y, z], ...]", "color": "a colour",
+         "width": "a line width (points)", "closed": "true/false"},
+        ("points",),
+    ),
+}  # fmt: skip
+_VIEW_KEYS = {
+    "plane": "one of xy, xz, yz, yx, zx, zy or 'auto'",
+    "right": "[x, y, z] screen-right direction",
+    "up": "[x, y, z] screen-up direction",
+    "xlim": "[min, max] in screen coordinates",
+    "ylim": "[min, max] in screen coordinates",
+    "size": "[width, height] in inches",
+    "dpi": "an integer",
+    "fps": "frames per simulated second for animations",
+    "samples": "curve samples per body",
+    "show_polygon": "true/false",
+    "show_control_points": "true/false",
+    "show_inactive": "true/false",
+    "title": "a string",
+    "strip": "an array of times for figure strips",
+}
+_PLANES = ("xy", "xz", "yz", "yx", "zx", "zy", "auto")
+
+
+def _validate(data: dict, ck: _Checker) -> dict:
+    """Check a parsed TOML document and return a normalised scene spec (plain dicts)."""
+    ck.table(data, "", _TOP_KEYS, ())
+    if "bodies" not in data:
+        ck.fail("bodies", "missing required key (at least one [[bodies]] table)")
+    spec: dict = {}
+
+    # [scene]
+    sc = ck.table(data.get("scene", {}), "scene", _SCENE_KEYS)
+    meta = {}
+    for k in _SCENE_KEYS:
+        if k in sc:
+            meta[k] = ck.string(sc[k], _join("scene", k))
+    spec["scene"] = meta
+
+    # [world]
+    w = ck.table(data.get("world", {}), "world", _WORLD_KEYS)
+    world = {"timestep": 1e-3, "gravity": [0.0, 0.0, -9.81], "solver": "epsilon"}
+    if "timestep" in w:
+        world["timestep"] = ck.number(w["timestep"], "world.timestep", gt=0.0)
+    if "gravity" in w:
+        world["gravity"] = ck.vector(w["gravity"], "world.gravity")
+    if "solver" in w:
+        world["solver"] = ck.string(w["solver"], "world.solver", SOLVERS)
+    if "epsilon" in w:
+        world["epsilon"] = ck.number(w["epsilon"], "world.epsilon", gt=0.0)
+    if "tau" in w:
+        world["tau"] = ck.number(w["tau"], "world.tau", gt=0.0)
+    if "time" in w:
+        world["time"] = ck.number(w["time"], "world.time", ge=0.0)
+    spec["world"] = world
+
+    # [[bodies]]
+    bodies = []
+    body_n: dict[str, int] = {}
+    for i, b in enumerate(ck.array_of_tables(data["bodies"], "bodies")):
+        bodies.append(_validate_body(b, f"bodies[{i}]", ck, body_n))
+    if not bodies:
+        ck.fail("bodies", "expected at least one [[bodies]] table, got an empty array")
+    spec["bodies"] = bodies
+
+    names: dict[str, str] = {}  # object name -> type (constraints and probes share a namespace)
+
+    # [[constraints]]
+    constraints = []
+    for i, c in enumerate(ck.array_of_tables(data.get("constraints", []), "constraints")):
+        constraints.append(_validate_constraint(c, f"constraints[{i}]", ck, body_n, i))
+    for i, c in enumerate(constraints):
+        if c["name"] in names:
+            ck.fail(f"constraints[{i}].name", f"duplicate name {c['name']!r}")
+        names[c["name"]] = c["type"]
+    for i, c in enumerate(constraints):
+        if c["type"] in ("TangentSliding", "CurvatureSliding"):
+            ref = c["sliding"]
+            if names.get(ref) not in SLIDING_OWNERS:
+                what = f"a {names[ref]}" if ref in names else "not defined"
+                ck.fail(
+                    f"constraints[{i}].sliding",
+                    f"expected the name of a SlidingPoint or RunningKnot constraint, "
+                    f"{ref!r} is {what}",
+                )
+    spec["constraints"] = constraints
+
+    # [[probes]]
+    probes = []
+    for i, p in enumerate(ck.array_of_tables(data.get("probes", []), "probes")):
+        path = f"probes[{i}]"
+        ck.table(p, path, _PROBE_KEYS, ("body", "s"))
+        pr = {"name": ck.name(p["name"], path + ".name") if "name" in p else f"probe{i}"}
+        pr["body"] = _body_ref(p["body"], path + ".body", ck, body_n)
+        pr["s"] = ck.param(p["s"], path + ".s")
+        if "target" in p:
+            pr["target"] = ck.vector(p["target"], path + ".target")
+        pr["stiffness"] = ck.number(p.get("stiffness", 100.0), path + ".stiffness", ge=0.0)
+        pr["active"] = ck.boolean(p.get("active", True), path + ".active")
+        if pr["name"] in names:
+            ck.fail(path + ".name", f"duplicate name {pr['name']!r} (constraints and probes "
+                    "share one namespace)")  # fmt: skip
+        names[pr["name"]] = "Probe"
+        probes.append(pr)
+    spec["probes"] = probes
+
+    # [script]
+    s = ck.table(data.get("script", {}), "script", _SCRIPT_KEYS)
+    script: dict = {"duration": ck.number(s.get("duration", 5.0), "script.duration", gt=0.0)}
+    paths = []
+    for i, p in enumerate(ck.array_of_tables(s.get("paths", []), "script.paths")):
+        path = f"script.paths[{i}]"
+        ck.table(p, path, _PATH_KEYS, ("object", "times", "points"))
+        obj = ck.name(p["object"], path + ".object")
+        if obj not in names:
+            ck.fail(path + ".object", f"expected the name of a constraint or probe, got {obj!r}"
+                    + _known(names))  # fmt: skip
+        allowed = PATH_PROPERTIES.get(names[obj], ())
+        if not allowed:
+            ck.fail(path + ".object", f"{obj!r} is a {names[obj]}, which has no target a path "
+                    "can drive")  # fmt: skip
+        prop = ck.string(p.get("property", allowed[0]), path + ".property", allowed)
+        times = ck.numbers(p["times"], path + ".times", min_count=1)
+        for k in range(1, len(times)):
+            if not times[k] > times[k - 1]:
+                ck.fail(f"{path}.times[{k}]", f"expected times in increasing order, got "
+                        f"{times[k]!r} after {times[k - 1]!r}")  # fmt: skip
+        if times[0] < 0:
+            ck.fail(f"{path}.times[0]", f"expected a time >= 0, got {times[0]!r}")
+        pts = ck.points(p["points"], path + ".points")
+        if len(pts) != len(times):
+            ck.fail(path + ".points", f"expected {len(times)} points (one per time), "
+                    f"got {len(pts)}")  # fmt: skip
+        paths.append({"object": obj, "property": prop, "times": times, "points": pts})
+    script["paths"] = paths
+    events = []
+    for i, e in enumerate(ck.array_of_tables(s.get("events", []), "script.events")):
+        path = f"script.events[{i}]"
+        ck.table(e, path, _EVENT_KEYS, ("time", "object", "action"))
+        obj = ck.name(e["object"], path + ".object")
+        if obj not in names:
+            ck.fail(path + ".object", f"expected the name of a constraint or probe, got {obj!r}"
+                    + _known(names))  # fmt: skip
+        events.append({
+            "time": ck.number(e["time"], path + ".time", ge=0.0),
+            "object": obj,
+            "action": ck.string(e["action"], path + ".action", ("enable", "disable")),
+        })  # fmt: skip
+    script["events"] = events
+    spec["script"] = script
+
+    # [[scenery]]
+    scenery = []
+    for i, item in enumerate(ck.array_of_tables(data.get("scenery", []), "scenery")):
+        path = f"scenery[{i}]"
+        if "type" not in item:
+            ck.fail(path + ".type", "missing required key (one of " + ", ".join(SCENERY_TYPES)
+                    + ")")  # fmt: skip
+        t = ck.string(item["type"], path + ".type", SCENERY_TYPES)
+        keys, req = _SCENERY_KEYS[t]
+        ck.table(item, path, keys, req)
+        out: dict = {"type": t}
+        for k, v in item.items():
+            kp = _join(path, k)
+            if k in ("center", "start", "end"):
+                out[k] = ck.vector(v, kp)
+            elif k == "normal":
+                out[k] = ck.vector(v, kp, nonzero=True)
+            elif k == "radius":
+                out[k] = ck.number(v, kp, gt=0.0)
+            elif k == "width":
+                out[k] = ck.number(v, kp, gt=0.0)
+            elif k == "points":
+                out[k] = ck.points(v, kp, min_count=2)
+            elif k == "closed":
+                out[k] = ck.boolean(v, kp)
+            elif k in ("name", "color"):
+                out[k] = ck.string(v, kp)
+            elif k == "attach":
+                ref = ck.name(v, kp)
+                if names.get(ref) is None or names[ref] == "Probe":
+                    ck.fail(kp, f"expected the name of a constraint, got {ref!r}")
+                out[k] = ref
+        if "center" not in out and "attach" not in out:
+            ck.fail(path + ".center", "missing required key (give center or attach)")
+        scenery.append(out)
+    spec["scenery"] = scenery
+
+    # [view]
+    v = ck.table(data.get("view", {}), "view", _VIEW_KEYS)
+    view: dict = {}
+    for k, val in v.items():
+        kp = _join("view", k)
+        if k == "plane":
+            view[k] = ck.string(val, kp, _PLANES)
+        elif k in ("right", "up"):
+            view[k] = ck.vector(val, kp, nonzero=True)
+        elif k in ("xlim", "ylim"):
+            lim = ck.vector(val, kp, size=2)
+            if not lim[1] > lim[0]:
+                ck.fail(kp, f"expected [min, max] with min < max, got {val!r}")
+            view[k] = lim
+        elif k == "size":
+            sz = ck.vector(val, kp, size=2)
+            if min(sz) <= 0:
+                ck.fail(kp, f"expected positive sizes, got {val!r}")
+            view[k] = sz
+        elif k == "dpi":
+            view[k] = ck.integer(val, kp, ge=10)
+        elif k == "samples":
+            view[k] = ck.integer(val, kp, ge=2)
+        elif k == "fps":
+            view[k] = ck.number(val, kp, gt=0.0)
+        elif k in ("show_polygon", "show_control_points", "show_inactive"):
+            view[k] = ck.boolean(val, kp)
+        elif k == "title":
+            view[k] = ck.string(val, kp)
+        elif k == "strip":
+            view[k] = ck.numbers(val, kp, min_count=1)
+    if ("right" in view) != ("up" in view):
+        ck.fail("view.up" if "right" in view else "view.right",
+                "missing required key (right and up go together)")  # fmt: skip
+    if "right" in view:
+        if "plane" in view:
+            ck.fail("view.plane", "give either plane or right/up, not both")
+        r, u = np.array(view["right"]), np.array(view["up"])
+        if np.linalg.norm(np.cross(r, u)) < 1e-9 * np.linalg.norm(r) * np.linalg.norm(u):
+            ck.fail("view.up", "expected a direction not parallel to view.right")
+    spec["view"] = view
+    return spec
+
+
+def _known(names: dict) -> str:
+    if not names:
+        return " (the scene defines none)"
+    return " (known: " + ", ".join(sorted(names)) + ")"
+
+
+def _body_ref(v, path, ck: _Checker, body_n: dict) -> str:
+    name = ck.name(v, path)
+    if name not in body_n:
+        ck.fail(path, f"expected the name of a body, got {name!r} (bodies: "
+                + ", ".join(body_n) + ")")  # fmt: skip
+    return name
+
+
+def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
+    ck.table(b, path, _BODY_KEYS, ("name", "kind", "mass"))
+    out: dict = {"name": ck.name(b["name"], path + ".name")}
+    if out["name"] in body_n:
+        ck.fail(path + ".name", f"duplicate body name {out['name']!r}")
+    kind = out["kind"] = ck.string(b["kind"], path + ".kind", CURVE_KINDS)
+    if ("points" in b) == ("generator" in b):
+        ck.fail(path + ".points" if "points" not in b else path + ".generator",
+                "give exactly one of points or generator")  # fmt: skip
+    if "points" in b:
+        pts = ck.points(b["points"], path + ".points", min_count=2)
+    else:
+        pts = _generate(b["generator"], path + ".generator", ck)
+    n = len(pts)
+    if kind == "bspline":
+        deg = ck.integer(b.get("degree", 3), path + ".degree", ge=1)
+        if n < deg + 1:
+            ck.fail(path + (".points" if "points" in b else ".generator.n"),
+                    f"a degree-{deg} B-spline needs at least {deg + 1} control points, "
+                    f"got {n}")  # fmt: skip
+        out["degree"] = deg
+        if "knots" in b:
+            kn = ck.numbers(b["knots"], path + ".knots")
+            if len(kn) != n + deg + 1:
+                ck.fail(path + ".knots", f"expected {n + deg + 1} knots (n + degree + 1 with "
+                        f"n = {n}, degree = {deg}), got {len(kn)}")  # fmt: skip
+            for k in range(1, len(kn)):
+                if kn[k] < kn[k - 1]:
+                    ck.fail(f"{path}.knots[{k}]", "expected non-decreasing knots, got "
+                            f"{kn[k]!r} after {kn[k - 1]!r}")  # fmt: skip
+            if not kn[n] > kn[deg]:
+                ck.fail(path + ".knots", "expected a non-empty domain (knots[degree] < knots[n])")
+            out["knots"] = kn
+    else:
+        for k in ("degree", "knots"):
+            if k in b:
+                if k == "degree" and b[k] == 3 and not isinstance(b[k], bool):
+                    continue
+                ck.fail(_join(path, k), f"not allowed for kind {kind!r} (it is a uniform "
+                        "cubic curve); remove it or use kind = 'bspline'")  # fmt: skip
+        if n < 4:
+            ck.fail(path + (".points" if "points" in b else ".generator.n"),
+                    f"a {kind} curve needs at least 4 control points, got {n}")  # fmt: skip
+    out["points"] = pts
+    out["mass"] = ck.number(b["mass"], path + ".mass", gt=0.0)
+    for k in ("stretch", "bend", "damping"):
+        out[k] = ck.number(b.get(k, 0.0), _join(path, k), ge=0.0)
+    if "springs" in b:
+        sp = ck.table(b["springs"], path + ".springs", _SPRINGS_KEYS)
+        out["springs"] = {
+            "stretch": ck.number(sp.get("stretch", 0.0), path + ".springs.stretch", ge=0.0),
+            "bend": ck.number(sp.get("bend", 0.0), path + ".springs.bend", ge=0.0),
+            "samples": ck.integer(sp.get("samples", 4), path + ".springs.samples", ge=1),
+        }
+    if "color" in b:
+        out["color"] = ck.string(b["color"], path + ".color")
+    if "state" in b:
+        st = ck.table(b["state"], path + ".state", _STATE_KEYS)
+        state = {}
+        for k in _STATE_KEYS:
+            if k in st:
+                arr = ck.points(st[k], f"{path}.state.{k}")
+                if len(arr) != n:
+                    ck.fail(f"{path}.state.{k}", f"expected {n} rows (one per control point), "
+                            f"got {len(arr)}")  # fmt: skip
+                state[k] = arr
+        out["state"] = state
+    body_n[out["name"]] = n
+    return out
+
+
+def _generate(g, path, ck: _Checker) -> list:
+    if not isinstance(g, dict):
+        ck.fail(path, f"expected a table with a type, got {_describe(g)}")
+    if "type" not in g:
+        ck.fail(path + ".type", "missing required key (one of " + ", ".join(_GENERATORS) + ")")
+    t = ck.string(g["type"], path + ".type", tuple(_GENERATORS))
+    keys, req = _GENERATORS[t]
+    ck.table(g, path, keys, req)
+
+    def vec(k, default, nonzero=False):
+        return np.array(ck.vector(g[k], _join(path, k), nonzero=nonzero) if k in g else default)
+
+    if t == "polyline":
+        verts = np.array(ck.points(g["vertices"], path + ".vertices", min_count=2))
+        seg = np.linalg.norm(np.diff(verts, axis=0), axis=1)
+        if not seg.sum() > 0:
+            ck.fail(path + ".vertices", "expected vertices that are not all the same point")
+        if "n" not in g:
+            return verts.tolist()
+        n = ck.integer(g["n"], path + ".n", ge=2)
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        u = np.linspace(0.0, cum[-1], n)
+        pts = np.stack([np.interp(u, cum, verts[:, k]) for k in range(3)], axis=1)
+        return pts.tolist()
+    n = ck.integer(g["n"], path + ".n", ge=2)
+    if t == "line":
+        a, b = vec("start", [0.0, 0.0, 0.0]), vec("end", [1.0, 0.0, 0.0])
+        if np.allclose(a, b):
+            ck.fail(path + ".end", "expected an end point different from start")
+        return (a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)).tolist()
+    c = vec("center", [0.0, 0.0, 0.0])
+    r = ck.number(g["radius"], path + ".radius", gt=0.0)
+    if t == "circle":
+        nrm = vec("normal", [0.0, 0.0, 1.0], nonzero=True)
+        nrm = nrm / np.linalg.norm(nrm)
+        if "u" in g:
+            u = vec("u", None, nonzero=True)
+            u = u - nrm * (u @ nrm)
+            if np.linalg.norm(u) < 1e-12:
+                ck.fail(path + ".u", "expected a direction not parallel to normal")
+        else:
+            u = np.array([1.0, 0.0, 0.0]) if abs(nrm[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+            u = u - nrm * (u @ nrm)
+        u = u / np.linalg.norm(u)
+        v = np.cross(nrm, u)
+        a0 = ck.number(g.get("start_angle", 0.0), path + ".start_angle")
+        a1 = ck.number(g.get("end_angle", 360.0), path + ".end_angle")
+        if a0 == a1:
+            ck.fail(path + ".end_angle", "expected end_angle different from start_angle")
+        ang = np.radians(np.linspace(a0, a1, n))
+        return (c + r * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v)).tolist()
+    # helix around +z
+    turns = ck.number(g["turns"], path + ".turns", gt=0.0)
+    pitch = ck.number(g.get("pitch", 0.0), path + ".pitch")
+    ang = np.linspace(0.0, 2 * np.pi * turns, n)
+    pts = np.stack([r * np.cos(ang), r * np.sin(ang), pitch * ang / (2 * np.pi)], axis=1)
+    return (c + pts).tolist()
+
+
+def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dict:
+    if not isinstance(c, dict):
+        ck.fail(path, f"expected a table, got {_describe(c)}")
+    if "type" not in c:
+        ck.fail(path + ".type", "missing required key (one of " + ", ".join(CONSTRAINT_TYPES)
+                + ")")  # fmt: skip
+    t = ck.string(c["type"], path + ".type", CONSTRAINT_TYPES)
+    keys, req = _CONSTRAINT_KEYS[t]
+    ck.table(c, path, {**_COMMON_CONSTRAINT_KEYS, **keys}, req)
+    out: dict = {"type": t}
+    out["name"] = ck.name(c["name"], path + ".name") if "name" in c else f"{t}{index}"
+    out["active"] = ck.boolean(c.get("active", True), path + ".active")
+    if "body" in keys:
+        out["body"] = _body_ref(c["body"], path + ".body", ck, body_n)
+    for k in ("s", "s1", "s2", "anchor"):
+        if k in c:
+            out[k] = ck.param(c[k], _join(path, k))
+    if "target" in c:
+        out["target"] = ck.vector(c["target"], path + ".target")
+    if "axes" in c:
+        out["axes"] = ck.string(c["axes"], path + ".axes", AXES_CHOICES)
+    if "on_exit" in c:
+        out["on_exit"] = ck.string(c["on_exit"], path + ".on_exit", ON_EXIT)
+    if "index" in c:
+        n = body_n[out["body"]]
+        idx = ck.integer(c["index"], path + ".index", ge=0)
+        if idx >= n:
+            ck.fail(path + ".index", f"expected a control point index in 0..{n - 1} (body "
+                    f"{out['body']!r} has {n} control points), got {idx}")  # fmt: skip
+        out["index"] = idx
+    if t == "SlidingPoint" and "target" not in c and "s" not in c:
+        ck.fail(path + ".target", "missing required key (a SlidingPoint needs a target, "
+                "an initial s, or both)")  # fmt: skip
+    if t == "RunningKnot" and out["s"] == out["anchor"]:
+        ck.fail(path + ".s", f"expected the free s to differ from anchor ({out['anchor']!r})")
+    if t == "DoubleSliding" and out["s1"] == out["s2"]:
+        ck.fail(path + ".s2", f"expected s2 to differ from s1 ({out['s1']!r})")
+    if "sliding" in c:
+        out["sliding"] = ck.name(c["sliding"], path + ".sliding")
+    if "tangent" in c:
+        out["tangent"] = ck.vector(c["tangent"], path + ".tangent", nonzero=True)
+    if "curvature" in c:
+        out["curvature"] = ck.vector(c["curvature"], path + ".curvature")
+    if "direction_only" in c:
+        out["direction_only"] = ck.boolean(c["direction_only"], path + ".direction_only")
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# reading files
+
+
+def scene_path(name_or_path) -> Path:
+    """Resolve a shipped scene name or a file path to a path (SceneError if neither)."""
+    p = Path(os.fspath(name_or_path))
+    if p.exists() or p.suffix == ".toml" or len(p.parts) > 1:
+        if not p.is_file():
+            raise SceneError(f"{p}: no such scene file")
+        return p
+    shipped = SCENES_DIR / f"{p.name}.toml"
+    if shipped.is_file():
+        return shipped
+    raise SceneError(
+        f"unknown scene {str(name_or_path)!r} (shipped scenes: {', '.join(list_scenes())}; "
+        "to load a file, give its path)"
+    )
+
+
+def list_scenes() -> list[str]:
+    """Names of the scenes shipped with the package (sorted)."""
+    if not SCENES_DIR.is_dir():
+        return []
+    return sorted(p.stem for p in SCENES_DIR.glob("*.toml"))
+
+
+def scene_descriptions() -> dict[str, str]:
+    """Shipped scene name -> one-line description (read from the files, no world built)."""
+    out = {}
+    for name in list_scenes():
+        try:
+            data = _read_toml(SCENES_DIR / f"{name}.toml")
+            out[name] = str(data.get("scene", {}).get("description", ""))
+        except SceneError as e:
+            out[name] = f"(invalid: {e})"
+    return out
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        raw = path.read_bytes()
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
+    try:
+        return _toml.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise SceneError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    except _toml.TOMLDecodeError as e:
+        raise SceneError(f"{path}: invalid TOML: {e}") from None
+
+
+def parse_scene_text(text: str, source: str = "<string>") -> dict:
+    """Validate TOML text and return the normalised spec (no world is built)."""
+    try:
+        data = _toml.loads(text)
+    except _toml.TOMLDecodeError as e:
+        raise SceneError(f"{source}: invalid TOML: {e}") from None
+    return _validate(data, _Checker(source))
+
+
+# --------------------------------------------------------------------------------------------
+# building
+
+
+def _api():
+    import slidespline as ss  # late import: slidespline/__init__ imports this module
+
+    return ss
+
+
+def _build(spec: dict, source: str):
+    """Build the world from a validated spec; engine errors become SceneError with a key path."""
+    ss = _api()
+    ck = _Checker(source)
+
+    def call(path, fn, *args, **kw):
+        try:
+            return fn(*args, **kw)
+        except (ValueError, TypeError, OverflowError) as e:
+            ck.fail(path, f"rejected by the engine: {e}")
+
+    w = spec["world"]
+    kw = {k: w[k] for k in ("timestep", "solver", "epsilon", "tau") if k in w}
+    world = call("world", ss.World, gravity=tuple(w["gravity"]), **kw)
+
+    curves = {}
+    for i, b in enumerate(spec["bodies"]):
+        path = f"bodies[{i}]"
+        pts = np.asarray(b["points"], dtype=float)
+        if b["kind"] == "bspline":
+            shape = call(path, ss.bspline, pts, degree=b["degree"], knots=b.get("knots"))
+        elif b["kind"] == "uniform_bspline":
+            shape = call(path, ss.uniform_bspline, pts)
+        else:
+            shape = call(path, ss.catmull_rom, pts)
+        springs = None
+        if "springs" in b:
+            sp = b["springs"]
+            springs = call(path + ".springs", ss.Springs, stretch=sp["stretch"], bend=sp["bend"],
+                           samples=sp["samples"])  # fmt: skip
+        curve = call(path, world.add_curve, shape, mass=b["mass"], stretch=b["stretch"],
+                     bend=b["bend"], damping=b["damping"], springs=springs)  # fmt: skip
+        st = b.get("state", {})
+        if "control_points" in st:
+            cp = np.asarray(st["control_points"], dtype=float)
+            call(path + ".state.control_points", setattr, curve, "control_points", cp)
+        if "velocities" in st:
+            vel = np.asarray(st["velocities"], dtype=float)
+            call(path + ".state.velocities", setattr, curve, "velocities", vel)
+        curves[b["name"]] = curve
+
+    handles: dict = {}
+    order = [i for i, c in enumerate(spec["constraints"]) if "sliding" not in c]
+    order += [i for i, c in enumerate(spec["constraints"]) if "sliding" in c]
+    for i in order:
+        c = spec["constraints"][i]
+        path = f"constraints[{i}]"
+        t = c["type"]
+        opt = {}
+        if t in ("FixedPoint", "FixedControlPoint"):
+            if "target" in c:
+                opt["target"] = np.asarray(c["target"], dtype=float)
+            if "axes" in c:
+                opt["axes"] = c["axes"]
+            first = c["s"] if t == "FixedPoint" else c["index"]
+            obj = call(path, getattr(ss, t), curves[c["body"]], first, **opt)
+        elif t == "SlidingPoint":
+            if "target" in c:
+                opt["target"] = np.asarray(c["target"], dtype=float)
+            if "s" in c:
+                opt["s"] = c["s"]
+            if "on_exit" in c:
+                opt["on_exit"] = c["on_exit"]
+            obj = call(path, ss.SlidingPoint, curves[c["body"]], **opt)
+        elif t == "RunningKnot":
+            if "on_exit" in c:
+                opt["on_exit"] = c["on_exit"]
+            obj = call(path, ss.RunningKnot, curves[c["body"]], c["s"], c["anchor"], **opt)
+        elif t == "DoubleSliding":
+            if "on_exit" in c:
+                opt["on_exit"] = c["on_exit"]
+            obj = call(path, ss.DoubleSliding, curves[c["body"]], c["s1"], c["s2"], **opt)
+        elif t == "TangentSliding":
+            if "direction_only" in c:
+                opt["direction_only"] = c["direction_only"]
+            tan = np.asarray(c["tangent"], dtype=float)
+            obj = call(path, ss.TangentSliding, handles[c["sliding"]], tan, **opt)
+        else:
+            cur = np.asarray(c["curvature"], dtype=float)
+            obj = call(path, ss.CurvatureSliding, handles[c["sliding"]], cur)
+        obj = call(path, world.add, obj)
+        if not c["active"]:
+            call(path + ".active", setattr, obj, "active", False)
+        handles[c["name"]] = obj
+
+    for i, p in enumerate(spec["probes"]):
+        path = f"probes[{i}]"
+        opt = {"stiffness": p["stiffness"]}
+        if "target" in p:
+            opt["target"] = np.asarray(p["target"], dtype=float)
+        obj = call(path, world.add, call(path, ss.Probe, curves[p["body"]], p["s"], **opt))
+        if not p["active"]:
+            call(path + ".active", setattr, obj, "active", False)
+        handles[p["name"]] = obj
+
+    if w.get("time", 0.0):
+        call("world.time", _set_time, world, w["time"])
+    return world, curves, handles
+
+
+def _set_time(world, t: float):
+    try:
+        world.time = t
+        return
+    except AttributeError:
+        pass
+    snap = world.snapshot()
+    if "time" not in snap:
+        raise ValueError("this engine cannot restore the simulated time")
+    snap["time"] = t
+    world.restore(snap)
+
+
+# --------------------------------------------------------------------------------------------
+# the Scene
+
+
+class Scene:
+    """A world plus its script, scenery and metadata.
+
+    ``scene.world`` is the :class:`slidespline.World`; ``scene.bodies`` / ``scene.objects`` map
+    names to curve / constraint-or-probe handles; ``scene.advance(duration)`` or
+    ``scene.advance(steps=n)`` steps the world while applying the script.
+    """
+
+    def __init__(self, spec: dict, source: str = "<scene>"):
+        self.spec = copy.deepcopy(spec)
+        self.source = source
+        self.world, self.bodies, self.objects = _build(self.spec, source)
+        self._fired = set()
+        t = self.time
+        dt = self.world.timestep
+        for i, e in enumerate(self.spec["script"]["events"]):
+            if e["time"] <= t - 0.5 * dt:
+                self._fired.add(i)
+        self._paths = [
+            (p, np.asarray(p["times"]), np.asarray(p["points"], dtype=float))
+            for p in self.spec["script"]["paths"]
+        ]
+
+    # metadata ---------------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.spec["scene"].get("name") or Path(self.source).stem
+
+    @property
+    def description(self) -> str:
+        return self.spec["scene"].get("description", "")
+
+    @property
+    def duration(self) -> float:
+        """End time of the scripted run (seconds from t = 0)."""
+        return self.spec["script"]["duration"]
+
+    @duration.setter
+    def duration(self, value: float):
+        value = float(value)
+        if not value > 0:
+            raise ValueError(f"duration must be > 0, got {value}")
+        self.spec["script"]["duration"] = value
+
+    @property
+    def time(self) -> float:
+        return float(self.world.time)
+
+    @property
+    def scenery(self) -> list:
+        return self.spec["scenery"]
+
+    @property
+    def view(self) -> dict:
+        return self.spec["view"]
+
+    @property
+    def constraints(self) -> dict:
+        """Constraint name -> handle, in file order."""
+        return {c["name"]: self.objects[c["name"]] for c in self.spec["constraints"]}
+
+    @property
+    def probes(self) -> dict:
+        return {p["name"]: self.objects[p["name"]] for p in self.spec["probes"]}
+
+    def object_type(self, name: str) -> str:
+        for c in self.spec["constraints"]:
+            if c["name"] == name:
+                return c["type"]
+        return "Probe"
+
+    def __repr__(self):
+        return (f"<Scene {self.name!r} t={self.time:.4g}s bodies={len(self.bodies)} "
+                f"constraints={len(self.spec['constraints'])}>")  # fmt: skip
+
+    # script ------------------------------------------------------------------------------
+    def _apply_script(self, t: float, dt: float):
+        """Apply events due and path targets for the step starting at time t."""
+        for i, e in enumerate(self.spec["script"]["events"]):
+            if i not in self._fired and e["time"] <= t + 0.5 * dt:
+                self._fired.add(i)
+                self.objects[e["object"]].active = e["action"] == "enable"
+        tn = t + dt
+        for p, times, pts in self._paths:
+            if tn >= times[0] - 1e-12 and t <= times[-1] + 1e-12:
+                value = np.array([np.interp(tn, times, pts[:, k]) for k in range(3)])
+                setattr(self.objects[p["object"]], p["property"], value)
+
+    def _quiet_steps(self, t: float, dt: float) -> int:
+        """Number of steps from t during which the script does nothing (>= 1 if none)."""
+        nxt = math.inf
+        for i, e in enumerate(self.spec["script"]["events"]):
+            if i not in self._fired:
+                nxt = min(nxt, e["time"] - 0.5 * dt)
+        for _, times, _ in self._paths:
+            if t <= times[-1] + 1e-12:
+                nxt = min(nxt, times[0] - dt - 1e-12)
+        if nxt == math.inf:
+            return 1 << 62
+        return max(0, math.ceil((nxt - t) / dt - 1e-9))
+
+    def advance(
+        self,
+        duration: float | None = None,
+        *,
+        steps: int | None = None,
+        callback: Callable[[Scene], Any] | None = None,
+        every: int = 1,
+    ) -> int:
+        """Advance by ``duration`` seconds (rounded to whole steps) or by ``steps`` steps,
+        applying the script before every step.  ``callback(scene)`` is called every ``every``
+        steps and after the last one.  Returns the number of steps taken."""
+        dt = float(self.world.timestep)
+        if (duration is None) == (steps is None):
+            raise TypeError("advance() takes either a duration (seconds) or steps=n")
+        if steps is None:
+            duration = float(duration)
+            if not duration >= 0 or not math.isfinite(duration):
+                raise ValueError(f"duration must be a finite number >= 0, got {duration}")
+            steps = int(round(duration / dt))
+        else:
+            if isinstance(steps, bool) or int(steps) != steps or steps < 0:
+                raise ValueError(f"steps must be an integer >= 0, got {steps!r}")
+            steps = int(steps)
+        every = max(1, int(every))
+        done = 0
+        while done < steps:
+            t = float(self.world.time)
+            quiet = self._quiet_steps(t, dt)
+            chunk = min(steps - done, every - (done % every) if callback else steps - done)
+            if quiet >= 1:
+                n = min(chunk, quiet)
+            else:
+                self._apply_script(t, dt)
+                n = 1
+            self.world.step(n)
+            done += n
+            if callback is not None and (done % every == 0 or done == steps):
+                callback(self)
+        return done
+
+    def run(self, duration: float | None = None, **kw) -> int:
+        """Run for ``duration`` seconds, or until the scene's end time if None."""
+        if duration is None:
+            duration = max(0.0, self.duration - self.time)
+        return self.advance(duration, **kw)
+
+    # state -------------------------------------------------------------------------------
+    def free_parameters(self) -> dict:
+        """``"name.s"`` -> current value, for every constraint that owns free parameters."""
+        out = {}
+        for c in self.spec["constraints"]:
+            for attr in FREE_PARAMS.get(c["type"], ()):
+                out[f"{c['name']}.{attr}"] = float(getattr(self.objects[c["name"]], attr))
+        return out
+
+    def current_spec(self) -> dict:
+        """The scene spec with every state field replaced by the current state."""
+        spec = copy.deepcopy(self.spec)
+        world = self.world
+        spec["world"]["time"] = float(world.time)
+        for k in ("timestep", "solver", "epsilon", "tau"):
+            val = getattr(world, k, None)
+            if val is not None:
+                spec["world"][k] = val if isinstance(val, str) else float(val)
+        spec["world"]["gravity"] = _floats(world.gravity)
+        for b in spec["bodies"]:
+            curve = self.bodies[b["name"]]
+            b["state"] = {
+                "control_points": _floats(curve.control_points),
+                "velocities": _floats(curve.velocities),
+            }
+            for k in ("mass", "stretch", "bend", "damping"):
+                b[k] = float(getattr(curve, k))
+        for c in spec["constraints"]:
+            h = self.objects[c["name"]]
+            c["active"] = bool(h.active)
+            for attr in FREE_PARAMS.get(c["type"], ()):
+                c[attr] = float(getattr(h, attr))
+            if c["type"] in ("FixedPoint", "FixedControlPoint", "SlidingPoint"):
+                c["target"] = _floats(h.target)
+            for prop in ("tangent", "curvature"):
+                if prop in c and hasattr(h, prop):
+                    c[prop] = _floats(getattr(h, prop))
+        for p in spec["probes"]:
+            h = self.objects[p["name"]]
+            p["active"] = bool(h.active)
+            p["target"] = _floats(h.target)
+            p["stiffness"] = float(h.stiffness)
+        return spec
+
+
+def _floats(a):
+    arr = np.asarray(a, dtype=float)
+    return arr.tolist()
+
+
+# --------------------------------------------------------------------------------------------
+# public functions
+
+
+def load_scene(path_or_name, *, duration: float | None = None) -> Scene:
+    """Load a scene file (a path) or a shipped scene (a name, see :func:`list_scenes`).
+
+    ``duration`` overrides the script's run length.  Raises :class:`SceneError` with the file,
+    key path and expectation for any invalid content.
+    """
+    if isinstance(path_or_name, Scene):
+        raise TypeError("load_scene() takes a path or a scene name, not a Scene")
+    path = scene_path(path_or_name)
+    data = _read_toml(path)
+    spec = _validate(data, _Checker(str(path)))
+    if duration is not None:
+        spec["script"]["duration"] = float(duration)
+    if not spec["scene"].get("name"):
+        spec["scene"]["name"] = path.stem
+    return Scene(spec, str(path))
+
+
+def scene_from_text(text: str, source: str = "<string>") -> Scene:
+    """Build a Scene from TOML text (same rules as :func:`load_scene`)."""
+    return Scene(parse_scene_text(text, source), source)
+
+
+def save_scene(scene_or_world, path) -> Path:
+    """Write the CURRENT state of a Scene (or a bare World) as a scene file.
+
+    Loading the file again gives the same control points, velocities, free parameters, active
+    flags, targets and time.  Returns the path written.
+    """
+    import tomli_w
+
+    if isinstance(scene_or_world, Scene):
+        spec = scene_or_world.current_spec()
+    else:
+        spec = _spec_from_world(scene_or_world)
+    doc = _spec_to_toml(spec)
+    path = Path(os.fspath(path))
+    text = tomli_w.dumps(doc, multiline_strings=False)
+    header = "# slidespline scene (written by save_scene; format: docs/scenes.md)\n"
+    path.write_text(header + text, encoding="utf-8")
+    return path
+
+
+def _spec_to_toml(spec: dict) -> dict:
+    """Order keys for a readable file and drop empty sections."""
+    doc: dict = {}
+    doc["scene"] = spec["scene"]
+    doc["world"] = spec["world"]
+    doc["bodies"] = spec["bodies"]
+    for k in ("constraints", "probes"):
+        if spec[k]:
+            doc[k] = spec[k]
+    script = {"duration": spec["script"]["duration"]}
+    for k in ("paths", "events"):
+        if spec["script"][k]:
+            script[k] = spec["script"][k]
+    doc["script"] = script
+    if spec["scenery"]:
+        doc["scenery"] = spec["scenery"]
+    if spec["view"]:
+        doc["view"] = spec["view"]
+    return doc
+
+
+_KIND_TO_TYPE = {t.lower(): t for t in CONSTRAINT_TYPES}
+_KIND_TO_TYPE.update({"fixed_point": "FixedPoint", "fixed_control_point": "FixedControlPoint",
+                      "sliding_point": "SlidingPoint", "running_knot": "RunningKnot",
+                      "double_sliding": "DoubleSliding", "tangent_sliding": "TangentSliding",
+                      "curvature_sliding": "CurvatureSliding"})  # fmt: skip
+
+
+def _same(a, b) -> bool:
+    if a is b:
+        return True
+    try:
+        return bool(a == b)
+    except Exception:
+        return False
+
+
+def _spec_from_world(world) -> dict:
+    """Describe a bare World (no Scene) as a spec; names are generated."""
+    if not hasattr(world, "curves") or not hasattr(world, "step"):
+        raise TypeError(f"save_scene() takes a Scene or a World, not {type(world).__name__}")
+    spec: dict = {"scene": {"name": "world", "description": "saved from a World"}}
+    spec["world"] = {"timestep": float(world.timestep), "gravity": _floats(world.gravity),
+                     "solver": str(world.solver), "epsilon": float(world.epsilon),
+                     "time": float(world.time)}  # fmt: skip
+    if world.tau is not None:
+        spec["world"]["tau"] = float(world.tau)
+    curves = list(world.curves)
+    bodies = []
+    for i, c in enumerate(curves):
+        b = {"name": f"curve{i}", "kind": str(c.kind), "points": _floats(c.control_points)}
+        if c.kind == "bspline":
+            b["degree"] = int(c.degree)
+            if c.knots is not None:
+                b["knots"] = _floats(c.knots)
+        for k in ("mass", "stretch", "bend", "damping"):
+            b[k] = float(getattr(c, k))
+        b["state"] = {"velocities": _floats(c.velocities)}
+        bodies.append(b)
+    spec["bodies"] = bodies
+
+    def body_of(h):
+        for i, c in enumerate(curves):
+            if _same(h.curve, c):
+                return f"curve{i}"
+        raise ValueError("save_scene: a constraint refers to a curve not in world.curves")
+
+    constraints, probes, names = [], [], []
+    all_c = list(world.constraints)
+    for i, h in enumerate(all_c):
+        kind = str(h.kind)
+        t = _KIND_TO_TYPE.get(kind.lower().replace(" ", ""), _KIND_TO_TYPE.get(kind.lower()))
+        if t is None and kind.lower() == "probe":
+            t = "Probe"
+        if t is None:
+            raise ValueError(f"save_scene: unknown constraint kind {kind!r}")
+        name = f"{t.lower()}{i}"
+        names.append(name)
+        if t == "Probe":
+            probes.append({"name": name, "body": body_of(h), "s": float(h.s),
+                           "target": _floats(h.target), "stiffness": float(h.stiffness),
+                           "active": bool(h.active)})  # fmt: skip
+            continue
+        c: dict = {"type": t, "name": name, "active": bool(h.active)}
+        if t in ("TangentSliding", "CurvatureSliding"):
+            owner = h.sliding
+            j = next((k for k, o in enumerate(all_c) if _same(o, owner)), None)
+            if j is None:
+                raise ValueError("save_scene: tangent/curvature constraint without its owner")
+            c["sliding"] = f"{_KIND_TO_TYPE[str(owner.kind).lower()].lower()}{j}"
+            if t == "TangentSliding":
+                c["tangent"] = _floats(h.tangent)
+                c["direction_only"] = bool(h.direction_only)
+            else:
+                c["curvature"] = _floats(h.curvature)
+        else:
+            c["body"] = body_of(h)
+            if t == "FixedPoint":
+                c["s"] = float(h.s)
+            if t == "FixedControlPoint":
+                c["index"] = int(h.index)
+            if t in ("FixedPoint", "FixedControlPoint", "SlidingPoint"):
+                c["target"] = _floats(h.target)
+            if t in ("FixedPoint", "FixedControlPoint"):
+                c["axes"] = str(h.axes)
+            if t == "SlidingPoint":
+                c["s"] = float(h.s)
+            if t == "RunningKnot":
+                c["s"] = float(h.s)
+                c["anchor"] = float(h.anchor)
+            if t == "DoubleSliding":
+                c["s1"], c["s2"] = float(h.s1), float(h.s2)
+            if t in ("SlidingPoint", "RunningKnot", "DoubleSliding"):
+                c["on_exit"] = str(h.on_exit)
+        constraints.append(c)
+    spec["constraints"] = constraints
+    spec["probes"] = probes
+    spec["script"] = {"duration": 1.0, "paths": [], "events": []}
+    spec["scenery"] = []
+    spec["view"] = {}
+    return spec

@@ -1,0 +1,96 @@
+"""The one place where test tolerances live.
+
+Every numerical comparison in the test-suite uses one of the named tolerances below
+together with :func:`assert_close`. No bare epsilons elsewhere: if a test needs a new
+tolerance, add it here with a sentence saying where the number comes from.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# --- round-off level -----------------------------------------------------------------------
+#: Identities that hold to round-off (partition of unity, Gram-matrix identities, closed
+#: forms that lie exactly in the spline space).
+ROUNDOFF = 1e-12
+#: A discrete recurrence reproduced exactly (e.g. symplectic-Euler free fall), after ~1e3
+#: steps of accumulated round-off on quantities of order 1-10.
+DISCRETE_EXACT = 1e-10
+#: Residual |g| of a constraint once the Baumgarte error map has converged.
+RESIDUAL = 1e-9
+#: KKT residual of the reference's direct solves (condition numbers up to ~1e4).
+KKT = 1e-10
+
+# --- physics ------------------------------------------------------------------------------
+#: Damped dynamics at rest vs. the static minimiser (control points and free parameters).
+EQUILIBRIUM = 1e-6
+#: Velocity magnitude below which a damped scene is considered at rest, before comparing
+#: with the static minimiser (two orders below EQUILIBRIUM so that the remaining motion
+#: cannot account for an EQUILIBRIUM-sized difference).
+AT_REST_VELOCITY = 1e-8
+#: Relative band of the total energy of an undamped symplectic-Euler run. Symplectic
+#: Euler conserves a modified energy; the true energy oscillates with a relative amplitude
+#: O(h * omega) and does not drift. With h * omega_max ~ 0.1 for the excited modes, 2 %
+#: is a comfortable but still meaningful bound (a drifting integrator leaves it quickly
+#: over 1e5 steps).
+ENERGY_BAND = 2e-2
+#: Relative precision of the static references' optimum in the free parameter s
+#: (root of dE/ds polished to machine precision).
+STATIC_S = 1e-10
+#: Relative agreement of an energy computed by the engine and by the reference.
+ENERGY_MATCH = 1e-9
+#: Finite-difference check of an analytic derivative (central differences, step ~1e-5).
+FINITE_DIFFERENCE = 1e-6
+#: Galerkin error of a fine spline against the continuous closed form (stretch + bend),
+#: see tests/test_reference.py for the measured convergence.
+GALERKIN = 1e-5
+
+
+def _fmt(x) -> str:
+    a = np.asarray(x, dtype=float)
+    if a.ndim == 0:
+        return f"{float(a):.6e}"
+    return np.array2string(a, precision=6, max_line_width=100, threshold=40)
+
+
+def assert_close(actual, expected, tol: float, what: str, *, relative: bool = False) -> float:
+    """Assert ``max |actual - expected| <= tol`` (or relative to ``max |expected|``).
+
+    Returns the measured error so that callers can print or reuse it. The failure message
+    states what was compared, the error, the tolerance and where the worst entry is.
+    """
+    a = np.asarray(actual, dtype=float)
+    e = np.asarray(expected, dtype=float)
+    if a.shape != e.shape:
+        try:
+            a, e = np.broadcast_arrays(a, e)
+        except ValueError as exc:
+            raise AssertionError(
+                f"{what}: shape mismatch, actual {np.shape(actual)} vs expected "
+                f"{np.shape(expected)}"
+            ) from exc
+    if not np.all(np.isfinite(a)):
+        raise AssertionError(f"{what}: actual contains non-finite values:\n{_fmt(a)}")
+    diff = np.abs(a - e)
+    err = float(diff.max()) if diff.size else 0.0
+    scale = 1.0
+    if relative:
+        scale = max(float(np.abs(e).max()) if e.size else 0.0, np.finfo(float).tiny)
+        err = err / scale
+    if not err <= tol:
+        idx = np.unravel_index(int(np.argmax(diff)), diff.shape) if diff.ndim else ()
+        kind = "relative" if relative else "absolute"
+        msg = (
+            f"{what}: {kind} error {err:.3e} > tolerance {tol:.1e}"
+            f"\n  worst entry {idx}: actual {_fmt(a[idx])}, expected {_fmt(e[idx])}"
+        )
+        if a.size <= 60:
+            msg += f"\n  actual   = {_fmt(a)}\n  expected = {_fmt(e)}"
+        raise AssertionError(msg)
+    return err
+
+
+def assert_less(value: float, bound: float, what: str) -> None:
+    """Assert ``value < bound`` with a message giving both numbers."""
+    if not (np.isfinite(value) and value < bound):
+        raise AssertionError(f"{what}: {value:.6e} is not < {bound:.6e}")
