@@ -56,8 +56,10 @@ class Progress:
         width = 24
         bar = "#" * int(frac * width) + "." * (width - int(frac * width))
         rate = done / wall if wall > 0 else 0.0
-        msg = (f"[{bar}] t = {t:8.3f} / {self.t1:.3f} s  {done}/{self.steps} steps  "
-               f"{rate:,.0f} steps/s")  # fmt: skip
+        msg = (
+            f"[{bar}] t = {t:8.3f} / {self.t1:.3f} s  {done}/{self.steps} steps  "
+            f"{rate:,.0f} steps/s"
+        )
         end = "\r" if self.tty and not force else "\n"
         self.stream.write(msg + end)
         self.stream.flush()
@@ -95,19 +97,23 @@ def cmd_info(args) -> int:
     sc = _load(args.scene)
     spec = sc.spec
     w = spec["world"]
-    print(f"scene     {sc.name}: {sc.description}")
+    print(f"scene       {sc.name}: {sc.description}")
     if spec["scene"].get("figure"):
-        print(f"figure    {spec['scene']['figure']}")
-    print(f"file      {sc.source}")
+        print(f"figure      {spec['scene']['figure']}")
+    print(f"file        {sc.source}")
     world = sc.world
     tau = world.tau
-    print(f"world     timestep {world.timestep:g} s, gravity {tuple(w['gravity'])}, solver "
-          f"{world.solver}, epsilon {world.epsilon:g}, tau "
-          f"{'default' if tau is None else f'{tau:g} s'}")  # fmt: skip
-    print(f"run       t = {sc.time:g} s to {sc.duration:g} s "
-          f"({max(0, round((sc.duration - sc.time) / world.timestep))} steps)")  # fmt: skip
+    print(
+        f"world       timestep {world.timestep:g} s, gravity {tuple(w['gravity'])}, solver "
+        f"{world.solver}, epsilon {world.epsilon:g}, tau "
+        f"{'default' if tau is None else f'{tau:g} s'}"
+    )
+    print(
+        f"run         t = {sc.time:g} s to {sc.duration:g} s "
+        f"({max(0, round((sc.duration - sc.time) / world.timestep))} steps)"
+    )
     dofs = 0
-    print(f"bodies    {len(spec['bodies'])}")
+    print(f"bodies      {len(spec['bodies'])}")
     for b in spec["bodies"]:
         c = sc.bodies[b["name"]]
         n = int(c.n)
@@ -117,9 +123,11 @@ def cmd_info(args) -> int:
         if "springs" in b:
             sp = b["springs"]
             springs = f", springs {sp['stretch']:g}/{sp['bend']:g} x{sp['samples']}"
-        print(f"  {b['name']:<14} {b['kind']}{deg}, {n} control points ({3 * n} DOFs), "
-              f"mass {b['mass']:g} kg, length {float(c.length()):.4g} m, stretch "
-              f"{b['stretch']:g}, bend {b['bend']:g}, damping {b['damping']:g}{springs}")  # fmt: skip
+        print(
+            f"  {b['name']:<14} {b['kind']}{deg}, {n} control points ({3 * n} DOFs), "
+            f"mass {b['mass']:g} kg, length {float(c.length()):.4g} m, stretch "
+            f"{b['stretch']:g}, bend {b['bend']:g}, damping {b['damping']:g}{springs}"
+        )
     nfree = 0
     nact = 0
     print(f"constraints {len(spec['constraints'])}")
@@ -134,24 +142,27 @@ def cmd_info(args) -> int:
         state = "active" if h.active else "inactive"
         print(f"  {c['name']:<14} {c['type']:<17} {where:<10} {state}{extra}")
     if spec["probes"]:
-        print(f"probes    {len(spec['probes'])}")
+        print(f"probes      {len(spec['probes'])}")
         for p in spec["probes"]:
-            print(f"  {p['name']:<14} on {p['body']} at s = {p['s']:g}, stiffness "
-                  f"{p['stiffness']:g}")  # fmt: skip
-    print(f"total     {dofs} DOFs, {nfree} free variables, {nact} active constraints")
+            print(
+                f"  {p['name']:<14} on {p['body']} at s = {p['s']:g}, stiffness {p['stiffness']:g}"
+            )
+    print(f"total       {dofs} DOFs, {nfree} free variables, {nact} active constraints")
     scr = spec["script"]
     if scr["paths"] or scr["events"]:
         print("script")
         for p in scr["paths"]:
-            print(f"  path   {p['object']}.{p['property']}: {len(p['times'])} keys, "
-                  f"t = {p['times'][0]:g}..{p['times'][-1]:g} s")  # fmt: skip
+            print(
+                f"  path   {p['object']}.{p['property']}: {len(p['times'])} keys, "
+                f"t = {p['times'][0]:g}..{p['times'][-1]:g} s"
+            )
         for e in scr["events"]:
             print(f"  event  t = {e['time']:g} s: {e['action']} {e['object']}")
     if spec["scenery"]:
         kinds = {}
         for it in spec["scenery"]:
             kinds[it["type"]] = kinds.get(it["type"], 0) + 1
-        print("scenery   " + ", ".join(f"{v} {k}" for k, v in kinds.items()))
+        print("scenery     " + ", ".join(f"{v} {k}" for k, v in kinds.items()))
     return 0
 
 
@@ -197,8 +208,7 @@ def cmd_run(args) -> int:
     if strip is not None:
         late = [t for t in strip if t > t_end + 0.5 * dt or t < t0 - 0.5 * dt]
         if late:
-            raise CliError(f"--strip: time {late[0]:g} s is outside the run "
-                           f"[{t0:g}, {t_end:g}] s")  # fmt: skip
+            raise CliError(f"--strip: time {late[0]:g} s is outside the run [{t0:g}, {t_end:g}] s")
 
     fps = args.fps or float(sc.view.get("fps", 20))
     if not fps > 0:
@@ -259,9 +269,11 @@ def cmd_run(args) -> int:
 
     act = sum(bool(h.active) for h in sc.constraints.values())
     rate = f"{done / wall:,.0f} steps/s" if wall > 0 and done else "-"
-    print(f"{sc.name}: t = {sc.time:.3f} s, {done} steps in {wall:.2f} s ({rate}), "
-          f"{act}/{len(sc.constraints)} constraints active, max residual "
-          f"{float(world.max_residual):.2e}, energy {float(world.energy()):.4g} J")  # fmt: skip
+    print(
+        f"{sc.name}: t = {sc.time:.3f} s, {done} steps in {wall:.2f} s ({rate}), "
+        f"{act}/{len(sc.constraints)} constraints active, max residual "
+        f"{float(world.max_residual):.2e}, energy {float(world.energy()):.4g} J"
+    )
 
     if args.record:
         recorder.save(args.record)
@@ -309,8 +321,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="slidespline", description="Dynamic spline curves with sliding constraints: "
-                "run scenes, draw pictures.")  # fmt: skip
+    p = _Parser(
+        prog="slidespline",
+        description="Dynamic spline curves with sliding constraints: run scenes, draw pictures.",
+    )
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -324,19 +338,36 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("run", help="run a scene headless; optionally draw or record it")
     s.add_argument("scene", metavar="SCENE", help="shipped scene name or scene file")
     g = s.add_mutually_exclusive_group()
-    g.add_argument("--duration", type=float, metavar="T",
-                   help="simulate T seconds (default: to the scene's end time)")  # fmt: skip
+    g.add_argument(
+        "--duration",
+        type=float,
+        metavar="T",
+        help="simulate T seconds (default: to the scene's end time)",
+    )
     g.add_argument("--steps", type=int, metavar="N", help="simulate N steps")
     s.add_argument("--png", metavar="FILE", help="draw the final frame (or --strip) to FILE")
-    s.add_argument("--strip", metavar="T0,T1,...",
-                   help="with --png: a strip of frames at these simulated times")  # fmt: skip
+    s.add_argument(
+        "--strip",
+        metavar="T0,T1,...",
+        help="with --png: a strip of frames at these simulated times",
+    )
     s.add_argument("--gif", metavar="FILE", help="animate the run into FILE (Pillow writer)")
-    s.add_argument("--fps", type=float, metavar="F",
-                   help="animation frames per simulated second (default: [view] fps or 20)")
-    s.add_argument("--record", metavar="FILE.npz",
-                   help="save time series (docs/scenes.md, 'Records')")  # fmt: skip
-    s.add_argument("--record-rate", type=float, default=100.0, metavar="HZ",
-                   help="record frames per simulated second (default 100)")  # fmt: skip
+    s.add_argument(
+        "--fps",
+        type=float,
+        metavar="F",
+        help="animation frames per simulated second (default: [view] fps or 20)",
+    )
+    s.add_argument(
+        "--record", metavar="FILE.npz", help="save time series (docs/scenes.md, 'Records')"
+    )
+    s.add_argument(
+        "--record-rate",
+        type=float,
+        default=100.0,
+        metavar="HZ",
+        help="record frames per simulated second (default 100)",
+    )
     s.add_argument("--save", metavar="FILE.toml", help="save the final state as a scene file")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_run)
@@ -348,7 +379,22 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"slidespline: warning: {message}", file=sys.stderr)
+
+
 def main(argv=None) -> int:
+    import warnings
+
+    saved = warnings.showwarning
+    warnings.showwarning = _one_line_warning
+    try:
+        return _main(argv)
+    finally:
+        warnings.showwarning = saved
+
+
+def _main(argv) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "record_rate", 1.0) is not None and getattr(args, "record_rate", 1.0) <= 0:

@@ -47,15 +47,26 @@ class Recorder:
         self.constraint_kinds = [c["type"] for c in scene.spec["constraints"]]
         self.free_names = list(scene.free_parameters())
         self.energy_names = None
-        self.rows: dict = {k: [] for k in ("time", "free", "residual", "active", "max_residual",
-                                           "conflict", "energies", "energy")}  # fmt: skip
+        self.rows: dict = {
+            k: []
+            for k in (
+                "time",
+                "free",
+                "residual",
+                "active",
+                "max_residual",
+                "conflict",
+                "energies",
+                "energy",
+            )
+        }
         self.points = [[] for _ in self.body_names]
         self.vel = [[] for _ in self.body_names]
 
     def __call__(self, scene=None):
         sc = scene or self.scene
         w = sc.world
-        self.rows["time"].append(float(w.time))
+        self.rows["time"].append(float(sc.time))
         for i, name in enumerate(self.body_names):
             c = sc.bodies[name]
             self.points[i].append(np.array(c.control_points, dtype=float))

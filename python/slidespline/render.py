@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .scene import get_property
+
 __all__ = [
     "capture",
     "Projection",
@@ -62,16 +64,25 @@ def capture(scene) -> dict:
     """Everything needed to draw the scene now, as plain arrays (no engine handles)."""
     samples = int(scene.view.get("samples", 200))
     s = np.linspace(0.0, 1.0, samples)
-    frame: dict = {"time": scene.time, "name": scene.name, "curves": [], "markers": [],
-                   "arrows": [], "probes": [], "scenery": []}  # fmt: skip
+    frame: dict = {
+        "time": scene.time,
+        "name": scene.name,
+        "curves": [],
+        "markers": [],
+        "arrows": [],
+        "probes": [],
+        "scenery": [],
+    }
     for i, b in enumerate(scene.spec["bodies"]):
         curve = scene.bodies[b["name"]]
-        frame["curves"].append({
-            "name": b["name"],
-            "samples": np.asarray(curve.evaluate(s), dtype=float).reshape(-1, 3),
-            "control": np.asarray(curve.control_points, dtype=float).copy(),
-            "color": b.get("color", BODY_COLORS[i % len(BODY_COLORS)]),
-        })  # fmt: skip
+        frame["curves"].append(
+            {
+                "name": b["name"],
+                "samples": np.asarray(curve.evaluate(s), dtype=float).reshape(-1, 3),
+                "control": np.asarray(curve.control_points, dtype=float).copy(),
+                "color": b.get("color", BODY_COLORS[i % len(BODY_COLORS)]),
+            }
+        )
     where: dict = {}
     for c in scene.spec["constraints"]:
         h = scene.objects[c["name"]]
@@ -98,7 +109,7 @@ def capture(scene) -> dict:
             o = scene.objects[c["sliding"]]
             base = _point(body, o.s)
             d = np.asarray(body.derivative(float(o.s)), dtype=float).reshape(3)
-            want = _vec(getattr(h, "tangent", c["tangent"]))
+            want = _vec(get_property(h, "tangent"))
             if d @ want < 0:
                 d = -d
             frame["arrows"].append({"pos": base, "dir": want, "actual": d, "active": active})
@@ -106,13 +117,15 @@ def capture(scene) -> dict:
         else:  # CurvatureSliding: nothing to draw beyond its sliding point
             continue
         where[c["name"]] = pos
-        frame["markers"].append({"name": c["name"], "kind": t, "style": style, "pos": pos,
-                                 "active": active})  # fmt: skip
+        frame["markers"].append(
+            {"name": c["name"], "kind": t, "style": style, "pos": pos, "active": active}
+        )
     for p in scene.spec["probes"]:
         h = scene.objects[p["name"]]
         body = scene.bodies[p["body"]]
-        frame["probes"].append({"from": _point(body, h.s), "to": _vec(h.target),
-                                "active": bool(h.active)})  # fmt: skip
+        frame["probes"].append(
+            {"from": _point(body, h.s), "to": _vec(h.target), "active": bool(h.active)}
+        )
     for item in scene.spec["scenery"]:
         it = dict(item)
         if "attach" in it:
@@ -227,15 +240,24 @@ def _limits(frames, proj: Projection, view: dict):
 
 def _sphere(ax, xy, face, edge, size, z, alpha=1.0):
     """A marker that reads as a small shaded sphere (disc + highlight)."""
-    ax.plot(*xy, marker="o", ms=size, mfc=face, mec=edge, mew=1.1, ls="none", zorder=z,
-            alpha=alpha)  # fmt: skip
+    ax.plot(*xy, marker="o", ms=size, mfc=face, mec=edge, mew=1.1, ls="none", zorder=z, alpha=alpha)
     if face != "none":
         import matplotlib.transforms as mtrans
 
-        off = mtrans.offset_copy(ax.transData, fig=ax.figure, x=-size * 0.16, y=size * 0.16,
-                                 units="points")  # fmt: skip
-        ax.plot(*xy, marker="o", ms=size * 0.3, mfc="white", mec="none", alpha=0.75 * alpha,
-                ls="none", zorder=z + 0.1, transform=off)  # fmt: skip
+        off = mtrans.offset_copy(
+            ax.transData, fig=ax.figure, x=-size * 0.16, y=size * 0.16, units="points"
+        )
+        ax.plot(
+            *xy,
+            marker="o",
+            ms=size * 0.3,
+            mfc="white",
+            mec="none",
+            alpha=0.75 * alpha,
+            ls="none",
+            zorder=z + 0.1,
+            transform=off,
+        )
 
 
 def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=None, span=None):
@@ -255,8 +277,11 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
             import matplotlib.patches as mpatches
 
             c = proj(np.asarray(it["center"], dtype=float))
-            ax.add_patch(mpatches.Circle(c, it["radius"], fc=it.get("color", "0.85"),
-                                         ec="0.4", lw=0.8, zorder=1))  # fmt: skip
+            ax.add_patch(
+                mpatches.Circle(
+                    c, it["radius"], fc=it.get("color", "0.85"), ec="0.4", lw=0.8, zorder=1
+                )
+            )
             continue
         pts = proj(_scenery_points(it))
         if t == "polyline" and it.get("closed"):
@@ -269,19 +294,33 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
         if view.get("show_polygon", True):
             ax.plot(ctl[:, 0], ctl[:, 1], color=POLYGON_COLOR, lw=0.7, ls=(0, (3, 2)), zorder=2)
         smp = proj(c["samples"])
-        ax.plot(smp[:, 0], smp[:, 1], color=c["color"], lw=2.2, solid_capstyle="round",
-                zorder=3)  # fmt: skip
+        ax.plot(smp[:, 0], smp[:, 1], color=c["color"], lw=2.2, solid_capstyle="round", zorder=3)
         if view.get("show_control_points", True):
-            ax.plot(ctl[:, 0], ctl[:, 1], ls="none", marker="x", ms=5, mew=1.3,
-                    color=CROSS_COLOR, zorder=4)  # fmt: skip
+            ax.plot(
+                ctl[:, 0],
+                ctl[:, 1],
+                ls="none",
+                marker="x",
+                ms=5,
+                mew=1.3,
+                color=CROSS_COLOR,
+                zorder=4,
+            )
 
     for p in frame["probes"]:
         if not p["active"] and not show_inactive:
             continue
         a, b = proj(p["from"]), proj(p["to"])
         alpha = 1.0 if p["active"] else 0.35
-        ax.plot([a[0], b[0]], [a[1], b[1]], color=PROBE_COLOR, lw=1.2, ls=(0, (4, 2)),
-                zorder=5, alpha=alpha)  # fmt: skip
+        ax.plot(
+            [a[0], b[0]],
+            [a[1], b[1]],
+            color=PROBE_COLOR,
+            lw=1.2,
+            ls=(0, (4, 2)),
+            zorder=5,
+            alpha=alpha,
+        )
         ax.plot(*b, marker="D", ms=5, color=PROBE_COLOR, zorder=6, alpha=alpha, ls="none")
 
     for a in frame["arrows"]:
@@ -293,17 +332,33 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
         if nd < 1e-12:
             continue
         d = d / nd * 0.08 * span
-        ax.annotate("", xy=base + d, xytext=base - d,
-                    arrowprops={"arrowstyle": "->", "color": TANGENT_COLOR, "lw": 1.6,
-                                "alpha": 1.0 if a["active"] else 0.35},
-                    zorder=6)  # fmt: skip
+        ax.annotate(
+            "",
+            xy=base + d,
+            xytext=base - d,
+            arrowprops={
+                "arrowstyle": "->",
+                "color": TANGENT_COLOR,
+                "lw": 1.6,
+                "alpha": 1.0 if a["active"] else 0.35,
+            },
+            zorder=6,
+        )
 
     for m in frame["markers"]:
         xy = proj(m["pos"])
         if not m["active"]:
             if show_inactive:
-                ax.plot(*xy, marker="o", ms=7, mfc="none", mec=INACTIVE_EDGE, mew=1.0,
-                        ls="none", zorder=7)  # fmt: skip
+                ax.plot(
+                    *xy,
+                    marker="o",
+                    ms=7,
+                    mfc="none",
+                    mec=INACTIVE_EDGE,
+                    mew=1.0,
+                    ls="none",
+                    zorder=7,
+                )
             continue
         if m["style"] == "fixed":
             _sphere(ax, xy, FIXED_FACE, FIXED_EDGE, 9, 8)

@@ -282,40 +282,63 @@ _GENERATORS = {
 _COMMON_CONSTRAINT_KEYS = {"type": "a constraint type", "name": "a name", "active": "true/false"}
 _CONSTRAINT_KEYS = {
     "FixedPoint": (
-        {"body": "a body name", "s": "a curve parameter in [0, 1]", "target": "[x, y, z]",
-         "axes": "one of " + ", ".join(AXES_CHOICES)},
+        {
+            "body": "a body name",
+            "s": "a curve parameter in [0, 1]",
+            "target": "[x, y, z]",
+            "axes": "one of " + ", ".join(AXES_CHOICES),
+        },
         ("body", "s"),
     ),
     "FixedControlPoint": (
-        {"body": "a body name", "index": "a control point index", "target": "[x, y, z]",
-         "axes": "one of " + ", ".join(AXES_CHOICES)},
+        {
+            "body": "a body name",
+            "index": "a control point index",
+            "target": "[x, y, z]",
+            "axes": "one of " + ", ".join(AXES_CHOICES),
+        },
         ("body", "index"),
     ),
     "SlidingPoint": (
-        {"body": "a body name", "target": "[x, y, z]", "s": "a curve parameter in [0, 1]",
-         "on_exit": "'release' or 'clamp'"},
+        {
+            "body": "a body name",
+            "target": "[x, y, z]",
+            "s": "a curve parameter in [0, 1]",
+            "on_exit": "'release' or 'clamp'",
+        },
         ("body",),
     ),
     "RunningKnot": (
-        {"body": "a body name", "s": "the free curve parameter in [0, 1]",
-         "anchor": "the fixed curve parameter in [0, 1]", "on_exit": "'release' or 'clamp'"},
+        {
+            "body": "a body name",
+            "s": "the free curve parameter in [0, 1]",
+            "anchor": "the fixed curve parameter in [0, 1]",
+            "on_exit": "'release' or 'clamp'",
+        },
         ("body", "s", "anchor"),
     ),
     "DoubleSliding": (
-        {"body": "a body name", "s1": "a curve parameter in [0, 1]",
-         "s2": "a curve parameter in [0, 1]", "on_exit": "'release' or 'clamp'"},
+        {
+            "body": "a body name",
+            "s1": "a curve parameter in [0, 1]",
+            "s2": "a curve parameter in [0, 1]",
+            "on_exit": "'release' or 'clamp'",
+        },
         ("body", "s1", "s2"),
     ),
     "TangentSliding": (
-        {"sliding": "the name of a SlidingPoint or RunningKnot", "tangent": "[x, y, z]",
-         "direction_only": "true/false"},
+        {
+            "sliding": "the name of a SlidingPoint or RunningKnot",
+            "tangent": "[x, y, z]",
+            "direction_only": "true/false",
+        },
         ("sliding", "tangent"),
     ),
     "CurvatureSliding": (
         {"sliding": "the name of a SlidingPoint or RunningKnot", "curvature": "[x, y, z]"},
         ("sliding", "curvature"),
     ),
-}  # fmt: skip
+}
 _PROBE_KEYS = {
     "name": "a name",
     "body": "a body name",
@@ -342,27 +365,52 @@ _EVENT_KEYS = {
 }
 _SCENERY_KEYS = {
     "ring": (
-        {"type": "", "name": "a name", "center": "[x, y, z]", "radius": "a number > 0",
-         "normal": "[x, y, z]", "attach": "a constraint name", "color": "a colour",
-         "width": "a line width (points)"},
+        {
+            "type": "",
+            "name": "a name",
+            "center": "[x, y, z]",
+            "radius": "a number > 0",
+            "normal": "[x, y, z]",
+            "attach": "a constraint name",
+            "color": "a colour",
+            "width": "a line width (points)",
+        },
         ("radius",),
     ),
     "sphere": (
-        {"type": "", "name": "a name", "center": "[x, y, z]", "radius": "a number > 0",
-         "attach": "a constraint name", "color": "a colour"},
+        {
+            "type": "",
+            "name": "a name",
+            "center": "[x, y, z]",
+            "radius": "a number > 0",
+            "attach": "a constraint name",
+            "color": "a colour",
+        },
         ("radius",),
     ),
     "segment": (
-        {"type": "", "name": "a name", "start": "[x, y, z]", "end": "[x, y, z]",
-         "color": "a colour", "width": "a line width (points)"},
+        {
+            "type": "",
+            "name": "a name",
+            "start": "[x, y, z]",
+            "end": "[x, y, z]",
+            "color": "a colour",
+            "width": "a line width (points)",
+        },
         ("start", "end"),
     ),
     "polyline": (
-        {"type": "", "name": "a name", "points": "[[x, y, z], ...]", "color": "a colour",
-         "width": "a line width (points)", "closed": "true/false"},
+        {
+            "type": "",
+            "name": "a name",
+            "points": "[[x, y, z], ...]",
+            "color": "a colour",
+            "width": "a line width (points)",
+            "closed": "true/false",
+        },
         ("points",),
     ),
-}  # fmt: skip
+}
 _VIEW_KEYS = {
     "plane": "one of xy, xz, yz, yx, zx, zy or 'auto'",
     "right": "[x, y, z] screen-right direction",
@@ -458,8 +506,10 @@ def _validate(data: dict, ck: _Checker) -> dict:
         pr["stiffness"] = ck.number(p.get("stiffness", 100.0), path + ".stiffness", ge=0.0)
         pr["active"] = ck.boolean(p.get("active", True), path + ".active")
         if pr["name"] in names:
-            ck.fail(path + ".name", f"duplicate name {pr['name']!r} (constraints and probes "
-                    "share one namespace)")  # fmt: skip
+            ck.fail(
+                path + ".name",
+                f"duplicate name {pr['name']!r} (constraints and probes share one namespace)",
+            )
         names[pr["name"]] = "Probe"
         probes.append(pr)
     spec["probes"] = probes
@@ -473,24 +523,30 @@ def _validate(data: dict, ck: _Checker) -> dict:
         ck.table(p, path, _PATH_KEYS, ("object", "times", "points"))
         obj = ck.name(p["object"], path + ".object")
         if obj not in names:
-            ck.fail(path + ".object", f"expected the name of a constraint or probe, got {obj!r}"
-                    + _known(names))  # fmt: skip
+            ck.fail(
+                path + ".object",
+                f"expected the name of a constraint or probe, got {obj!r}" + _known(names),
+            )
         allowed = PATH_PROPERTIES.get(names[obj], ())
         if not allowed:
-            ck.fail(path + ".object", f"{obj!r} is a {names[obj]}, which has no target a path "
-                    "can drive")  # fmt: skip
+            ck.fail(
+                path + ".object", f"{obj!r} is a {names[obj]}, which has no target a path can drive"
+            )
         prop = ck.string(p.get("property", allowed[0]), path + ".property", allowed)
         times = ck.numbers(p["times"], path + ".times", min_count=1)
         for k in range(1, len(times)):
             if not times[k] > times[k - 1]:
-                ck.fail(f"{path}.times[{k}]", f"expected times in increasing order, got "
-                        f"{times[k]!r} after {times[k - 1]!r}")  # fmt: skip
+                ck.fail(
+                    f"{path}.times[{k}]",
+                    f"expected times in increasing order, got {times[k]!r} after {times[k - 1]!r}",
+                )
         if times[0] < 0:
             ck.fail(f"{path}.times[0]", f"expected a time >= 0, got {times[0]!r}")
         pts = ck.points(p["points"], path + ".points")
         if len(pts) != len(times):
-            ck.fail(path + ".points", f"expected {len(times)} points (one per time), "
-                    f"got {len(pts)}")  # fmt: skip
+            ck.fail(
+                path + ".points", f"expected {len(times)} points (one per time), got {len(pts)}"
+            )
         paths.append({"object": obj, "property": prop, "times": times, "points": pts})
     script["paths"] = paths
     events = []
@@ -499,13 +555,17 @@ def _validate(data: dict, ck: _Checker) -> dict:
         ck.table(e, path, _EVENT_KEYS, ("time", "object", "action"))
         obj = ck.name(e["object"], path + ".object")
         if obj not in names:
-            ck.fail(path + ".object", f"expected the name of a constraint or probe, got {obj!r}"
-                    + _known(names))  # fmt: skip
-        events.append({
-            "time": ck.number(e["time"], path + ".time", ge=0.0),
-            "object": obj,
-            "action": ck.string(e["action"], path + ".action", ("enable", "disable")),
-        })  # fmt: skip
+            ck.fail(
+                path + ".object",
+                f"expected the name of a constraint or probe, got {obj!r}" + _known(names),
+            )
+        events.append(
+            {
+                "time": ck.number(e["time"], path + ".time", ge=0.0),
+                "object": obj,
+                "action": ck.string(e["action"], path + ".action", ("enable", "disable")),
+            }
+        )
     script["events"] = events
     spec["script"] = script
 
@@ -514,8 +574,9 @@ def _validate(data: dict, ck: _Checker) -> dict:
     for i, item in enumerate(ck.array_of_tables(data.get("scenery", []), "scenery")):
         path = f"scenery[{i}]"
         if "type" not in item:
-            ck.fail(path + ".type", "missing required key (one of " + ", ".join(SCENERY_TYPES)
-                    + ")")  # fmt: skip
+            ck.fail(
+                path + ".type", "missing required key (one of " + ", ".join(SCENERY_TYPES) + ")"
+            )
         t = ck.string(item["type"], path + ".type", SCENERY_TYPES)
         keys, req = _SCENERY_KEYS[t]
         ck.table(item, path, keys, req)
@@ -541,7 +602,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
                 if names.get(ref) is None or names[ref] == "Probe":
                     ck.fail(kp, f"expected the name of a constraint, got {ref!r}")
                 out[k] = ref
-        if "center" not in out and "attach" not in out:
+        if t in ("ring", "sphere") and "center" not in out and "attach" not in out:
             ck.fail(path + ".center", "missing required key (give center or attach)")
         scenery.append(out)
     spec["scenery"] = scenery
@@ -578,8 +639,10 @@ def _validate(data: dict, ck: _Checker) -> dict:
         elif k == "strip":
             view[k] = ck.numbers(val, kp, min_count=1)
     if ("right" in view) != ("up" in view):
-        ck.fail("view.up" if "right" in view else "view.right",
-                "missing required key (right and up go together)")  # fmt: skip
+        ck.fail(
+            "view.up" if "right" in view else "view.right",
+            "missing required key (right and up go together)",
+        )
     if "right" in view:
         if "plane" in view:
             ck.fail("view.plane", "give either plane or right/up, not both")
@@ -599,8 +662,9 @@ def _known(names: dict) -> str:
 def _body_ref(v, path, ck: _Checker, body_n: dict) -> str:
     name = ck.name(v, path)
     if name not in body_n:
-        ck.fail(path, f"expected the name of a body, got {name!r} (bodies: "
-                + ", ".join(body_n) + ")")  # fmt: skip
+        ck.fail(
+            path, f"expected the name of a body, got {name!r} (bodies: " + ", ".join(body_n) + ")"
+        )
     return name
 
 
@@ -611,8 +675,10 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
         ck.fail(path + ".name", f"duplicate body name {out['name']!r}")
     kind = out["kind"] = ck.string(b["kind"], path + ".kind", CURVE_KINDS)
     if ("points" in b) == ("generator" in b):
-        ck.fail(path + ".points" if "points" not in b else path + ".generator",
-                "give exactly one of points or generator")  # fmt: skip
+        ck.fail(
+            path + ".points" if "points" not in b else path + ".generator",
+            "give exactly one of points or generator",
+        )
     if "points" in b:
         pts = ck.points(b["points"], path + ".points", min_count=2)
     else:
@@ -621,19 +687,25 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
     if kind == "bspline":
         deg = ck.integer(b.get("degree", 3), path + ".degree", ge=1)
         if n < deg + 1:
-            ck.fail(path + (".points" if "points" in b else ".generator.n"),
-                    f"a degree-{deg} B-spline needs at least {deg + 1} control points, "
-                    f"got {n}")  # fmt: skip
+            ck.fail(
+                path + (".points" if "points" in b else ".generator.n"),
+                f"a degree-{deg} B-spline needs at least {deg + 1} control points, got {n}",
+            )
         out["degree"] = deg
         if "knots" in b:
             kn = ck.numbers(b["knots"], path + ".knots")
             if len(kn) != n + deg + 1:
-                ck.fail(path + ".knots", f"expected {n + deg + 1} knots (n + degree + 1 with "
-                        f"n = {n}, degree = {deg}), got {len(kn)}")  # fmt: skip
+                ck.fail(
+                    path + ".knots",
+                    f"expected {n + deg + 1} knots (n + degree + 1 with "
+                    f"n = {n}, degree = {deg}), got {len(kn)}",
+                )
             for k in range(1, len(kn)):
                 if kn[k] < kn[k - 1]:
-                    ck.fail(f"{path}.knots[{k}]", "expected non-decreasing knots, got "
-                            f"{kn[k]!r} after {kn[k - 1]!r}")  # fmt: skip
+                    ck.fail(
+                        f"{path}.knots[{k}]",
+                        f"expected non-decreasing knots, got {kn[k]!r} after {kn[k - 1]!r}",
+                    )
             if not kn[n] > kn[deg]:
                 ck.fail(path + ".knots", "expected a non-empty domain (knots[degree] < knots[n])")
             out["knots"] = kn
@@ -642,11 +714,16 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
             if k in b:
                 if k == "degree" and b[k] == 3 and not isinstance(b[k], bool):
                     continue
-                ck.fail(_join(path, k), f"not allowed for kind {kind!r} (it is a uniform "
-                        "cubic curve); remove it or use kind = 'bspline'")  # fmt: skip
+                ck.fail(
+                    _join(path, k),
+                    f"not allowed for kind {kind!r} (it is a uniform "
+                    "cubic curve); remove it or use kind = 'bspline'",
+                )
         if n < 4:
-            ck.fail(path + (".points" if "points" in b else ".generator.n"),
-                    f"a {kind} curve needs at least 4 control points, got {n}")  # fmt: skip
+            ck.fail(
+                path + (".points" if "points" in b else ".generator.n"),
+                f"a {kind} curve needs at least 4 control points, got {n}",
+            )
     out["points"] = pts
     out["mass"] = ck.number(b["mass"], path + ".mass", gt=0.0)
     for k in ("stretch", "bend", "damping"):
@@ -667,8 +744,10 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
             if k in st:
                 arr = ck.points(st[k], f"{path}.state.{k}")
                 if len(arr) != n:
-                    ck.fail(f"{path}.state.{k}", f"expected {n} rows (one per control point), "
-                            f"got {len(arr)}")  # fmt: skip
+                    ck.fail(
+                        f"{path}.state.{k}",
+                        f"expected {n} rows (one per control point), got {len(arr)}",
+                    )
                 state[k] = arr
         out["state"] = state
     body_n[out["name"]] = n
@@ -738,8 +817,7 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
     if not isinstance(c, dict):
         ck.fail(path, f"expected a table, got {_describe(c)}")
     if "type" not in c:
-        ck.fail(path + ".type", "missing required key (one of " + ", ".join(CONSTRAINT_TYPES)
-                + ")")  # fmt: skip
+        ck.fail(path + ".type", "missing required key (one of " + ", ".join(CONSTRAINT_TYPES) + ")")
     t = ck.string(c["type"], path + ".type", CONSTRAINT_TYPES)
     keys, req = _CONSTRAINT_KEYS[t]
     ck.table(c, path, {**_COMMON_CONSTRAINT_KEYS, **keys}, req)
@@ -761,12 +839,17 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
         n = body_n[out["body"]]
         idx = ck.integer(c["index"], path + ".index", ge=0)
         if idx >= n:
-            ck.fail(path + ".index", f"expected a control point index in 0..{n - 1} (body "
-                    f"{out['body']!r} has {n} control points), got {idx}")  # fmt: skip
+            ck.fail(
+                path + ".index",
+                f"expected a control point index in 0..{n - 1} (body "
+                f"{out['body']!r} has {n} control points), got {idx}",
+            )
         out["index"] = idx
     if t == "SlidingPoint" and "target" not in c and "s" not in c:
-        ck.fail(path + ".target", "missing required key (a SlidingPoint needs a target, "
-                "an initial s, or both)")  # fmt: skip
+        ck.fail(
+            path + ".target",
+            "missing required key (a SlidingPoint needs a target, an initial s, or both)",
+        )
     if t == "RunningKnot" and out["s"] == out["anchor"]:
         ck.fail(path + ".s", f"expected the free s to differ from anchor ({out['anchor']!r})")
     if t == "DoubleSliding" and out["s1"] == out["s2"]:
@@ -881,10 +964,23 @@ def _build(spec: dict, source: str):
         springs = None
         if "springs" in b:
             sp = b["springs"]
-            springs = call(path + ".springs", ss.Springs, stretch=sp["stretch"], bend=sp["bend"],
-                           samples=sp["samples"])  # fmt: skip
-        curve = call(path, world.add_curve, shape, mass=b["mass"], stretch=b["stretch"],
-                     bend=b["bend"], damping=b["damping"], springs=springs)  # fmt: skip
+            springs = call(
+                path + ".springs",
+                ss.Springs,
+                stretch=sp["stretch"],
+                bend=sp["bend"],
+                samples=sp["samples"],
+            )
+        curve = call(
+            path,
+            world.add_curve,
+            shape,
+            mass=b["mass"],
+            stretch=b["stretch"],
+            bend=b["bend"],
+            damping=b["damping"],
+            springs=springs,
+        )
         st = b.get("state", {})
         if "control_points" in st:
             cp = np.asarray(st["control_points"], dtype=float)
@@ -948,22 +1044,17 @@ def _build(spec: dict, source: str):
             call(path + ".active", setattr, obj, "active", False)
         handles[p["name"]] = obj
 
+    offset = 0.0
     if w.get("time", 0.0):
-        call("world.time", _set_time, world, w["time"])
-    return world, curves, handles
-
-
-def _set_time(world, t: float):
-    try:
-        world.time = t
-        return
-    except AttributeError:
-        pass
-    snap = world.snapshot()
-    if "time" not in snap:
-        raise ValueError("this engine cannot restore the simulated time")
-    snap["time"] = t
-    world.restore(snap)
+        try:
+            world.time = w["time"]
+        except AttributeError:
+            # the engine's clock is read-only: the scene keeps the offset (time is not part of
+            # the dynamics, only of the script)
+            offset = w["time"] - float(world.time)
+        except (ValueError, TypeError) as e:
+            ck.fail("world.time", f"rejected by the engine: {e}")
+    return world, curves, handles, offset
 
 
 # --------------------------------------------------------------------------------------------
@@ -981,7 +1072,7 @@ class Scene:
     def __init__(self, spec: dict, source: str = "<scene>"):
         self.spec = copy.deepcopy(spec)
         self.source = source
-        self.world, self.bodies, self.objects = _build(self.spec, source)
+        self.world, self.bodies, self.objects, self._time_offset = _build(self.spec, source)
         self._fired = set()
         t = self.time
         dt = self.world.timestep
@@ -1016,7 +1107,8 @@ class Scene:
 
     @property
     def time(self) -> float:
-        return float(self.world.time)
+        """Simulated time (the world's clock, plus the loaded time if the engine cannot set it)."""
+        return float(self.world.time) + self._time_offset
 
     @property
     def scenery(self) -> list:
@@ -1042,8 +1134,10 @@ class Scene:
         return "Probe"
 
     def __repr__(self):
-        return (f"<Scene {self.name!r} t={self.time:.4g}s bodies={len(self.bodies)} "
-                f"constraints={len(self.spec['constraints'])}>")  # fmt: skip
+        return (
+            f"<Scene {self.name!r} t={self.time:.4g}s bodies={len(self.bodies)} "
+            f"constraints={len(self.spec['constraints'])}>"
+        )
 
     # script ------------------------------------------------------------------------------
     def _apply_script(self, t: float, dt: float):
@@ -1056,7 +1150,7 @@ class Scene:
         for p, times, pts in self._paths:
             if tn >= times[0] - 1e-12 and t <= times[-1] + 1e-12:
                 value = np.array([np.interp(tn, times, pts[:, k]) for k in range(3)])
-                setattr(self.objects[p["object"]], p["property"], value)
+                set_property(self.objects[p["object"]], p["property"], value)
 
     def _quiet_steps(self, t: float, dt: float) -> int:
         """Number of steps from t during which the script does nothing (>= 1 if none)."""
@@ -1097,7 +1191,7 @@ class Scene:
         every = max(1, int(every))
         done = 0
         while done < steps:
-            t = float(self.world.time)
+            t = self.time
             quiet = self._quiet_steps(t, dt)
             chunk = min(steps - done, every - (done % every) if callback else steps - done)
             if quiet >= 1:
@@ -1130,9 +1224,11 @@ class Scene:
         """The scene spec with every state field replaced by the current state."""
         spec = copy.deepcopy(self.spec)
         world = self.world
-        spec["world"]["time"] = float(world.time)
+        spec["world"]["time"] = self.time
         for k in ("timestep", "solver", "epsilon", "tau"):
             val = getattr(world, k, None)
+            if k == "tau" and "tau" not in spec["world"]:
+                continue  # keep the engine's default (it follows the timestep)
             if val is not None:
                 spec["world"][k] = val if isinstance(val, str) else float(val)
         spec["world"]["gravity"] = _floats(world.gravity)
@@ -1152,14 +1248,27 @@ class Scene:
             if c["type"] in ("FixedPoint", "FixedControlPoint", "SlidingPoint"):
                 c["target"] = _floats(h.target)
             for prop in ("tangent", "curvature"):
-                if prop in c and hasattr(h, prop):
-                    c[prop] = _floats(getattr(h, prop))
+                if prop in c:
+                    c[prop] = _floats(get_property(h, prop))
         for p in spec["probes"]:
             h = self.objects[p["name"]]
             p["active"] = bool(h.active)
             p["target"] = _floats(h.target)
             p["stiffness"] = float(h.stiffness)
         return spec
+
+
+def get_property(handle, prop: str):
+    """Read a scripted property; tangent/curvature are the handle's ``target`` in the API."""
+    if prop in ("tangent", "curvature") and not hasattr(handle, prop):
+        prop = "target"
+    return getattr(handle, prop)
+
+
+def set_property(handle, prop: str, value):
+    if prop in ("tangent", "curvature") and not hasattr(handle, prop):
+        prop = "target"
+    setattr(handle, prop, value)
 
 
 def _floats(a):
@@ -1218,11 +1327,11 @@ def _spec_to_toml(spec: dict) -> dict:
     """Order keys for a readable file and drop empty sections."""
     doc: dict = {}
     doc["scene"] = spec["scene"]
-    doc["world"] = spec["world"]
-    doc["bodies"] = spec["bodies"]
+    doc["world"] = _ordered(spec["world"], _WORLD_KEYS)
+    doc["bodies"] = [_ordered(b, _BODY_ORDER) for b in spec["bodies"]]
     for k in ("constraints", "probes"):
         if spec[k]:
-            doc[k] = spec[k]
+            doc[k] = [_ordered(c, _CONSTRAINT_ORDER) for c in spec[k]]
     script = {"duration": spec["script"]["duration"]}
     for k in ("paths", "events"):
         if spec["script"][k]:
@@ -1235,11 +1344,60 @@ def _spec_to_toml(spec: dict) -> dict:
     return doc
 
 
+_BODY_ORDER = (
+    "name",
+    "kind",
+    "degree",
+    "knots",
+    "mass",
+    "stretch",
+    "bend",
+    "damping",
+    "springs",
+    "color",
+    "points",
+    "state",
+)
+_CONSTRAINT_ORDER = (
+    "type",
+    "name",
+    "body",
+    "sliding",
+    "index",
+    "s",
+    "s1",
+    "s2",
+    "anchor",
+    "target",
+    "tangent",
+    "curvature",
+    "axes",
+    "direction_only",
+    "on_exit",
+    "stiffness",
+    "active",
+)
+
+
+def _ordered(d: dict, order) -> dict:
+    """Canonical key order so that saving the same state always writes the same text."""
+    out = {k: d[k] for k in order if k in d}
+    out.update({k: v for k, v in d.items() if k not in out})
+    return out
+
+
 _KIND_TO_TYPE = {t.lower(): t for t in CONSTRAINT_TYPES}
-_KIND_TO_TYPE.update({"fixed_point": "FixedPoint", "fixed_control_point": "FixedControlPoint",
-                      "sliding_point": "SlidingPoint", "running_knot": "RunningKnot",
-                      "double_sliding": "DoubleSliding", "tangent_sliding": "TangentSliding",
-                      "curvature_sliding": "CurvatureSliding"})  # fmt: skip
+_KIND_TO_TYPE.update(
+    {
+        "fixed_point": "FixedPoint",
+        "fixed_control_point": "FixedControlPoint",
+        "sliding_point": "SlidingPoint",
+        "running_knot": "RunningKnot",
+        "double_sliding": "DoubleSliding",
+        "tangent_sliding": "TangentSliding",
+        "curvature_sliding": "CurvatureSliding",
+    }
+)
 
 
 def _same(a, b) -> bool:
@@ -1256,9 +1414,13 @@ def _spec_from_world(world) -> dict:
     if not hasattr(world, "curves") or not hasattr(world, "step"):
         raise TypeError(f"save_scene() takes a Scene or a World, not {type(world).__name__}")
     spec: dict = {"scene": {"name": "world", "description": "saved from a World"}}
-    spec["world"] = {"timestep": float(world.timestep), "gravity": _floats(world.gravity),
-                     "solver": str(world.solver), "epsilon": float(world.epsilon),
-                     "time": float(world.time)}  # fmt: skip
+    spec["world"] = {
+        "timestep": float(world.timestep),
+        "gravity": _floats(world.gravity),
+        "solver": str(world.solver),
+        "epsilon": float(world.epsilon),
+        "time": float(world.time),
+    }
     if world.tau is not None:
         spec["world"]["tau"] = float(world.tau)
     curves = list(world.curves)
@@ -1282,9 +1444,9 @@ def _spec_from_world(world) -> dict:
         raise ValueError("save_scene: a constraint refers to a curve not in world.curves")
 
     constraints, probes, names = [], [], []
-    all_c = list(world.constraints)
+    all_c = list(world.constraints) + list(getattr(world, "probes", []))
     for i, h in enumerate(all_c):
-        kind = str(h.kind)
+        kind = str(getattr(h, "kind", type(h).__name__))
         t = _KIND_TO_TYPE.get(kind.lower().replace(" ", ""), _KIND_TO_TYPE.get(kind.lower()))
         if t is None and kind.lower() == "probe":
             t = "Probe"
@@ -1293,9 +1455,16 @@ def _spec_from_world(world) -> dict:
         name = f"{t.lower()}{i}"
         names.append(name)
         if t == "Probe":
-            probes.append({"name": name, "body": body_of(h), "s": float(h.s),
-                           "target": _floats(h.target), "stiffness": float(h.stiffness),
-                           "active": bool(h.active)})  # fmt: skip
+            probes.append(
+                {
+                    "name": name,
+                    "body": body_of(h),
+                    "s": float(h.s),
+                    "target": _floats(h.target),
+                    "stiffness": float(h.stiffness),
+                    "active": bool(h.active),
+                }
+            )
             continue
         c: dict = {"type": t, "name": name, "active": bool(h.active)}
         if t in ("TangentSliding", "CurvatureSliding"):
@@ -1305,10 +1474,10 @@ def _spec_from_world(world) -> dict:
                 raise ValueError("save_scene: tangent/curvature constraint without its owner")
             c["sliding"] = f"{_KIND_TO_TYPE[str(owner.kind).lower()].lower()}{j}"
             if t == "TangentSliding":
-                c["tangent"] = _floats(h.tangent)
+                c["tangent"] = _floats(get_property(h, "tangent"))
                 c["direction_only"] = bool(h.direction_only)
             else:
-                c["curvature"] = _floats(h.curvature)
+                c["curvature"] = _floats(get_property(h, "curvature"))
         else:
             c["body"] = body_of(h)
             if t == "FixedPoint":

@@ -30,13 +30,19 @@ pub const MAX_STABLE_RATIO: f64 = 0.83;
 /// Default dimensionless inertia of the free variables (paper eq. 13).
 pub const DEFAULT_EPSILON: f64 = 1e-3;
 
+/// Control points and velocities of one body, each `(n, 3)`.
+pub type BodyState = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
+/// One raw constraint row: `(term, coefficient 3-vector)` pairs, `E`, and `Ls` per free variable.
+type RawRow = (Vec<(usize, [f64; 3])>, f64, Vec<f64>);
+
 /// Everything that changes while the world runs (for snapshots and rollback).
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
     /// Simulated time.
     pub time: f64,
     /// Per body: control points and velocities.
-    pub bodies: Vec<(Vec<[f64; 3]>, Vec<[f64; 3]>)>,
+    pub bodies: Vec<BodyState>,
     /// Free variables (by id; `None` once removed).
     pub free: Vec<Option<FreeVar>>,
 }
@@ -66,7 +72,7 @@ struct Workspace {
     sol: Solution,
     schur: SchurWs,
     kkt: KktWs,
-    spare: Vec<(Vec<[f64; 3]>, Vec<[f64; 3]>)>,
+    spare: Vec<BodyState>,
 }
 
 fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -168,7 +174,13 @@ impl World {
     // ---- bodies --------------------------------------------------------------------------
 
     /// Add a curve; returns its id.
-    pub fn add_curve(&mut self, basis: Basis, q: Vec<[f64; 3]>, params: CurveParams, springs: Option<SpringParams>) -> Result<usize> {
+    pub fn add_curve(
+        &mut self,
+        basis: Basis,
+        q: Vec<[f64; 3]>,
+        params: CurveParams,
+        springs: Option<SpringParams>,
+    ) -> Result<usize> {
         self.curves.push(Curve::new(basis, q, params, springs)?);
         Ok(self.curves.len() - 1)
     }
@@ -178,11 +190,15 @@ impl World {
     }
     /// A curve by id.
     pub fn curve(&self, id: usize) -> Result<&Curve> {
-        self.curves.get(id).ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
+        self.curves
+            .get(id)
+            .ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
     }
     /// A curve by id, mutable.
     pub fn curve_mut(&mut self, id: usize) -> Result<&mut Curve> {
-        self.curves.get_mut(id).ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
+        self.curves
+            .get_mut(id)
+            .ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
     }
 
     // ---- constraints ---------------------------------------------------------------------
@@ -217,37 +233,76 @@ impl World {
     }
 
     /// [`constraint::fixed_point`].
-    pub fn add_fixed_point(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, axes: &str) -> Result<usize> {
+    pub fn add_fixed_point(
+        &mut self,
+        body: usize,
+        s: f64,
+        target: Option<[f64; 3]>,
+        axes: &str,
+    ) -> Result<usize> {
         let b = constraint::fixed_point::build(self, body, s, target, axes)?;
         self.insert(b)
     }
     /// [`constraint::fixed_control_point`].
-    pub fn add_fixed_control_point(&mut self, body: usize, index: usize, target: Option<[f64; 3]>, axes: &str) -> Result<usize> {
+    pub fn add_fixed_control_point(
+        &mut self,
+        body: usize,
+        index: usize,
+        target: Option<[f64; 3]>,
+        axes: &str,
+    ) -> Result<usize> {
         let b = constraint::fixed_control_point::build(self, body, index, target, axes)?;
         self.insert(b)
     }
     /// [`constraint::sliding_point`].
-    pub fn add_sliding_point(&mut self, body: usize, s: Option<f64>, target: Option<[f64; 3]>, on_exit: OnExit) -> Result<usize> {
+    pub fn add_sliding_point(
+        &mut self,
+        body: usize,
+        s: Option<f64>,
+        target: Option<[f64; 3]>,
+        on_exit: OnExit,
+    ) -> Result<usize> {
         let b = constraint::sliding_point::build(self, body, s, target, on_exit)?;
         self.insert(b)
     }
     /// [`constraint::running_knot`].
-    pub fn add_running_knot(&mut self, body: usize, s: f64, anchor: f64, on_exit: OnExit) -> Result<usize> {
+    pub fn add_running_knot(
+        &mut self,
+        body: usize,
+        s: f64,
+        anchor: f64,
+        on_exit: OnExit,
+    ) -> Result<usize> {
         let b = constraint::running_knot::build(self, body, s, anchor, on_exit)?;
         self.insert(b)
     }
     /// [`constraint::double_sliding`].
-    pub fn add_double_sliding(&mut self, body: usize, s1: f64, s2: f64, on_exit: OnExit) -> Result<usize> {
+    pub fn add_double_sliding(
+        &mut self,
+        body: usize,
+        s1: f64,
+        s2: f64,
+        on_exit: OnExit,
+    ) -> Result<usize> {
         let b = constraint::double_sliding::build(self, body, s1, s2, on_exit)?;
         self.insert(b)
     }
     /// [`constraint::tangent_sliding`].
-    pub fn add_tangent_sliding(&mut self, of: usize, tangent: Option<[f64; 3]>, direction_only: bool) -> Result<usize> {
+    pub fn add_tangent_sliding(
+        &mut self,
+        of: usize,
+        tangent: Option<[f64; 3]>,
+        direction_only: bool,
+    ) -> Result<usize> {
         let b = constraint::tangent_sliding::build(self, of, tangent, direction_only)?;
         self.insert(b)
     }
     /// [`constraint::curvature_sliding`].
-    pub fn add_curvature_sliding(&mut self, of: usize, curvature: Option<[f64; 3]>) -> Result<usize> {
+    pub fn add_curvature_sliding(
+        &mut self,
+        of: usize,
+        curvature: Option<[f64; 3]>,
+    ) -> Result<usize> {
         let b = constraint::curvature_sliding::build(self, of, curvature)?;
         self.insert(b)
     }
@@ -257,21 +312,33 @@ impl World {
         self.constraints
             .get(id)
             .and_then(Option::as_ref)
-            .ok_or_else(|| Error::UnknownHandle(format!("no constraint #{id} in this world (removed, or of another world)")))
+            .ok_or_else(|| {
+                Error::UnknownHandle(format!(
+                    "no constraint #{id} in this world (removed, or of another world)"
+                ))
+            })
     }
     fn constraint_mut(&mut self, id: usize) -> Result<&mut Constraint> {
         self.constraints
             .get_mut(id)
             .and_then(Option::as_mut)
-            .ok_or_else(|| Error::UnknownHandle(format!("no constraint #{id} in this world (removed, or of another world)")))
+            .ok_or_else(|| {
+                Error::UnknownHandle(format!(
+                    "no constraint #{id} in this world (removed, or of another world)"
+                ))
+            })
     }
     /// Ids of the constraints in the world.
     pub fn constraint_ids(&self) -> Vec<usize> {
-        (0..self.constraints.len()).filter(|&i| self.constraints[i].is_some()).collect()
+        (0..self.constraints.len())
+            .filter(|&i| self.constraints[i].is_some())
+            .collect()
     }
     /// The single free variable of constraint `of` (for tangent/curvature constraints that share it).
     pub fn shared_free_var(&self, of: usize, arg: &str) -> Result<(usize, usize)> {
-        let c = self.constraint(of).map_err(|_| Error::arg(arg, format!("constraint #{of} is not in this world")))?;
+        let c = self
+            .constraint(of)
+            .map_err(|_| Error::arg(arg, format!("constraint #{of} is not in this world")))?;
         match c.owns.as_slice() {
             [id] => Ok((self.free_var(*id)?.body, *id)),
             _ => Err(Error::arg(
@@ -282,11 +349,18 @@ impl World {
     }
     /// A free variable by id.
     pub fn free_var(&self, id: usize) -> Result<&FreeVar> {
-        self.free.get(id).and_then(Option::as_ref).ok_or_else(|| Error::UnknownHandle(format!("no free variable #{id}")))
+        self.free
+            .get(id)
+            .and_then(Option::as_ref)
+            .ok_or_else(|| Error::UnknownHandle(format!("no free variable #{id}")))
     }
     /// Free variables of constraint `id` (owned or shared), with their values.
     pub fn constraint_free_vars(&self, id: usize) -> Result<Vec<FreeVar>> {
-        self.constraint(id)?.free_vars().iter().map(|&f| self.free_var(f).copied()).collect()
+        self.constraint(id)?
+            .free_vars()
+            .iter()
+            .map(|&f| self.free_var(f).copied())
+            .collect()
     }
     /// Remove a constraint (and the free variables it owns). Refused while another
     /// constraint shares one of them.
@@ -297,7 +371,10 @@ impl World {
                 if k != id && c.free_vars().iter().any(|f| owns.contains(f)) {
                     return Err(Error::arg(
                         "constraint",
-                        format!("constraint #{k} ({}) uses its free parameter: remove that one first", c.kind.name()),
+                        format!(
+                            "constraint #{k} ({}) uses its free parameter: remove that one first",
+                            c.kind.name()
+                        ),
                     ));
                 }
             }
@@ -311,7 +388,10 @@ impl World {
     /// Whether a constraint takes part in the solve: enabled, and none of its free variables left `[0, 1]`.
     pub fn is_active(&self, id: usize) -> Result<bool> {
         let c = self.constraint(id)?;
-        Ok(c.enabled && c.free_vars().iter().all(|&f| self.free[f].is_some_and(|v| !v.exited)))
+        Ok(c.enabled
+            && c.free_vars()
+                .iter()
+                .all(|&f| self.free[f].is_some_and(|v| !v.exited)))
     }
     /// Enable or disable a constraint; enabling clears the "exited" state of its free variables.
     pub fn set_active(&mut self, id: usize, active: bool) -> Result<()> {
@@ -369,7 +449,12 @@ impl World {
     }
     /// `|g|` of a constraint now.
     pub fn residual(&self, id: usize) -> Result<f64> {
-        Ok(self.residual_rows(id)?.iter().map(|x| x * x).sum::<f64>().sqrt())
+        Ok(self
+            .residual_rows(id)?
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt())
     }
     /// Largest `|g|` over the active constraints.
     pub fn max_residual(&self) -> f64 {
@@ -383,7 +468,13 @@ impl World {
     // ---- probes --------------------------------------------------------------------------
 
     /// Add a probe pulling `P_body(s)` toward `target` (default: where it is now).
-    pub fn add_probe(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, stiffness: f64) -> Result<usize> {
+    pub fn add_probe(
+        &mut self,
+        body: usize,
+        s: f64,
+        target: Option<[f64; 3]>,
+        stiffness: f64,
+    ) -> Result<usize> {
         let curve = self.curve(body)?;
         error::unit("s", s)?;
         error::non_negative("stiffness", stiffness)?;
@@ -391,16 +482,28 @@ impl World {
             Some(t) => error::finite3("target", t)?,
             None => curve.eval(s, 0),
         };
-        self.probes.push(Some(Probe { body, s, target, stiffness, enabled: true }));
+        self.probes.push(Some(Probe {
+            body,
+            s,
+            target,
+            stiffness,
+            enabled: true,
+        }));
         Ok(self.probes.len() - 1)
     }
     /// A probe by id.
     pub fn probe(&self, id: usize) -> Result<&Probe> {
-        self.probes.get(id).and_then(Option::as_ref).ok_or_else(|| Error::UnknownHandle(format!("no probe #{id} in this world")))
+        self.probes
+            .get(id)
+            .and_then(Option::as_ref)
+            .ok_or_else(|| Error::UnknownHandle(format!("no probe #{id} in this world")))
     }
     /// A probe by id, mutable (the caller validates what it writes).
     pub fn probe_mut(&mut self, id: usize) -> Result<&mut Probe> {
-        self.probes.get_mut(id).and_then(Option::as_mut).ok_or_else(|| Error::UnknownHandle(format!("no probe #{id} in this world")))
+        self.probes
+            .get_mut(id)
+            .and_then(Option::as_mut)
+            .ok_or_else(|| Error::UnknownHandle(format!("no probe #{id} in this world")))
     }
     /// Remove a probe.
     pub fn remove_probe(&mut self, id: usize) -> Result<()> {
@@ -410,7 +513,9 @@ impl World {
     }
     /// Ids of the probes.
     pub fn probe_ids(&self) -> Vec<usize> {
-        (0..self.probes.len()).filter(|&i| self.probes[i].is_some()).collect()
+        (0..self.probes.len())
+            .filter(|&i| self.probes[i].is_some())
+            .collect()
     }
 
     // ---- energy --------------------------------------------------------------------------
@@ -442,14 +547,21 @@ impl World {
     pub fn state(&self) -> State {
         State {
             time: self.time,
-            bodies: self.curves.iter().map(|c| (c.q.clone(), c.qd.clone())).collect(),
+            bodies: self
+                .curves
+                .iter()
+                .map(|c| (c.q.clone(), c.qd.clone()))
+                .collect(),
             free: self.free.clone(),
         }
     }
     /// Put a state back (taken from this world).
     pub fn restore(&mut self, s: &State) -> Result<()> {
         if s.bodies.len() != self.curves.len() || s.free.len() != self.free.len() {
-            return Err(Error::arg("state", "was taken from a world with other bodies or constraints"));
+            return Err(Error::arg(
+                "state",
+                "was taken from a world with other bodies or constraints",
+            ));
         }
         for (c, (q, qd)) in self.curves.iter().zip(&s.bodies) {
             if q.len() != c.len() || qd.len() != c.len() {
@@ -498,7 +610,12 @@ impl World {
             ws.tmp.resize(c.len(), [0.0; 3]);
             c.forces(self.gravity, f, &mut ws.tmp);
         }
-        for p in self.probes.iter().flatten().filter(|p| p.enabled && p.stiffness > 0.0) {
+        for p in self
+            .probes
+            .iter()
+            .flatten()
+            .filter(|p| p.enabled && p.stiffness > 0.0)
+        {
             let c = &self.curves[p.body];
             let e = c.basis.eval(p.s, 0);
             let x = e.combine(0, &c.q);
@@ -519,7 +636,13 @@ impl World {
             LinearSolver::Auto => ws.rows.nrows <= solver::SCHUR_MAX_ROWS,
         };
         if use_schur {
-            solver::schur::solve(&mut self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.schur);
+            solver::schur::solve(
+                &mut self.curves,
+                &ws.forces,
+                &ws.rows,
+                &mut ws.sol,
+                &mut ws.schur,
+            );
         } else {
             solver::kkt::solve(&self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.kkt);
         }
@@ -531,8 +654,14 @@ impl World {
             let w3 = 3 * g.terms.len();
             let mut conflict = false;
             for r in 0..g.nrows {
-                let ca = solver::apply_row(&g.c[r * w3..(r + 1) * w3], &g.terms, &ws.rows.terms, &ws.sol.acc);
-                if (g.delta[r] * lam[r]).abs() > solver::CONFLICT_REL * (g.e[r].abs() + ca.abs() + f64::MIN_POSITIVE) {
+                let ca = solver::apply_row(
+                    &g.c[r * w3..(r + 1) * w3],
+                    &g.terms,
+                    &ws.rows.terms,
+                    &ws.sol.acc,
+                );
+                let scale = g.e[r].abs() + ca.abs() + g.accel_scale[r] + f64::MIN_POSITIVE;
+                if (g.delta[r] * lam[r]).abs() > solver::CONFLICT_REL * scale {
                     conflict = true;
                 }
             }
@@ -541,7 +670,14 @@ impl World {
             }
             let la_raw: Vec<f64> = match g.recover {
                 Recover::Exact { .. } => (0..g.raw)
-                    .map(|r| solver::apply_row(&g.c_raw[r * w3..(r + 1) * w3], &g.terms, &ws.rows.terms, &ws.sol.acc))
+                    .map(|r| {
+                        solver::apply_row(
+                            &g.c_raw[r * w3..(r + 1) * w3],
+                            &g.terms,
+                            &ws.rows.terms,
+                            &ws.sol.acc,
+                        )
+                    })
                     .collect(),
                 Recover::Epsilon { .. } => Vec::new(),
             };
@@ -554,8 +690,16 @@ impl World {
             qd.clear();
             q.clear();
             for i in 0..c.len() {
-                let v = [c.qd[i][0] + h * acc[i][0], c.qd[i][1] + h * acc[i][1], c.qd[i][2] + h * acc[i][2]];
-                let x = [c.q[i][0] + h * v[0], c.q[i][1] + h * v[1], c.q[i][2] + h * v[2]];
+                let v = [
+                    c.qd[i][0] + h * acc[i][0],
+                    c.qd[i][1] + h * acc[i][1],
+                    c.qd[i][2] + h * acc[i][2],
+                ];
+                let x = [
+                    c.q[i][0] + h * v[0],
+                    c.q[i][1] + h * v[1],
+                    c.q[i][2] + h * v[2],
+                ];
                 finite &= v.iter().chain(&x).all(|a| a.is_finite());
                 qd.push(v);
                 q.push(x);
@@ -599,7 +743,11 @@ impl World {
     /// variables and transformed for the solver.
     fn assemble(&mut self) {
         let inv_tau = 1.0 / self.tau();
-        let ids: Vec<usize> = self.constraint_ids().into_iter().filter(|&i| self.is_active(i).unwrap_or(false)).collect();
+        let ids: Vec<usize> = self
+            .constraint_ids()
+            .into_iter()
+            .filter(|&i| self.is_active(i).unwrap_or(false))
+            .collect();
         // Group constraints that share a free variable (union–find on constraint positions).
         let mut parent: Vec<usize> = (0..ids.len()).collect();
         fn root(p: &mut [usize], mut i: usize) -> usize {
@@ -640,6 +788,8 @@ impl World {
                 e: Vec::new(),
                 d: Vec::new(),
                 delta: Vec::new(),
+                accel_scale: Vec::new(),
+                accel_raw: Vec::new(),
                 raw: 0,
                 c_raw: Vec::new(),
                 e_raw: Vec::new(),
@@ -655,7 +805,7 @@ impl World {
             }
             let nf = g.free.len();
             // Per raw row: its terms' coefficient 3-vectors, E and Ls; assembled densely below.
-            let mut row_data: Vec<(Vec<(usize, [f64; 3])>, f64, Vec<f64>)> = Vec::new();
+            let mut row_data: Vec<RawRow> = Vec::new();
             for &id in &cons {
                 let c = self.constraints[id].as_ref().expect("live");
                 // Σ_t sign_t V_t, its velocity and the velocity-product terms of eq. 10.
@@ -670,20 +820,44 @@ impl World {
                         Param::Control(i) => {
                             let mut w = [0.0; MAX_SUPPORT];
                             w[0] = 1.0;
-                            (TermData { body: t.body, first: i, len: 1, w }, None)
+                            (
+                                TermData {
+                                    body: t.body,
+                                    first: i,
+                                    len: 1,
+                                    w,
+                                },
+                                None,
+                            )
                         }
                         Param::Fixed(s) => {
                             let e = curve.basis.eval(s, t.order);
                             let mut w = [0.0; MAX_SUPPORT];
                             w[..e.len].copy_from_slice(&e.d[t.order][..e.len]);
-                            (TermData { body: t.body, first: e.first, len: e.len, w }, None)
+                            (
+                                TermData {
+                                    body: t.body,
+                                    first: e.first,
+                                    len: e.len,
+                                    w,
+                                },
+                                None,
+                            )
                         }
                         Param::Free(f) => {
                             let fv = self.free[f].expect("live free variable");
                             let e = curve.basis.eval(fv.value, t.order + 2);
                             let mut w = [0.0; MAX_SUPPORT];
                             w[..e.len].copy_from_slice(&e.d[t.order][..e.len]);
-                            (TermData { body: t.body, first: e.first, len: e.len, w }, Some((f, fv.velocity, e)))
+                            (
+                                TermData {
+                                    body: t.body,
+                                    first: e.first,
+                                    len: e.len,
+                                    w,
+                                },
+                                Some((f, fv.velocity, e)),
+                            )
                         }
                         Param::NewFree(_) => unreachable!("resolved at insertion"),
                     };
@@ -711,12 +885,22 @@ impl World {
                     locals.push((local, t.sign));
                 }
                 for d in &c.dirs {
-                    let gv = dot3(*d, [value[0] - c.target[0], value[1] - c.target[1], value[2] - c.target[2]]);
+                    let gv = dot3(
+                        *d,
+                        [
+                            value[0] - c.target[0],
+                            value[1] - c.target[1],
+                            value[2] - c.target[2],
+                        ],
+                    );
                     let gd = dot3(*d, vel);
                     // Eq. 8–10: g̈ + (2/τ) ġ + (1/τ²) g = 0.
                     let e = -dot3(*d, quad) - 2.0 * inv_tau * gd - inv_tau * inv_tau * gv;
                     let ls = dsig.iter().map(|v| dot3(*d, *v)).collect();
-                    let coefs = locals.iter().map(|&(k, s)| (k, [s * d[0], s * d[1], s * d[2]])).collect();
+                    let coefs = locals
+                        .iter()
+                        .map(|&(k, s)| (k, [s * d[0], s * d[1], s * d[2]]))
+                        .collect();
                     row_data.push((coefs, e, ls));
                 }
             }
@@ -724,18 +908,32 @@ impl World {
             g.raw = row_data.len();
             g.c_raw = vec![0.0; g.raw * w3];
             let mut s_rows = vec![0.0; g.raw];
+            let mut accel = vec![0.0; g.raw];
             for (r, (coefs, e, ls)) in row_data.into_iter().enumerate() {
                 for (k, v) in coefs {
                     g.c_raw[r * w3 + 3 * k..r * w3 + 3 * k + 3].copy_from_slice(&v);
                     // (L M⁻¹ Lᵀ)_rr ≈ Σ |coef|² Σ_i w_i² / M_ii.
                     let td = &rows.terms[g.terms[k]];
                     let mass = &self.curves[td.body].mass;
-                    let wm: f64 = (0..td.len).map(|i| td.w[i] * td.w[i] / mass.get(td.first + i, td.first + i)).sum();
+                    let wm: f64 = (0..td.len)
+                        .map(|i| td.w[i] * td.w[i] / mass.get(td.first + i, td.first + i))
+                        .sum();
                     s_rows[r] += dot3(v, v) * wm;
+                    // Unconstrained acceleration of the row, estimated with diag M.
+                    let f = &self.ws.forces[td.body];
+                    let mut a = [0.0; 3];
+                    for i in 0..td.len {
+                        let m = mass.get(td.first + i, td.first + i);
+                        for x in 0..3 {
+                            a[x] += td.w[i] * f[td.first + i][x] / m;
+                        }
+                    }
+                    accel[r] += dot3(v, a);
                 }
                 g.e_raw.push(e);
                 g.ls.extend(ls);
             }
+            g.accel_raw = accel;
             g.transform(self.solver, self.epsilon, &s_rows);
             rows.nrows += g.nrows;
             rows.groups.push(g);

@@ -32,7 +32,7 @@ use crate::basis::MAX_SUPPORT;
 
 /// Relative regularisation `δ / s̄` of every constraint row.
 pub const DELTA_REL: f64 = 1e-8;
-/// A row is in conflict when `|δ λ|` exceeds this fraction of its `|E| + |C A_t|`.
+/// A row is in conflict when `|δ λ|` exceeds this fraction of `|E| + |C A| + |C diag(M)⁻¹ B|`.
 pub const CONFLICT_REL: f64 = 1e-3;
 
 /// The resolution of the free variables' equations.
@@ -50,7 +50,10 @@ impl SolverKind {
         match s {
             "epsilon" => Ok(SolverKind::Epsilon),
             "exact" => Ok(SolverKind::Exact),
-            _ => Err(crate::error::Error::arg("solver", format!("must be \"epsilon\" or \"exact\", got {s:?}"))),
+            _ => Err(crate::error::Error::arg(
+                "solver",
+                format!("must be \"epsilon\" or \"exact\", got {s:?}"),
+            )),
         }
     }
     /// Its name.
@@ -131,6 +134,10 @@ pub struct Group {
     pub d: Vec<f64>,
     /// `δ_r`, `(nrows,)`.
     pub delta: Vec<f64>,
+    /// `|C diag(M)⁻¹ B|` per row: the scale of the unconstrained acceleration, for the conflict test.
+    pub accel_scale: Vec<f64>,
+    /// The same per raw row.
+    pub accel_raw: Vec<f64>,
     /// Raw rows: count, `C_raw` (`raw × 3T`), `E_raw`, `Ls` (`raw × nfree` row-major).
     pub raw: usize,
     /// See above.
@@ -199,6 +206,7 @@ impl Group {
                 self.e = self.e_raw.clone();
                 self.d = d;
                 self.delta = vec![delta; raw];
+                self.accel_scale = self.accel_raw.iter().map(|a| a.abs()).collect();
                 self.recover = Recover::Epsilon { cw };
             }
             SolverKind::Exact => {
@@ -247,13 +255,16 @@ impl Group {
                 self.c = vec![0.0; nr * w3];
                 self.e = vec![0.0; nr];
                 self.delta = vec![0.0; nr];
+                self.accel_scale = vec![0.0; nr];
                 for (k, nk) in n.iter().enumerate() {
                     for r in 0..raw {
                         for x in 0..w3 {
                             self.c[k * w3 + x] += nk[r] * self.c_raw[r * w3 + x];
                         }
                         self.e[k] += nk[r] * self.e_raw[r];
+                        self.accel_scale[k] += nk[r] * self.accel_raw[r];
                     }
+                    self.accel_scale[k] = self.accel_scale[k].abs();
                     self.delta[k] = delta;
                 }
                 self.d = vec![0.0; nr * nr];
@@ -291,7 +302,11 @@ impl Group {
                 let rank = cols.len();
                 // y = Qᵀ (E_raw − L_raw A), then back-substitute R x = y.
                 let mut y: Vec<f64> = (0..rank)
-                    .map(|k| (0..raw).map(|i| q[k * raw + i] * (self.e_raw[i] - la_raw[i])).sum())
+                    .map(|k| {
+                        (0..raw)
+                            .map(|i| q[k * raw + i] * (self.e_raw[i] - la_raw[i]))
+                            .sum()
+                    })
                     .collect();
                 for k in (0..rank).rev() {
                     let mut v = y[k];

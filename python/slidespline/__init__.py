@@ -1,0 +1,48 @@
+"""slidespline: dynamic spline curves with fixed and sliding (smooth) constraints.
+
+After Lenoir et al., *Smooth constraints for spline variational modeling* (2004).
+All physics runs in the Rust engine (``slidespline._core``); this package gives it
+handles, scenes, pictures and a command line.
+"""
+
+from ._api import (
+    ConflictWarning,
+    Constraint,
+    CurvatureSliding,
+    Curve,
+    CurveShape,
+    DoubleSliding,
+    FixedControlPoint,
+    FixedPoint,
+    Probe,
+    RunningKnot,
+    SlidingPoint,
+    Springs,
+    TangentSliding,
+    World,
+    bspline,
+    catmull_rom,
+    uniform_bspline,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConflictWarning",
+    "Constraint",
+    "CurvatureSliding",
+    "Curve",
+    "CurveShape",
+    "DoubleSliding",
+    "FixedControlPoint",
+    "FixedPoint",
+    "Probe",
+    "RunningKnot",
+    "SlidingPoint",
+    "Springs",
+    "TangentSliding",
+    "World",
+    "bspline",
+    "catmull_rom",
+    "uniform_bspline",
+]

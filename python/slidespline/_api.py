@@ -1,0 +1,822 @@
+"""Handles over the native engine: shapes, the world, curves, constraints, probes.
+
+Nothing here computes physics: every property reads or writes the Rust engine
+(``slidespline._core``), which validates its input and leaves the world unchanged
+when it refuses.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Optional, Union
+
+import numpy as np
+
+from . import _core
+
+ArrayLike = Union[Sequence[float], np.ndarray]
+
+__all__ = [
+    "ConflictWarning",
+    "Constraint",
+    "Curve",
+    "CurveShape",
+    "CurvatureSliding",
+    "DoubleSliding",
+    "FixedControlPoint",
+    "FixedPoint",
+    "Probe",
+    "RunningKnot",
+    "SlidingPoint",
+    "Springs",
+    "TangentSliding",
+    "World",
+    "bspline",
+    "catmull_rom",
+    "uniform_bspline",
+]
+
+
+class ConflictWarning(UserWarning):
+    """Constraints that cannot all hold at once (redundant with different targets)."""
+
+
+# ---- argument conversion (names the argument, never a raw NumPy error) -----------------------
+
+
+def _array(name: str, value: Any, shape: tuple[Optional[int], ...]) -> np.ndarray:
+    """``value`` as a float64 array of ``shape`` (None = any length), else TypeError/ValueError."""
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"{name}: expected an array of numbers, got {type(value).__name__}"
+        ) from exc
+    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+        want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+        raise ValueError(f"{name}: expected shape {want}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: must be finite (no NaN or inf)")
+    return np.ascontiguousarray(arr)
+
+
+def _vec3(name: str, value: Any) -> Optional[tuple[float, float, float]]:
+    if value is None:
+        return None
+    a = _array(name, value, (3,))
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name}: expected a number, got {type(value).__name__}")
+    return float(value)
+
+
+def _opt_number(name: str, value: Any) -> Optional[float]:
+    return None if value is None else _number(name, value)
+
+
+def _index(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name}: expected an integer, got {type(value).__name__}")
+    if value < 0:
+        raise ValueError(f"{name}: must be >= 0, got {value}")
+    return int(value)
+
+
+# ---- shapes -------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CurveShape:
+    """A curve description before it joins a world: kind, control points ``(n, 3)``, degree, knots."""
+
+    kind: str
+    points: np.ndarray
+    degree: int = 3
+    knots: Optional[np.ndarray] = None
+
+
+def bspline(points: ArrayLike, degree: int = 3, knots: Optional[ArrayLike] = None) -> CurveShape:
+    """Clamped B-spline of ``degree`` (>= 2) through control ``points`` ``(n, 3)``.
+
+    ``knots`` (length ``n + degree + 1``, non-decreasing) gives a non-uniform
+    curve; it is rescaled so that the domain is ``s ∈ [0, 1]``.
+    """
+    pts = _array("points", points, (None, 3))
+    deg = _index("degree", degree)
+    k = None if knots is None else _array("knots", knots, (None,))
+    return CurveShape("bspline", pts, deg, k)
+
+
+def uniform_bspline(points: ArrayLike) -> CurveShape:
+    """Unclamped uniform cubic B-spline on control ``points`` ``(n >= 4, 3)``."""
+    return CurveShape("uniform_bspline", _array("points", points, (None, 3)), 3)
+
+
+def catmull_rom(points: ArrayLike) -> CurveShape:
+    """Uniform Catmull–Rom spline: passes through ``points[1:-1]``; the ends are handles."""
+    return CurveShape("catmull_rom", _array("points", points, (None, 3)), 3)
+
+
+@dataclass(frozen=True)
+class Springs:
+    """The paper's discrete spring model: ``samples`` points per span, stretch springs
+    between neighbours and bending springs every other sample (stiffness in N/m), rest
+    lengths from the initial shape."""
+
+    stretch: float = 0.0
+    bend: float = 0.0
+    samples: int = 3
+
+
+# ---- world --------------------------------------------------------------------------------------
+
+
+class World:
+    """Bodies, constraints and probes stepped together by semi-implicit Euler.
+
+    ``solver``: ``"epsilon"`` (paper eq. 13, the default) or ``"exact"`` (system 12).
+    ``epsilon``: dimensionless inertia of the free parameters (relative to the
+    constrained point's effective mass); ``tau``: Baumgarte time constant in seconds,
+    ``None`` for ``2 * timestep`` (stable with this integrator; see DESIGN §2).
+    """
+
+    def __init__(
+        self,
+        timestep: float = 1e-3,
+        gravity: ArrayLike = (0.0, 0.0, -9.81),
+        solver: str = "epsilon",
+        epsilon: float = _core.DEFAULT_EPSILON,
+        tau: Optional[float] = None,
+    ) -> None:
+        if not isinstance(solver, str):
+            raise TypeError(f"solver: expected a string, got {type(solver).__name__}")
+        self._core = _core.World(
+            _number("timestep", timestep),
+            _vec3("gravity", gravity),
+            solver,
+            _number("epsilon", epsilon),
+            _opt_number("tau", tau),
+        )
+        self._curves: list[Curve] = []
+        self._constraints: dict[int, Constraint] = {}
+        self._probes: dict[int, Probe] = {}
+        self._warned_conflict = False
+
+    # settings
+    timestep = property(
+        lambda self: self._core.timestep,
+        lambda self, v: setattr(self._core, "timestep", _number("timestep", v)),
+        doc="Time step h (s).",
+    )
+    gravity = property(
+        lambda self: np.array(self._core.gravity),
+        lambda self, v: setattr(self._core, "gravity", _vec3("gravity", v)),
+        doc="Gravity (m/s²), shape (3,).",
+    )
+    solver = property(
+        lambda self: self._core.solver,
+        lambda self, v: setattr(self._core, "solver", v),
+        doc='"epsilon" or "exact".',
+    )
+    linear_solver = property(
+        lambda self: self._core.linear_solver,
+        lambda self, v: setattr(self._core, "linear_solver", v),
+        doc='How the constraint system is factored: "auto", "schur" or "kkt".',
+    )
+    epsilon = property(
+        lambda self: self._core.epsilon,
+        lambda self, v: setattr(self._core, "epsilon", _number("epsilon", v)),
+        doc="Dimensionless inertia of the free parameters (eq. 13).",
+    )
+
+    @property
+    def tau(self) -> float:
+        """Baumgarte time constant τ (s); assign ``None`` to follow ``2 * timestep``."""
+        return self._core.tau
+
+    @tau.setter
+    def tau(self, value: Optional[float]) -> None:
+        self._core.set_tau(_opt_number("tau", value))
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return self._core.time
+
+    @property
+    def curves(self) -> list[Curve]:
+        """The curves, in the order they were added."""
+        return list(self._curves)
+
+    @property
+    def constraints(self) -> list[Constraint]:
+        """The constraints in the world."""
+        return list(self._constraints.values())
+
+    @property
+    def probes(self) -> list[Probe]:
+        """The probes in the world."""
+        return list(self._probes.values())
+
+    @property
+    def max_residual(self) -> float:
+        """Largest ``|g|`` over the active constraints."""
+        return self._core.max_residual
+
+    @property
+    def conflict(self) -> bool:
+        """True if the last step could not satisfy all constraints at once."""
+        return bool(self._core.conflicts)
+
+    @property
+    def conflicting(self) -> list[Constraint]:
+        """The constraints in conflict at the last step."""
+        return [self._constraints[i] for i in self._core.conflicts if i in self._constraints]
+
+    # bodies
+    def add_curve(
+        self,
+        shape: CurveShape,
+        mass: float,
+        stretch: float = 0.0,
+        bend: float = 0.0,
+        damping: float = 0.0,
+        springs: Optional[Springs] = None,
+    ) -> Curve:
+        """Add a curve of total ``mass`` (kg) with energy ``½·stretch·∫|P'|² + ½·bend·∫|P''|²``,
+        damping ``−damping·M·q̇`` and optional discrete ``springs``."""
+        if not isinstance(shape, CurveShape):
+            raise TypeError(
+                "shape: expected a CurveShape (ss.bspline, ss.uniform_bspline or ss.catmull_rom),"
+                f" got {type(shape).__name__}"
+            )
+        if springs is not None and not isinstance(springs, Springs):
+            raise TypeError(f"springs: expected ss.Springs, got {type(springs).__name__}")
+        sp = None
+        if springs is not None:
+            sp = (
+                _number("springs.stretch", springs.stretch),
+                _number("springs.bend", springs.bend),
+                _index("springs.samples", springs.samples),
+            )
+        cid = self._core.add_curve(
+            shape.kind,
+            shape.points,
+            shape.degree,
+            shape.knots,
+            _number("mass", mass),
+            _number("stretch", stretch),
+            _number("bend", bend),
+            _number("damping", damping),
+            sp,
+        )
+        curve = Curve(self, cid)
+        self._curves.append(curve)
+        return curve
+
+    # constraints and probes
+    def add(self, item: Union[Constraint, Probe]) -> Any:
+        """Add a constraint or a probe; returns the same handle, now bound to this world."""
+        if not isinstance(item, (Constraint, Probe)):
+            raise TypeError(f"expected a constraint or a probe, got {type(item).__name__}")
+        if item._world is not None:
+            raise ValueError(f"this {type(item).__name__} is already in a world")
+        item._check_world(self)
+        ident = item._attach(self._core)
+        item._world, item._id = self, ident
+        (self._probes if isinstance(item, Probe) else self._constraints)[ident] = item
+        return item
+
+    def remove(self, item: Union[Constraint, Probe]) -> None:
+        """Take a constraint or probe out of the world."""
+        if not isinstance(item, (Constraint, Probe)) or item._world is not self:
+            raise ValueError("remove: this constraint or probe is not in this world")
+        if isinstance(item, Probe):
+            self._core.remove_probe(item._id)
+            del self._probes[item._id]
+        else:
+            self._core.remove_constraint(item._id)
+            del self._constraints[item._id]
+        item._detach()
+
+    # dynamics
+    def step(self, n: int = 1) -> None:
+        """Run ``n`` steps in native code. On a non-finite state the world is rolled back to
+        before the failing step and RuntimeError is raised."""
+        self._core.step(_index("n", n))
+        if self._core.conflicts:
+            if not self._warned_conflict:
+                names = ", ".join(repr(c) for c in self.conflicting)
+                warnings.warn(
+                    f"constraints in conflict (cannot all hold): {names}; the solve stays finite"
+                    " (least-squares compromise)",
+                    ConflictWarning,
+                    stacklevel=2,
+                )
+                self._warned_conflict = True
+        else:
+            self._warned_conflict = False
+
+    def energy(self) -> float:
+        """Kinetic + potential energy (gravity, elastic, springs, probes), J."""
+        return self._core.energy()
+
+    def energies(self) -> dict[str, float]:
+        """The terms of :meth:`energy`: kinetic, gravity, elastic, springs, probe."""
+        return dict(self._core.energies())
+
+    def snapshot(self) -> Any:
+        """The full mutable state (control points, velocities, free parameters, time)."""
+        return self._core.snapshot()
+
+    def restore(self, snapshot: Any) -> None:
+        """Put back a state from :meth:`snapshot` of this world."""
+        self._core.restore(snapshot)
+
+    def __repr__(self) -> str:
+        return (
+            f"World(t={self.time:.4g}, curves={len(self._curves)},"
+            f" constraints={len(self._constraints)}, solver={self.solver!r})"
+        )
+
+
+class Curve:
+    """A curve of a world. Control points and velocities are ``(n, 3)`` arrays."""
+
+    def __init__(self, world: World, ident: int) -> None:
+        self._world = world
+        self._id = ident
+
+    def _info(self) -> dict[str, Any]:
+        return self._world._core.curve_info(self._id)
+
+    @property
+    def world(self) -> World:
+        """The world the curve is in."""
+        return self._world
+
+    @property
+    def control_points(self) -> np.ndarray:
+        """Control points ``q``, shape ``(n, 3)`` (a copy; assign to change)."""
+        return self._world._core.curve_points(self._id)
+
+    @control_points.setter
+    def control_points(self, value: ArrayLike) -> None:
+        arr = _array("control_points", value, (None, 3))
+        self._world._core.set_curve_state(self._id, "control_points", arr)
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """Velocities ``q̇``, shape ``(n, 3)``."""
+        return self._world._core.curve_velocities(self._id)
+
+    @velocities.setter
+    def velocities(self, value: ArrayLike) -> None:
+        arr = _array("velocities", value, (None, 3))
+        self._world._core.set_curve_state(self._id, "velocities", arr)
+
+    n = property(lambda self: self._info()["n"], doc="Number of control points.")
+    kind = property(lambda self: self._info()["kind"], doc="Curve kind.")
+    degree = property(lambda self: self._info()["degree"], doc="Polynomial degree.")
+    mass = property(lambda self: self._info()["mass"], doc="Total mass (kg).")
+    breaks = property(lambda self: np.array(self._info()["breaks"]), doc="Span boundaries.")
+
+    @property
+    def knots(self) -> Optional[np.ndarray]:
+        """Knot vector rescaled to [0, 1] (B-splines), else None."""
+        k = self._info()["knots"]
+        return None if k is None else np.array(k)
+
+    @property
+    def springs(self) -> Optional[Springs]:
+        """The discrete spring model, if any."""
+        s = self._info()["springs"]
+        return None if s is None else Springs(*s)
+
+    def _set_params(self, **kw: float) -> None:
+        info = self._info()
+        vals = {k: _number(k, kw.get(k, info[k])) for k in ("stretch", "bend", "damping")}
+        self._world._core.set_curve_params(self._id, vals["stretch"], vals["bend"], vals["damping"])
+
+    stretch = property(
+        lambda self: self._info()["stretch"],
+        lambda self, v: self._set_params(stretch=v),
+        doc="Weight of ½∫|P'|².",
+    )
+    bend = property(
+        lambda self: self._info()["bend"],
+        lambda self, v: self._set_params(bend=v),
+        doc="Weight of ½∫|P''|².",
+    )
+    damping = property(
+        lambda self: self._info()["damping"],
+        lambda self, v: self._set_params(damping=v),
+        doc="γ of −γ M q̇.",
+    )
+
+    def evaluate(self, s: Union[float, ArrayLike]) -> np.ndarray:
+        """Points ``P(s)``: shape ``(k, 3)`` for an array of ``k`` parameters, ``(3,)`` for a scalar."""
+        return self.derivative(s, 0)
+
+    def derivative(self, s: Union[float, ArrayLike], order: int = 1) -> np.ndarray:
+        """``d^order P / ds^order`` at ``s`` (same shapes as :meth:`evaluate`)."""
+        scalar = np.ndim(s) == 0
+        arr = _array("s", np.atleast_1d(s), (None,))
+        out = self._world._core.curve_evaluate(self._id, arr, _index("order", order))
+        return out[0] if scalar else out
+
+    def length(self) -> float:
+        """Arc length ``∫|P'| ds``."""
+        return self._info()["length"]
+
+    def __repr__(self) -> str:
+        return f"Curve(#{self._id}, {self.kind}, n={self.n})"
+
+
+# ---- constraints --------------------------------------------------------------------------------
+
+
+class Constraint:
+    """Base of all constraints: create one unbound, then ``world.add(c)``."""
+
+    _target_name = "target"
+
+    def __init__(self) -> None:
+        self._world: Optional[World] = None
+        self._id: Optional[int] = None
+
+    def _bodies(self) -> list[Curve]:
+        return []
+
+    def _check_world(self, world: World) -> None:
+        for body in self._bodies():
+            if body._world is not world:
+                raise ValueError(f"{type(self).__name__}: its curve belongs to another world")
+
+    def _attach(self, core: Any) -> int:  # pragma: no cover - every kind overrides
+        raise NotImplementedError
+
+    def _detach(self) -> None:
+        info = self._info()
+        self._frozen = info
+        self._world, self._id = None, None
+
+    def _info(self) -> dict[str, Any]:
+        if self._world is None:
+            return getattr(self, "_frozen", {})
+        return self._world._core.constraint_info(self._id)
+
+    @property
+    def kind(self) -> str:
+        """The constraint's class name."""
+        return type(self).__name__
+
+    @property
+    def world(self) -> Optional[World]:
+        """The world it is in, or None."""
+        return self._world
+
+    @property
+    def active(self) -> bool:
+        """Whether it takes part in the solve (enabled and inside [0, 1]). Assignable."""
+        return bool(self._info().get("active", False))
+
+    @active.setter
+    def active(self, value: bool) -> None:
+        if not isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"active: expected a bool, got {type(value).__name__}")
+        self._require_world("active")
+        self._world._core.set_active(self._id, bool(value))
+
+    @property
+    def residual(self) -> float:
+        """``|g|`` now (m, or m per unit s for tangent rows)."""
+        return float(self._info().get("residual", float("nan")))
+
+    @property
+    def conflict(self) -> bool:
+        """Whether this constraint was in conflict at the last step."""
+        return bool(self._info().get("conflict", False))
+
+    def _require_world(self, what: str) -> None:
+        if self._world is None:
+            raise ValueError(f"{what}: add the {self.kind} to a world first")
+
+    def __repr__(self) -> str:
+        where = f"#{self._id}" if self._id is not None else "unbound"
+        return f"{self.kind}({where})"
+
+
+class _Targeted(Constraint):
+    """A constraint with a movable target (direct edition, paper fig. 4)."""
+
+    @property
+    def target(self) -> Optional[np.ndarray]:
+        """Target point (world frame); assign to move it."""
+        if self._world is None:
+            return None if self._target is None else np.array(self._target)
+        t = self._info()["target"]
+        return None if t is None else np.array(t)
+
+    @target.setter
+    def target(self, value: ArrayLike) -> None:
+        v = _vec3(self._target_name, value)
+        if self._world is None:
+            self._target = v
+        else:
+            self._world._core.set_target(self._id, v)
+
+
+class _Sliding(Constraint):
+    """A constraint with free parameters."""
+
+    @property
+    def on_exit(self) -> str:
+        """ "release" or "clamp": what happens when a free parameter reaches 0 or 1."""
+        return self._on_exit
+
+    def _free(self) -> list[float]:
+        if self._world is None:
+            return list(self._initial)
+        return list(self._info()["s"])
+
+
+def _curve(name: str, curve: Any) -> Curve:
+    if not isinstance(curve, Curve):
+        raise TypeError(
+            f"{name}: expected a Curve (from world.add_curve), got {type(curve).__name__}"
+        )
+    return curve
+
+
+def _axes(axes: Any) -> str:
+    if not isinstance(axes, str):
+        raise TypeError(f"axes: expected a string such as 'xyz' or 'z', got {type(axes).__name__}")
+    return axes
+
+
+def _on_exit(value: Any) -> str:
+    if value not in ("release", "clamp"):
+        raise ValueError(f'on_exit: must be "release" or "clamp", got {value!r}')
+    return value
+
+
+class FixedPoint(_Targeted):
+    """``P(s) = target`` on ``axes`` (paper §3.2). ``target`` defaults to ``P(s)`` now."""
+
+    def __init__(
+        self, curve: Curve, s: float, target: Optional[ArrayLike] = None, axes: str = "xyz"
+    ):
+        super().__init__()
+        self.curve = _curve("curve", curve)
+        self.s_fixed = _number("s", s)
+        self._target = _vec3("target", target)
+        self.axes = _axes(axes)
+
+    def _bodies(self) -> list[Curve]:
+        return [self.curve]
+
+    def _attach(self, core: Any) -> int:
+        return core.add_fixed_point(self.curve._id, self.s_fixed, self._target, self.axes)
+
+    @property
+    def s(self) -> float:
+        """The curve parameter held."""
+        return self.s_fixed
+
+
+class FixedControlPoint(_Targeted):
+    """``q_index = target`` on ``axes``. ``target`` defaults to the control point now."""
+
+    def __init__(
+        self, curve: Curve, index: int, target: Optional[ArrayLike] = None, axes: str = "xyz"
+    ):
+        super().__init__()
+        self.curve = _curve("curve", curve)
+        self.index = _index("index", index)
+        self._target = _vec3("target", target)
+        self.axes = _axes(axes)
+
+    def _bodies(self) -> list[Curve]:
+        return [self.curve]
+
+    def _attach(self, core: Any) -> int:
+        return core.add_fixed_control_point(self.curve._id, self.index, self._target, self.axes)
+
+
+class SlidingPoint(_Targeted, _Sliding):
+    """The curve passes through ``target`` at a free parameter ``s(t)`` (paper eq. 7–13).
+
+    ``s=None`` starts at the curve point closest to ``target``; ``target=None`` uses ``P(s)``.
+    """
+
+    def __init__(
+        self,
+        curve: Curve,
+        target: Optional[ArrayLike] = None,
+        s: Optional[float] = None,
+        on_exit: str = "release",
+    ):
+        super().__init__()
+        self.curve = _curve("curve", curve)
+        self._target = _vec3("target", target)
+        self._initial = [] if s is None else [_number("s", s)]
+        if s is None and target is None:
+            raise ValueError("target: a SlidingPoint needs a target or an s")
+        self._on_exit = _on_exit(on_exit)
+
+    def _bodies(self) -> list[Curve]:
+        return [self.curve]
+
+    def _attach(self, core: Any) -> int:
+        s = self._initial[0] if self._initial else None
+        return core.add_sliding_point(self.curve._id, s, self._target, self._on_exit)
+
+    @property
+    def s(self) -> Optional[float]:
+        """The free parameter ``s(t)``; assign to move the slide point along the curve."""
+        f = self._free()
+        return f[0] if f else None
+
+    @s.setter
+    def s(self, value: float) -> None:
+        self._require_world("s")
+        self._world._core.set_free_value(self._id, 0, _number("s", value))
+
+
+class RunningKnot(_Sliding):
+    """Slipknot (paper §6, fig. 3): ``P(s(t)) = P(anchor)``; ``s`` is free, ``anchor`` fixed."""
+
+    def __init__(self, curve: Curve, s: float, anchor: float, on_exit: str = "release"):
+        super().__init__()
+        self.curve = _curve("curve", curve)
+        self._initial = [_number("s", s)]
+        self.anchor = _number("anchor", anchor)
+        self._on_exit = _on_exit(on_exit)
+
+    def _bodies(self) -> list[Curve]:
+        return [self.curve]
+
+    def _attach(self, core: Any) -> int:
+        return core.add_running_knot(self.curve._id, self._initial[0], self.anchor, self._on_exit)
+
+    @property
+    def s(self) -> float:
+        """The free parameter of the knot."""
+        return self._free()[0]
+
+
+class DoubleSliding(_Sliding):
+    """``P(s1(t)) = P(s2(t))`` with both parameters free (paper §6)."""
+
+    def __init__(self, curve: Curve, s1: float, s2: float, on_exit: str = "release"):
+        super().__init__()
+        self.curve = _curve("curve", curve)
+        self._initial = [_number("s1", s1), _number("s2", s2)]
+        self._on_exit = _on_exit(on_exit)
+
+    def _bodies(self) -> list[Curve]:
+        return [self.curve]
+
+    def _attach(self, core: Any) -> int:
+        return core.add_double_sliding(self.curve._id, *self._initial, self._on_exit)
+
+    s1 = property(lambda self: self._free()[0], doc="First free parameter.")
+    s2 = property(lambda self: self._free()[1], doc="Second free parameter.")
+
+
+def _shared(name: str, sliding: Any) -> Constraint:
+    if not isinstance(sliding, (SlidingPoint, RunningKnot)):
+        raise TypeError(
+            f"{name}: expected a SlidingPoint or RunningKnot whose free parameter is shared,"
+            f" got {type(sliding).__name__}"
+        )
+    return sliding
+
+
+class TangentSliding(_Targeted):
+    """``P'(s) = tangent`` at the free ``s`` of ``sliding`` (paper §6); with
+    ``direction_only=True``, ``P'(s) ∥ tangent`` (two rows perpendicular to it)."""
+
+    _target_name = "tangent"
+
+    def __init__(
+        self, sliding: Constraint, tangent: Optional[ArrayLike] = None, direction_only: bool = False
+    ):
+        super().__init__()
+        self.sliding = _shared("sliding", sliding)
+        self._target = _vec3("tangent", tangent)
+        self.direction_only = bool(direction_only)
+
+    def _bodies(self) -> list[Curve]:
+        return [self.sliding.curve]
+
+    def _check_world(self, world: World) -> None:
+        if self.sliding._world is not world:
+            raise ValueError("sliding: add the sliding constraint to this world first")
+
+    def _attach(self, core: Any) -> int:
+        return core.add_tangent_sliding(self.sliding._id, self._target, self.direction_only)
+
+    tangent = _Targeted.target
+    s = property(lambda self: self.sliding.s, doc="The shared free parameter.")
+
+
+class CurvatureSliding(_Targeted):
+    """``P''(s) = curvature`` at the free ``s`` of ``sliding`` (paper §6)."""
+
+    _target_name = "curvature"
+
+    def __init__(self, sliding: Constraint, curvature: Optional[ArrayLike] = None):
+        super().__init__()
+        self.sliding = _shared("sliding", sliding)
+        self._target = _vec3("curvature", curvature)
+
+    def _bodies(self) -> list[Curve]:
+        return [self.sliding.curve]
+
+    def _check_world(self, world: World) -> None:
+        if self.sliding._world is not world:
+            raise ValueError("sliding: add the sliding constraint to this world first")
+
+    def _attach(self, core: Any) -> int:
+        return core.add_curvature_sliding(self.sliding._id, self._target)
+
+    curvature = _Targeted.target
+    s = property(lambda self: self.sliding.s, doc="The shared free parameter.")
+
+
+# ---- probe --------------------------------------------------------------------------------------
+
+
+class Probe:
+    """A spring of ``stiffness`` (N/m) pulling ``P(s)`` toward ``target`` (default: ``P(s)``)."""
+
+    def __init__(
+        self, curve: Curve, s: float, target: Optional[ArrayLike] = None, stiffness: float = 100.0
+    ):
+        self.curve = _curve("curve", curve)
+        self._s = _number("s", s)
+        self._target = _vec3("target", target)
+        self._stiffness = _number("stiffness", stiffness)
+        self._world: Optional[World] = None
+        self._id: Optional[int] = None
+
+    def _check_world(self, world: World) -> None:
+        if self.curve._world is not world:
+            raise ValueError("Probe: its curve belongs to another world")
+
+    def _attach(self, core: Any) -> int:
+        return core.add_probe(self.curve._id, self._s, self._target, self._stiffness)
+
+    def _detach(self) -> None:
+        info = self._info()
+        self._s, self._target, self._stiffness = info["s"], tuple(info["target"]), info["stiffness"]
+        self._world, self._id = None, None
+
+    def _info(self) -> dict[str, Any]:
+        if self._world is None:
+            return {
+                "s": self._s,
+                "target": self._target,
+                "stiffness": self._stiffness,
+                "active": False,
+            }
+        return self._world._core.probe_info(self._id)
+
+    def _set(self, **kw: Any) -> None:
+        if self._world is None:
+            for k, v in kw.items():
+                setattr(self, "_" + k, v)
+        else:
+            self._world._core.set_probe(self._id, **kw)
+
+    target = property(
+        lambda self: None if self._info()["target"] is None else np.array(self._info()["target"]),
+        lambda self, v: self._set(target=_vec3("target", v)),
+        doc="Where the probe pulls (assignable).",
+    )
+    s = property(
+        lambda self: self._info()["s"],
+        lambda self, v: self._set(s=_number("s", v)),
+        doc="Curve parameter held (assignable).",
+    )
+    stiffness = property(
+        lambda self: self._info()["stiffness"],
+        lambda self, v: self._set(stiffness=_number("stiffness", v)),
+        doc="Spring stiffness (N/m).",
+    )
+    active = property(
+        lambda self: bool(self._info()["active"]),
+        lambda self, v: self._set(active=bool(v)),
+        doc="Whether it pulls.",
+    )
+
+    def __repr__(self) -> str:
+        where = f"#{self._id}" if self._id is not None else "unbound"
+        return f"Probe({where}, s={self.s:.3g})"

@@ -1,0 +1,468 @@
+"""Scene files: strict loading (every class of malformed scene), shipped scenes, save/load."""
+
+from __future__ import annotations
+
+import math
+import re
+import textwrap
+
+import numpy as np
+import pytest
+import slidespline as ss
+from slidespline import scene as scn
+from slidespline.scene import Scene, SceneError, list_scenes, load_scene, save_scene
+
+MINIMAL = """
+[world]
+timestep = 1e-3
+gravity = [0.0, 0.0, 0.0]
+
+[[bodies]]
+name = "c"
+kind = "bspline"
+mass = 1.0
+stretch = 1.0
+damping = 1.0
+generator = { type = "line", start = [0.0, 0.0, 0.0], end = [1.0, 0.0, 0.0], n = 8 }
+
+[[constraints]]
+type = "FixedPoint"
+name = "left"
+body = "c"
+s = 0.0
+
+[[constraints]]
+type = "SlidingPoint"
+name = "slide"
+body = "c"
+target = [0.5, 0.0, 0.1]
+
+[[constraints]]
+type = "TangentSliding"
+name = "tan"
+sliding = "slide"
+tangent = [1.0, 0.0, 0.0]
+direction_only = true
+
+[[probes]]
+name = "pull"
+body = "c"
+s = 1.0
+target = [1.0, 0.0, 0.2]
+stiffness = 5.0
+
+[script]
+duration = 0.05
+
+[[script.paths]]
+object = "slide"
+times = [0.0, 0.05]
+points = [[0.5, 0.0, 0.1], [0.5, 0.0, 0.2]]
+
+[[script.events]]
+time = 0.02
+object = "pull"
+action = "disable"
+"""
+
+
+def write(tmp_path, text, name="scene.toml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def edit(text, old, new):
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+# --------------------------------------------------------------------------------------------
+# malformed scenes: each class names the file, the key path and what was expected
+
+MALFORMED = [
+    # (description, edit (old, new) on MINIMAL, key path, words expected in the message)
+    ("toml syntax", ("timestep = 1e-3", "timestep = = 1"), None, "invalid TOML"),
+    ("unknown top-level key", ("[world]", "[wrold]"), "wrold", "unknown key"),
+    ("unknown key", ("s = 0.0\n", "s = 0.0\ntagret = 1\n"), "constraints[0].tagret", "unknown key"),
+    (
+        "wrong type number",
+        ("timestep = 1e-3", 'timestep = "fast"'),
+        "world.timestep",
+        "expected a number",
+    ),
+    (
+        "wrong type vector",
+        ("target = [0.5, 0.0, 0.1]", 'target = "abc"'),
+        "constraints[1].target",
+        "expected an array of 3 numbers",
+    ),
+    (
+        "vector length",
+        ("target = [0.5, 0.0, 0.1]", "target = [0.5, 0.0]"),
+        "constraints[1].target",
+        "3 numbers",
+    ),
+    (
+        "bool type",
+        ("direction_only = true", "direction_only = 1"),
+        "constraints[2].direction_only",
+        "true or false",
+    ),
+    ("missing body field", ("mass = 1.0\n", ""), "bodies[0].mass", "missing required key"),
+    (
+        "missing constraint field",
+        ('body = "c"\ns = 0.0', 'body = "c"'),
+        "constraints[0].s",
+        "missing required key",
+    ),
+    ("missing type", ('type = "FixedPoint"\n', ""), "constraints[0].type", "missing required"),
+    (
+        "bad constraint type",
+        ('type = "FixedPoint"', 'type = "Glue"'),
+        "constraints[0].type",
+        "expected one of",
+    ),
+    ("negative timestep", ("timestep = 1e-3", "timestep = -1.0"), "world.timestep", "> 0"),
+    ("parameter out of range", ("s = 0.0", "s = 1.5"), "constraints[0].s", "<= 1"),
+    (
+        "unknown body",
+        ('body = "c"\ns = 0.0', 'body = "rope"\ns = 0.0'),
+        "constraints[0].body",
+        "name of a body",
+    ),
+    ("bad kind", ('kind = "bspline"', 'kind = "nurbs"'), "bodies[0].kind", "expected one of"),
+    ("too few points", ("n = 8", "n = 3"), "bodies[0].generator.n", "at least 4"),
+    (
+        "bad solver",
+        ("gravity = [0.0, 0.0, 0.0]", 'gravity = [0.0, 0.0, 0.0]\nsolver = "magic"'),
+        "world.solver",
+        "'epsilon'",
+    ),
+    (
+        "sliding ref to fixed",
+        ('sliding = "slide"', 'sliding = "left"'),
+        "constraints[2].sliding",
+        "SlidingPoint or RunningKnot",
+    ),
+    (
+        "sliding ref unknown",
+        ('sliding = "slide"', 'sliding = "nope"'),
+        "constraints[2].sliding",
+        "not defined",
+    ),
+    ("duplicate name", ('name = "slide"', 'name = "left"'), "constraints[1].name", "duplicate"),
+    (
+        "path unknown object",
+        ('object = "slide"', 'object = "ghost"'),
+        "script.paths[0].object",
+        "constraint or probe",
+    ),
+    (
+        "path times order",
+        ("times = [0.0, 0.05]", "times = [0.05, 0.0]"),
+        "script.paths[0].times[1]",
+        "increasing",
+    ),
+    (
+        "path points count",
+        ("points = [[0.5, 0.0, 0.1], [0.5, 0.0, 0.2]]", "points = [[0.5, 0.0, 0.1]]"),
+        "script.paths[0].points",
+        "2 points",
+    ),
+    (
+        "event action",
+        ('action = "disable"', 'action = "explode"'),
+        "script.events[0].action",
+        "'enable'",
+    ),
+    ("negative stiffness", ("stiffness = 5.0", "stiffness = -5.0"), "probes[0].stiffness", ">= 0"),
+    ("nan value", ("stretch = 1.0", "stretch = nan"), "bodies[0].stretch", "finite"),
+    (
+        "zero tangent",
+        ("tangent = [1.0, 0.0, 0.0]", "tangent = [0.0, 0.0, 0.0]"),
+        "constraints[2].tangent",
+        "non-zero",
+    ),
+    (
+        "points and generator",
+        ("generator = {", "points = [[0.0, 0.0, 0.0]]\ngenerator = {"),
+        "bodies[0].generator",
+        "exactly one of points or generator",
+    ),
+    ("duration", ("duration = 0.05", "duration = 0"), "script.duration", "> 0"),
+]
+
+
+@pytest.mark.parametrize("what,change,keypath,words", MALFORMED, ids=[m[0] for m in MALFORMED])
+def test_malformed_scene_messages(tmp_path, what, change, keypath, words):
+    p = write(tmp_path, edit(MINIMAL, *change))
+    with pytest.raises(SceneError) as ei:
+        load_scene(p)
+    msg = str(ei.value)
+    assert msg.startswith(str(p) + ":"), msg
+    if keypath is not None:
+        assert f": {keypath}: " in msg, msg
+    assert words in msg, msg
+    assert "\n" not in msg.strip()
+    assert isinstance(ei.value, ValueError)
+
+
+def test_more_malformed_cases(tmp_path):
+    cases = {
+        # control point index past the end
+        'type = "FixedPoint"\nname = "left"\nbody = "c"\ns = 0.0': (
+            'type = "FixedControlPoint"\nname = "left"\nbody = "c"\nindex = 8',
+            "constraints[0].index",
+            "0..7",
+        ),
+        # knots of the wrong length
+        'kind = "bspline"': ('kind = "bspline"\nknots = [0.0, 1.0]', "bodies[0].knots", "12 knots"),
+        # degree not allowed on uniform kinds
+        'kind = "bspline"\n': (
+            'kind = "catmull_rom"\ndegree = 5\n',
+            "bodies[0].degree",
+            "not allowed",
+        ),
+    }
+    for old, (new, keypath, words) in cases.items():
+        p = write(tmp_path, edit(MINIMAL, old, new))
+        with pytest.raises(SceneError, match=re.escape(keypath) + ".*" + re.escape(words)):
+            load_scene(p)
+
+
+def test_missing_bodies_and_unknown_scene(tmp_path):
+    p = write(tmp_path, "[world]\ntimestep = 1e-3\n")
+    with pytest.raises(SceneError, match=r"bodies: missing required key"):
+        load_scene(p)
+    with pytest.raises(SceneError, match=r"unknown scene 'no-such-scene'.*shoelace"):
+        load_scene("no-such-scene")
+    with pytest.raises(SceneError, match=r"no such scene file"):
+        load_scene(tmp_path / "missing.toml")
+
+
+def test_engine_errors_become_scene_errors(tmp_path, monkeypatch):
+    """A ValueError raised by the engine while building names the key path."""
+    p = write(tmp_path, MINIMAL)
+
+    def refuse(*a, **k):
+        raise ValueError("knots must be non-decreasing")
+
+    monkeypatch.setattr(ss, "bspline", refuse)
+    with pytest.raises(SceneError, match=r"bodies\[0\]: rejected by the engine: knots must"):
+        load_scene(p)
+
+
+def test_minimal_scene_script(tmp_path):
+    sc = load_scene(write(tmp_path, MINIMAL))
+    assert isinstance(sc, Scene)
+    assert sc.name == "scene" and sc.duration == pytest.approx(0.05)
+    pull = sc.objects["pull"]
+    assert pull.active
+    n = sc.run()
+    assert n == 50
+    assert sc.time == pytest.approx(0.05)
+    assert not pull.active  # the event fired at t = 0.02
+    np.testing.assert_allclose(sc.objects["slide"].target, [0.5, 0.0, 0.2], atol=1e-12)
+    with pytest.raises(TypeError):
+        sc.advance()
+    sc.advance(steps=3)
+    assert sc.time == pytest.approx(0.053)
+
+
+# --------------------------------------------------------------------------------------------
+# save / load
+
+
+def _state(sc):
+    st = {"time": sc.time}
+    for name, c in sc.bodies.items():
+        st[name + ".q"] = np.array(c.control_points)
+        st[name + ".v"] = np.array(c.velocities)
+    st.update({k: np.array(v) for k, v in sc.free_parameters().items()})
+    for name, h in sc.objects.items():
+        st[name + ".active"] = bool(h.active)
+        if hasattr(h, "target") and sc.object_type(name) != "TangentSliding":
+            try:
+                st[name + ".target"] = np.array(h.target)
+            except (AttributeError, TypeError, ValueError):
+                pass
+    return st
+
+
+def _assert_same(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12, err_msg=k)
+
+
+@pytest.mark.parametrize("name", ["shoelace", "hanging-knot"])
+def test_round_trip(tmp_path, name):
+    sc = load_scene(name)
+    sc.advance(0.6)
+    p1 = save_scene(sc, tmp_path / "a.toml")
+    sc2 = load_scene(p1)
+    _assert_same(_state(sc), _state(sc2))
+    p2 = save_scene(sc2, tmp_path / "b.toml")
+    assert p1.read_text() == p2.read_text()
+    # the script continues from where it was
+    assert sc2.duration == sc.duration
+    sc.advance(0.05)
+    sc2.advance(0.05)
+    assert sc2.time == pytest.approx(sc.time)
+    np.testing.assert_allclose(sc2.objects["hand"].target, sc.objects["hand"].target, atol=1e-12)
+
+
+def test_round_trip_inactive_and_world(tmp_path):
+    sc = load_scene(write(tmp_path, MINIMAL))
+    sc.advance(0.03)
+    assert not sc.objects["pull"].active
+    sc2 = load_scene(save_scene(sc, tmp_path / "s.toml"))
+    assert not sc2.objects["pull"].active
+    _assert_same(_state(sc), _state(sc2))
+    # the event already happened: continuing does not re-fire or re-enable it
+    sc2.advance(0.01)
+    assert not sc2.objects["pull"].active
+    # a bare World can be saved too
+    p = save_scene(sc.world, tmp_path / "w.toml")
+    w = load_scene(p)
+    np.testing.assert_allclose(
+        w.world.curves[0].control_points, sc.world.curves[0].control_points, atol=1e-12
+    )
+    assert w.time == pytest.approx(sc.time)
+
+
+# --------------------------------------------------------------------------------------------
+# shipped scenes
+
+
+def test_shipped_scene_list():
+    names = list_scenes()
+    for n in ("shoelace", "fixed-vs-sliding", "hanging-knot", "direct-edit"):
+        assert n in names
+    assert len(names) >= 6
+    desc = scn.scene_descriptions()
+    assert all(desc[n] and not desc[n].startswith("(invalid") for n in names)
+
+
+def _finite(sc):
+    return all(np.all(np.isfinite(c.control_points)) for c in sc.bodies.values())
+
+
+SHOELACE_RESIDUAL = 2e-3  # metres; the lace is ~0.26 m long, the eyelets 4 mm in radius
+
+
+def test_shoelace_end_leaves_first_eyelets():
+    sc = load_scene("shoelace")
+    sc.run()
+    assert _finite(sc)
+    eyelets = [sc.objects[f"eyelet{k}"] for k in range(1, 7)]
+    assert not eyelets[0].active and not eyelets[1].active
+    for e in eyelets[2:]:
+        assert e.active
+        assert e.residual < SHOELACE_RESIDUAL
+    assert sc.objects["hand"].residual < SHOELACE_RESIDUAL
+    # the lace slid: the remaining eyelets hold smaller parameters than at the start
+    s = [e.s for e in eyelets[2:]]
+    assert all(0.0 < x < 1.0 for x in s) and s == sorted(s)
+
+
+def _loop_diameter(sc):
+    rope = sc.bodies["rope"]
+    s = np.linspace(sc.objects["knot"].s, 1.0, 200)
+    p = rope.evaluate(s)
+    d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+    return float(d.max())
+
+
+def test_hanging_knot_tightens_and_widens():
+    sc = load_scene("hanging-knot")
+    sc.advance(0.5)
+    d0 = _loop_diameter(sc)
+    sc.advance(2.0)  # hand pulled down until t = 2.5
+    d1 = _loop_diameter(sc)
+    sc.run()  # rope given back until 5.5, then rest
+    d2 = _loop_diameter(sc)
+    assert _finite(sc)
+    assert d1 < 0.85 * d0, (d0, d1)
+    assert d2 > d1, (d1, d2)
+    assert sc.objects["knot"].active and sc.objects["knot"].residual < 5e-3
+
+
+def _spacing(q):
+    seg = np.linalg.norm(np.diff(np.asarray(q), axis=0), axis=1)
+    return float(seg.std() / seg.mean())
+
+
+def test_fixed_vs_sliding_spacing():
+    sc = load_scene("fixed-vs-sliding")
+    sc.run()
+    assert _finite(sc)
+    fixed = _spacing(sc.bodies["fixed"].control_points)
+    sliding = _spacing(sc.bodies["sliding"].control_points)
+    assert sliding < 0.5 * fixed, (fixed, sliding)
+    # both curves pass through their (identical, offset) targets
+    for name in ("fixed-pull", "sliding-pull"):
+        assert sc.objects[name].residual < 1e-3
+    assert sc.objects["sliding-pull"].s > 0.55  # it slid toward the longer side
+
+
+def test_direct_edit_follows_target():
+    sc = load_scene("direct-edit")
+    sc.run()
+    assert _finite(sc)
+    edit_c = sc.objects["edit"]
+    np.testing.assert_allclose(edit_c.target, [0.45, 0.0, -0.1], atol=1e-12)
+    assert edit_c.active and edit_c.residual < 1e-3
+
+
+def test_double_sliding_bead():
+    sc = load_scene("double-sliding")
+    sc.advance(1.0)
+    z0 = float(sc.bodies["sling"].evaluate(sc.objects["bead"].s1)[2])
+    sc.run()
+    bead = sc.objects["bead"]
+    z1 = float(sc.bodies["sling"].evaluate(bead.s1)[2])
+    assert _finite(sc)
+    assert bead.active and bead.residual < 5e-3
+    assert bead.s1 < 0.5 < bead.s2
+    assert z1 < z0  # pulling the anchors apart drives the bead down
+
+
+def test_suture_keeps_directions():
+    sc = load_scene("suture")
+    s0 = sc.objects["hole1"].s
+    sc.run()
+    assert _finite(sc)
+    for k in (1, 2):
+        hole = sc.objects[f"hole{k}"]
+        assert hole.active and hole.residual < 2e-3
+        d = np.asarray(sc.bodies["thread"].derivative(hole.s)).reshape(3)
+        want = np.array([1.0, 0.0, 1.0 if k == 1 else -1.0]) / math.sqrt(2)
+        assert abs(d @ want) / np.linalg.norm(d) > 0.98
+    assert sc.objects["hole1"].s > s0 + 0.05  # the thread slid through
+
+
+def test_spiral_lace_releases_in_order():
+    sc = load_scene("spiral-lace")
+    sc.run()
+    assert _finite(sc)
+    active = [sc.objects[f"eyelet{k}"].active for k in range(1, 17)]
+    first_on = active.index(True)
+    assert first_on >= 1 and all(active[first_on:]), active
+    for k in range(first_on + 1, 17):
+        assert sc.objects[f"eyelet{k}"].residual < 2e-3
+
+
+def test_docs_example_is_valid():
+    """The annotated example in docs/scenes.md is a valid scene."""
+    from pathlib import Path
+
+    doc = Path(__file__).resolve().parents[1] / "docs" / "scenes.md"
+    block = re.search(r"```toml\n(.*?)```", doc.read_text(), re.S).group(1)
+    spec = scn.parse_scene_text(block, "docs/scenes.md")
+    assert [c["type"] for c in spec["constraints"]][:3] == [
+        "FixedPoint",
+        "FixedControlPoint",
+        "SlidingPoint",
+    ]
