@@ -7,7 +7,6 @@ Run: ``python examples/01_quickstart.py`` (or ``./dev demo``). Prints the state 
 import sys
 
 import numpy as np
-
 import slidespline as ss
 
 world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))

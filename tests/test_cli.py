@@ -80,6 +80,7 @@ def test_errors_exit_2_with_one_message(tmp_path, capsys):
         (["run", "shoelace", "--steps", "5", "--png", "x.png", "--strip", "0,9"], "outside"),
         (["plot", str(tmp_path / "none.npz")], "no such file"),
         (["plot", str(bad)], "not a readable NPZ"),
+        (["run", "shoelace", "--steps", "5", "--strip", "view"], "--strip needs --png"),
     ]:
         code, out, err = run(capsys, *argv)
         assert code == 2, (argv, out, err)

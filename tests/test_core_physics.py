@@ -373,22 +373,38 @@ def curve_arc_length(curve, s0, s1):
 # g. domain exit
 
 
+PULL_SPEED = 0.5  # m/s, reached after a 0.2 s ramp
+
+
 def _shoelace(on_exit):
-    """Straight lace through two eyelets at x = 0.3 and x = 0.8; its s=0 end is pulled."""
+    """Straight lace (1 m) through two eyelets at x = 0.3 and x = 0.8; its s=0 end is pulled.
+
+    The lace keeps its length through the paper's discrete springs (rest lengths from the
+    initial shape) instead of the variational stretch energy: that energy is a zero-rest-length
+    band, whose free tail would collapse into the eyelet on its own.
+    """
     world = ss.World(timestep=H, gravity=ZERO_G)
-    curve = rope(world, n=10, stretch=10.0, bend=0.01, damping=5.0)
+    curve = world.add_curve(
+        ss.bspline(ref.straight_points(10)),
+        mass=1.0,
+        stretch=0.0,
+        bend=0.01,
+        damping=5.0,
+        springs=ss.Springs(stretch=1000.0, bend=0.0, samples=4),
+    )
     hand = world.add(ss.FixedPoint(curve, 0.0))
     eyelet1 = world.add(ss.SlidingPoint(curve, s=0.3))
     eyelet2 = world.add(ss.SlidingPoint(curve, s=0.8, on_exit=on_exit))
     return world, curve, hand, eyelet1, eyelet2
 
 
-def _pull_until_exit(world, hand, eyelet, max_steps=6000):
-    """Pull the hand toward -x at 0.5 m/s; return the number of steps until eyelet leaves."""
-    start = np.asarray(hand.target, float).copy()
+def _pull_until_exit(world, hand, eyelet, max_steps=3000):
+    """Pull the hand toward -x (speed ramped to PULL_SPEED in 0.2 s) until the eyelet's s
+    reaches 1 or it is released; returns (steps, worst hand residual while pulling)."""
     worst_hand = 0.0
     for k in range(1, max_steps + 1):
-        hand.target = start + np.array([-0.5 * k * H, 0.0, 0.0])
+        speed = PULL_SPEED * min(1.0, k * H / 0.2)
+        hand.target = np.asarray(hand.target, float) + np.array([-speed * H, 0.0, 0.0])
         world.step(1)
         worst_hand = max(worst_hand, hand.residual)
         if not eyelet.active or eyelet.s >= 1.0:
@@ -413,7 +429,8 @@ def test_sliding_point_released_when_the_lace_end_passes():
     assert 0.3 < eyelet1.s < 1.0
     assert_less(eyelet1.residual, 1e-6, "eyelet 1 residual after release")
     assert_less(hand.residual, 1e-6, "hand residual after release")
-    assert_less(worst_hand, 1e-4, "hand residual while pulling")
+    # a target moved by the user is tracked with the Baumgarte lag of a ramp, <= 2 tau |v|
+    assert_less(worst_hand, 2 * world.tau * PULL_SPEED, "hand residual while pulling (lag)")
     assert_less(world.max_residual, 1e-6, "max residual over active constraints")
     assert eyelet2 in world.constraints, "an inactive constraint stays in the world for inspection"
 
@@ -461,11 +478,9 @@ def test_conflicting_fixed_points_flag_conflict_and_stay_finite():
     p = curve.evaluate(0.5)
     world.add(ss.FixedPoint(curve, 0.5, target=p))
     world.add(ss.FixedPoint(curve, 0.5, target=p + np.array([0.0, 0.0, 0.1])))
-    with pytest.warns(Warning) as record:
+    with pytest.warns(UserWarning, match="conflict") as record:
         world.step(100)
-    categories = {w.category for w in record}
     print("warnings:", [f"{w.category.__name__}: {w.message}" for w in record])
-    assert categories & {UserWarning, RuntimeWarning}, categories
     assert world.conflict is True
     assert all_finite(world)
     # the conflict is reported but never turns into a blow-up
@@ -474,3 +489,28 @@ def test_conflicting_fixed_points_flag_conflict_and_stay_finite():
         world.step(1000)
     assert all_finite(world)
     assert_less(float(np.abs(curve.control_points).max()), 10.0, "control points stay bounded")
+
+
+def test_consistent_constraints_do_not_flag_conflict():
+    """No false alarm: a FixedPoint pulling toward an offset target, and fixed ends with a
+    sliding ring at rest, are satisfiable, so world.conflict stays False and no conflict
+    warning is issued during the first 100 steps."""
+    for scene in ("offset fixed point", "ends + ring"):
+        world = ss.World(timestep=H, gravity=tuple(G))
+        curve = rope(world, n=8, stretch=1.0, bend=0.01, damping=1.0)
+        if scene == "offset fixed point":
+            world.add(ss.FixedPoint(curve, 0.3, target=curve.evaluate(0.3) + [0.0, 0.0, 0.05]))
+        else:
+            fix_ends(world, curve)
+            world.add(ss.SlidingPoint(curve, s=0.6))
+        flagged = []
+        with warnings.catch_warnings(record=True) as record:
+            warnings.simplefilter("always")
+            for k in range(100):
+                world.step(1)
+                if world.conflict:
+                    flagged.append(k)
+        messages = [str(w.message) for w in record if "conflict" in str(w.message)]
+        print(f"{scene}: conflict flagged at steps {flagged[:10]}; warnings {messages[:2]}")
+        assert flagged == [], f"{scene}: world.conflict True at steps {flagged[:10]}"
+        assert messages == [], f"{scene}: conflict warnings {messages}"

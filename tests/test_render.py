@@ -63,7 +63,7 @@ def test_strip_and_gif_from_cli(tmp_path, capsys):
     assert code == 0, capsys.readouterr().err
     with Image.open(png) as img:
         w, h = img.size
-        assert w > 2.5 * h  # three panels side by side
+        assert h > 1.2 * w  # a wide, flat scene: the three panels are stacked
         _not_blank(img)
     with Image.open(gif) as img:
         assert img.format == "GIF"

@@ -349,7 +349,7 @@ def _finite(sc):
     return all(np.all(np.isfinite(c.control_points)) for c in sc.bodies.values())
 
 
-SHOELACE_RESIDUAL = 2e-3  # metres; the lace is ~0.26 m long, the eyelets 4 mm in radius
+SHOELACE_RESIDUAL = 2e-4  # metres (measured max 3e-5); the lace is ~0.3 m long, eyelets 4 mm
 
 
 def test_shoelace_end_leaves_first_eyelets():
@@ -368,11 +368,11 @@ def test_shoelace_end_leaves_first_eyelets():
 
 
 def _loop_diameter(sc):
+    """Diameter of the circle with the loop's length (the loop is the rope from the knot's free
+    parameter to the tied end s = 1)."""
     rope = sc.bodies["rope"]
-    s = np.linspace(sc.objects["knot"].s, 1.0, 200)
-    p = rope.evaluate(s)
-    d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
-    return float(d.max())
+    p = rope.evaluate(np.linspace(sc.objects["knot"].s, 1.0, 400))
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() / math.pi)
 
 
 def test_hanging_knot_tightens_and_widens():
@@ -381,7 +381,7 @@ def test_hanging_knot_tightens_and_widens():
     d0 = _loop_diameter(sc)
     sc.advance(2.0)  # hand pulled down until t = 2.5
     d1 = _loop_diameter(sc)
-    sc.run()  # rope given back until 5.5, then rest
+    sc.run()  # rope given back and the loop pulled open by a probe from t = 3
     d2 = _loop_diameter(sc)
     assert _finite(sc)
     assert d1 < 0.85 * d0, (d0, d1)
@@ -389,8 +389,11 @@ def test_hanging_knot_tightens_and_widens():
     assert sc.objects["knot"].active and sc.objects["knot"].residual < 5e-3
 
 
-def _spacing(q):
-    seg = np.linalg.norm(np.diff(np.asarray(q), axis=0), axis=1)
+def _spacing(curve):
+    """Unevenness of the parameterisation: coefficient of variation of |P(s_k+1) - P(s_k)| for
+    uniform s (0 for a curve travelled at constant speed)."""
+    p = curve.evaluate(np.linspace(0.0, 1.0, 201))
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
     return float(seg.std() / seg.mean())
 
 
@@ -398,9 +401,9 @@ def test_fixed_vs_sliding_spacing():
     sc = load_scene("fixed-vs-sliding")
     sc.run()
     assert _finite(sc)
-    fixed = _spacing(sc.bodies["fixed"].control_points)
-    sliding = _spacing(sc.bodies["sliding"].control_points)
-    assert sliding < 0.5 * fixed, (fixed, sliding)
+    fixed = _spacing(sc.bodies["fixed"])
+    sliding = _spacing(sc.bodies["sliding"])
+    assert sliding < 0.4 * fixed, (fixed, sliding)  # measured: 0.31 vs 0.09
     # both curves pass through their (identical, offset) targets
     for name in ("fixed-pull", "sliding-pull"):
         assert sc.objects[name].residual < 1e-3
@@ -416,17 +419,18 @@ def test_direct_edit_follows_target():
     assert edit_c.active and edit_c.residual < 1e-3
 
 
-def test_double_sliding_bead():
+def test_double_sliding_ring_slides_down():
     sc = load_scene("double-sliding")
-    sc.advance(1.0)
-    z0 = float(sc.bodies["sling"].evaluate(sc.objects["bead"].s1)[2])
-    sc.run()
     bead = sc.objects["bead"]
+    s1, s2 = bead.s1, bead.s2
+    z0 = float(sc.bodies["sling"].evaluate(s1)[2])
+    sc.run()
     z1 = float(sc.bodies["sling"].evaluate(bead.s1)[2])
     assert _finite(sc)
-    assert bead.active and bead.residual < 5e-3
-    assert bead.s1 < 0.5 < bead.s2
-    assert z1 < z0  # pulling the anchors apart drives the bead down
+    assert bead.active and bead.residual < 1e-3
+    # both free parameters moved toward each other: the loop under the ring closed
+    assert bead.s1 > s1 + 0.2 and bead.s2 < s2 - 0.2 and abs(bead.s1 - bead.s2) < 0.02
+    assert z1 < z0 - 0.05  # the ring slid down the strands
 
 
 def test_suture_keeps_directions():
@@ -440,7 +444,7 @@ def test_suture_keeps_directions():
         d = np.asarray(sc.bodies["thread"].derivative(hole.s)).reshape(3)
         want = np.array([1.0, 0.0, 1.0 if k == 1 else -1.0]) / math.sqrt(2)
         assert abs(d @ want) / np.linalg.norm(d) > 0.98
-    assert sc.objects["hole1"].s > s0 + 0.05  # the thread slid through
+    assert sc.objects["hole1"].s < s0 - 0.15  # the thread slid through toward the needle
 
 
 def test_spiral_lace_releases_in_order():

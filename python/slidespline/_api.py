@@ -10,7 +10,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Optional, Union
+from typing import Any, Union
 
 import numpy as np
 
@@ -46,7 +46,7 @@ class ConflictWarning(UserWarning):
 # ---- argument conversion (names the argument, never a raw NumPy error) -----------------------
 
 
-def _array(name: str, value: Any, shape: tuple[Optional[int], ...]) -> np.ndarray:
+def _array(name: str, value: Any, shape: tuple[int | None, ...]) -> np.ndarray:
     """``value`` as a float64 array of ``shape`` (None = any length), else TypeError/ValueError."""
     try:
         arr = np.array(value, dtype=np.float64)
@@ -62,7 +62,7 @@ def _array(name: str, value: Any, shape: tuple[Optional[int], ...]) -> np.ndarra
     return np.ascontiguousarray(arr)
 
 
-def _vec3(name: str, value: Any) -> Optional[tuple[float, float, float]]:
+def _vec3(name: str, value: Any) -> tuple[float, float, float] | None:
     if value is None:
         return None
     a = _array(name, value, (3,))
@@ -75,7 +75,7 @@ def _number(name: str, value: Any) -> float:
     return float(value)
 
 
-def _opt_number(name: str, value: Any) -> Optional[float]:
+def _opt_number(name: str, value: Any) -> float | None:
     return None if value is None else _number(name, value)
 
 
@@ -92,15 +92,15 @@ def _index(name: str, value: Any) -> int:
 
 @dataclass(frozen=True)
 class CurveShape:
-    """A curve description before it joins a world: kind, control points ``(n, 3)``, degree, knots."""
+    """A curve before it joins a world: kind, control points ``(n, 3)``, degree, knots."""
 
     kind: str
     points: np.ndarray
     degree: int = 3
-    knots: Optional[np.ndarray] = None
+    knots: np.ndarray | None = None
 
 
-def bspline(points: ArrayLike, degree: int = 3, knots: Optional[ArrayLike] = None) -> CurveShape:
+def bspline(points: ArrayLike, degree: int = 3, knots: ArrayLike | None = None) -> CurveShape:
     """Clamped B-spline of ``degree`` (>= 2) through control ``points`` ``(n, 3)``.
 
     ``knots`` (length ``n + degree + 1``, non-decreasing) gives a non-uniform
@@ -151,7 +151,7 @@ class World:
         gravity: ArrayLike = (0.0, 0.0, -9.81),
         solver: str = "epsilon",
         epsilon: float = _core.DEFAULT_EPSILON,
-        tau: Optional[float] = None,
+        tau: float | None = None,
     ) -> None:
         if not isinstance(solver, str):
             raise TypeError(f"solver: expected a string, got {type(solver).__name__}")
@@ -200,7 +200,7 @@ class World:
         return self._core.tau
 
     @tau.setter
-    def tau(self, value: Optional[float]) -> None:
+    def tau(self, value: float | None) -> None:
         self._core.set_tau(_opt_number("tau", value))
 
     @property
@@ -246,7 +246,7 @@ class World:
         stretch: float = 0.0,
         bend: float = 0.0,
         damping: float = 0.0,
-        springs: Optional[Springs] = None,
+        springs: Springs | None = None,
     ) -> Curve:
         """Add a curve of total ``mass`` (kg) with energy ``½·stretch·∫|P'|² + ½·bend·∫|P''|²``,
         damping ``−damping·M·q̇`` and optional discrete ``springs``."""
@@ -280,7 +280,7 @@ class World:
         return curve
 
     # constraints and probes
-    def add(self, item: Union[Constraint, Probe]) -> Any:
+    def add(self, item: Constraint | Probe) -> Any:
         """Add a constraint or a probe; returns the same handle, now bound to this world."""
         if not isinstance(item, (Constraint, Probe)):
             raise TypeError(f"expected a constraint or a probe, got {type(item).__name__}")
@@ -292,17 +292,18 @@ class World:
         (self._probes if isinstance(item, Probe) else self._constraints)[ident] = item
         return item
 
-    def remove(self, item: Union[Constraint, Probe]) -> None:
+    def remove(self, item: Constraint | Probe) -> None:
         """Take a constraint or probe out of the world."""
         if not isinstance(item, (Constraint, Probe)) or item._world is not self:
             raise ValueError("remove: this constraint or probe is not in this world")
+        frozen = item._info()  # its last state, kept on the unbound handle
         if isinstance(item, Probe):
             self._core.remove_probe(item._id)
             del self._probes[item._id]
         else:
             self._core.remove_constraint(item._id)
             del self._constraints[item._id]
-        item._detach()
+        item._detach(frozen)
 
     # dynamics
     def step(self, n: int = 1) -> None:
@@ -336,6 +337,8 @@ class World:
 
     def restore(self, snapshot: Any) -> None:
         """Put back a state from :meth:`snapshot` of this world."""
+        if not isinstance(snapshot, _core.Snapshot):
+            raise TypeError(f"snapshot: expected a World.snapshot(), got {type(snapshot).__name__}")
         self._core.restore(snapshot)
 
     def __repr__(self) -> str:
@@ -387,13 +390,13 @@ class Curve:
     breaks = property(lambda self: np.array(self._info()["breaks"]), doc="Span boundaries.")
 
     @property
-    def knots(self) -> Optional[np.ndarray]:
+    def knots(self) -> np.ndarray | None:
         """Knot vector rescaled to [0, 1] (B-splines), else None."""
         k = self._info()["knots"]
         return None if k is None else np.array(k)
 
     @property
-    def springs(self) -> Optional[Springs]:
+    def springs(self) -> Springs | None:
         """The discrete spring model, if any."""
         s = self._info()["springs"]
         return None if s is None else Springs(*s)
@@ -419,11 +422,11 @@ class Curve:
         doc="γ of −γ M q̇.",
     )
 
-    def evaluate(self, s: Union[float, ArrayLike]) -> np.ndarray:
-        """Points ``P(s)``: shape ``(k, 3)`` for an array of ``k`` parameters, ``(3,)`` for a scalar."""
+    def evaluate(self, s: float | ArrayLike) -> np.ndarray:
+        """Points ``P(s)``: ``(k, 3)`` for an array of ``k`` parameters, ``(3,)`` for a scalar."""
         return self.derivative(s, 0)
 
-    def derivative(self, s: Union[float, ArrayLike], order: int = 1) -> np.ndarray:
+    def derivative(self, s: float | ArrayLike, order: int = 1) -> np.ndarray:
         """``d^order P / ds^order`` at ``s`` (same shapes as :meth:`evaluate`)."""
         scalar = np.ndim(s) == 0
         arr = _array("s", np.atleast_1d(s), (None,))
@@ -447,8 +450,8 @@ class Constraint:
     _target_name = "target"
 
     def __init__(self) -> None:
-        self._world: Optional[World] = None
-        self._id: Optional[int] = None
+        self._world: World | None = None
+        self._id: int | None = None
 
     def _bodies(self) -> list[Curve]:
         return []
@@ -461,9 +464,8 @@ class Constraint:
     def _attach(self, core: Any) -> int:  # pragma: no cover - every kind overrides
         raise NotImplementedError
 
-    def _detach(self) -> None:
-        info = self._info()
-        self._frozen = info
+    def _detach(self, info: dict[str, Any]) -> None:
+        self._frozen = {**info, "active": False}
         self._world, self._id = None, None
 
     def _info(self) -> dict[str, Any]:
@@ -477,7 +479,7 @@ class Constraint:
         return type(self).__name__
 
     @property
-    def world(self) -> Optional[World]:
+    def world(self) -> World | None:
         """The world it is in, or None."""
         return self._world
 
@@ -516,7 +518,7 @@ class _Targeted(Constraint):
     """A constraint with a movable target (direct edition, paper fig. 4)."""
 
     @property
-    def target(self) -> Optional[np.ndarray]:
+    def target(self) -> np.ndarray | None:
         """Target point (world frame); assign to move it."""
         if self._world is None:
             return None if self._target is None else np.array(self._target)
@@ -542,7 +544,8 @@ class _Sliding(Constraint):
 
     def _free(self) -> list[float]:
         if self._world is None:
-            return list(self._initial)
+            frozen = getattr(self, "_frozen", None)
+            return list(frozen["s"]) if frozen else list(self._initial)
         return list(self._info()["s"])
 
 
@@ -569,9 +572,7 @@ def _on_exit(value: Any) -> str:
 class FixedPoint(_Targeted):
     """``P(s) = target`` on ``axes`` (paper §3.2). ``target`` defaults to ``P(s)`` now."""
 
-    def __init__(
-        self, curve: Curve, s: float, target: Optional[ArrayLike] = None, axes: str = "xyz"
-    ):
+    def __init__(self, curve: Curve, s: float, target: ArrayLike | None = None, axes: str = "xyz"):
         super().__init__()
         self.curve = _curve("curve", curve)
         self.s_fixed = _number("s", s)
@@ -594,7 +595,7 @@ class FixedControlPoint(_Targeted):
     """``q_index = target`` on ``axes``. ``target`` defaults to the control point now."""
 
     def __init__(
-        self, curve: Curve, index: int, target: Optional[ArrayLike] = None, axes: str = "xyz"
+        self, curve: Curve, index: int, target: ArrayLike | None = None, axes: str = "xyz"
     ):
         super().__init__()
         self.curve = _curve("curve", curve)
@@ -618,8 +619,8 @@ class SlidingPoint(_Targeted, _Sliding):
     def __init__(
         self,
         curve: Curve,
-        target: Optional[ArrayLike] = None,
-        s: Optional[float] = None,
+        target: ArrayLike | None = None,
+        s: float | None = None,
         on_exit: str = "release",
     ):
         super().__init__()
@@ -638,7 +639,7 @@ class SlidingPoint(_Targeted, _Sliding):
         return core.add_sliding_point(self.curve._id, s, self._target, self._on_exit)
 
     @property
-    def s(self) -> Optional[float]:
+    def s(self) -> float | None:
         """The free parameter ``s(t)``; assign to move the slide point along the curve."""
         f = self._free()
         return f[0] if f else None
@@ -706,7 +707,7 @@ class TangentSliding(_Targeted):
     _target_name = "tangent"
 
     def __init__(
-        self, sliding: Constraint, tangent: Optional[ArrayLike] = None, direction_only: bool = False
+        self, sliding: Constraint, tangent: ArrayLike | None = None, direction_only: bool = False
     ):
         super().__init__()
         self.sliding = _shared("sliding", sliding)
@@ -732,7 +733,7 @@ class CurvatureSliding(_Targeted):
 
     _target_name = "curvature"
 
-    def __init__(self, sliding: Constraint, curvature: Optional[ArrayLike] = None):
+    def __init__(self, sliding: Constraint, curvature: ArrayLike | None = None):
         super().__init__()
         self.sliding = _shared("sliding", sliding)
         self._target = _vec3("curvature", curvature)
@@ -758,14 +759,14 @@ class Probe:
     """A spring of ``stiffness`` (N/m) pulling ``P(s)`` toward ``target`` (default: ``P(s)``)."""
 
     def __init__(
-        self, curve: Curve, s: float, target: Optional[ArrayLike] = None, stiffness: float = 100.0
+        self, curve: Curve, s: float, target: ArrayLike | None = None, stiffness: float = 100.0
     ):
         self.curve = _curve("curve", curve)
         self._s = _number("s", s)
         self._target = _vec3("target", target)
         self._stiffness = _number("stiffness", stiffness)
-        self._world: Optional[World] = None
-        self._id: Optional[int] = None
+        self._world: World | None = None
+        self._id: int | None = None
 
     def _check_world(self, world: World) -> None:
         if self.curve._world is not world:
@@ -774,8 +775,7 @@ class Probe:
     def _attach(self, core: Any) -> int:
         return core.add_probe(self.curve._id, self._s, self._target, self._stiffness)
 
-    def _detach(self) -> None:
-        info = self._info()
+    def _detach(self, info: dict[str, Any]) -> None:
         self._s, self._target, self._stiffness = info["s"], tuple(info["target"]), info["stiffness"]
         self._world, self._id = None, None
 

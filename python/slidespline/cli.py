@@ -204,7 +204,13 @@ def cmd_run(args) -> int:
         steps = int(round(dur / dt))
     t_end = t0 + steps * dt
 
-    strip = _parse_times(args.strip) if args.strip is not None else None
+    strip = None
+    if args.strip == "view":
+        if "strip" not in sc.view:
+            raise CliError(f"--strip view: scene {sc.name!r} has no [view] strip times")
+        strip = [float(t) for t in sc.view["strip"]]
+    elif args.strip is not None:
+        strip = _parse_times(args.strip)
     if strip is not None:
         late = [t for t in strip if t > t_end + 0.5 * dt or t < t0 - 0.5 * dt]
         if late:
@@ -349,7 +355,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--strip",
         metavar="T0,T1,...",
-        help="with --png: a strip of frames at these simulated times",
+        help="with --png: frames at these simulated times ('view': the scene's [view] strip)",
     )
     s.add_argument("--gif", metavar="FILE", help="animate the run into FILE (Pillow writer)")
     s.add_argument(

@@ -411,10 +411,21 @@ def render_strip(scene, frames, path, *, gravity=None):
     view, proj = _projection(scene, frames, gravity)
     xlim, ylim = _limits(frames, proj, view)
     n = len(frames)
-    fig = plt.figure(figsize=_figsize(view, xlim, ylim, panels=n), dpi=view.get("dpi", 120))
-    for i, fr in enumerate(frames):
-        ax = fig.add_axes([i / n + 0.01, 0.02, 1 / n - 0.02, 0.82])
-        draw_frame(ax, fr, proj, view, xlim, ylim, title=f"t = {fr['time']:.2f} s")
+    aspect = (xlim[1] - xlim[0]) / max(ylim[1] - ylim[0], 1e-12)
+    if aspect > 2.5 and "size" not in view:  # wide, flat scenes: stack the frames vertically
+        w = 7.0
+        h = w / aspect
+        fig = plt.figure(figsize=(w, n * (h + 0.35) + 0.5), dpi=view.get("dpi", 120))
+        top = 1 - 0.5 / fig.get_figheight()
+        cell = top / n
+        for i, fr in enumerate(frames):
+            ax = fig.add_axes([0.02, top - (i + 1) * cell + 0.01, 0.96, cell * 0.8])
+            draw_frame(ax, fr, proj, view, xlim, ylim, title=f"t = {fr['time']:.2f} s")
+    else:
+        fig = plt.figure(figsize=_figsize(view, xlim, ylim, panels=n), dpi=view.get("dpi", 120))
+        for i, fr in enumerate(frames):
+            ax = fig.add_axes([i / n + 0.01, 0.02, 1 / n - 0.02, 0.82])
+            draw_frame(ax, fr, proj, view, xlim, ylim, title=f"t = {fr['time']:.2f} s")
     name = view.get("title", frames[0]["name"])
     fig.suptitle(name, fontsize=12, y=0.98)
     fig.savefig(path, dpi=view.get("dpi", 120), facecolor="white")

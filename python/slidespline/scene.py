@@ -19,6 +19,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any, Callable
 
@@ -266,7 +267,15 @@ _GENERATORS = {
         },
         ("n", "radius"),
     ),
-    "polyline": ({"type": "", "vertices": "[[x, y, z], ...]", "n": "an integer"}, ("vertices",)),
+    "polyline": (
+        {
+            "type": "",
+            "vertices": "[[x, y, z], ...]",
+            "n": "an integer",
+            "subdivide": "an integer",
+        },
+        ("vertices",),
+    ),
     "helix": (
         {
             "type": "",
@@ -771,6 +780,13 @@ def _generate(g, path, ck: _Checker) -> list:
         seg = np.linalg.norm(np.diff(verts, axis=0), axis=1)
         if not seg.sum() > 0:
             ck.fail(path + ".vertices", "expected vertices that are not all the same point")
+        if "subdivide" in g:
+            if "n" in g:
+                ck.fail(path + ".subdivide", "give either n or subdivide, not both")
+            k = ck.integer(g["subdivide"], path + ".subdivide", ge=1)
+            f = np.arange(k) / k
+            pts = [a + fi * (b - a) for a, b in zip(verts[:-1], verts[1:]) for fi in f]
+            return np.vstack([pts, verts[-1:]]).tolist()
         if "n" not in g:
             return verts.tolist()
         n = ck.integer(g["n"], path + ".n", ge=2)
@@ -1317,10 +1333,24 @@ def save_scene(scene_or_world, path) -> Path:
         spec = _spec_from_world(scene_or_world)
     doc = _spec_to_toml(spec)
     path = Path(os.fspath(path))
-    text = tomli_w.dumps(doc, multiline_strings=False)
+    text = _compact_arrays(tomli_w.dumps(doc, multiline_strings=False))
     header = "# slidespline scene (written by save_scene; format: docs/scenes.md)\n"
     path.write_text(header + text, encoding="utf-8")
     return path
+
+
+_NUM = r"-?(?:\d[\d_]*(?:\.\d+)?(?:[eE][+-]?\d+)?|inf|nan)"
+_FLAT_ARRAY = re.compile(r"\[\n(?:[ \t]*" + _NUM + r",\n)+[ \t]*\]")
+
+
+def _compact_arrays(text: str) -> str:
+    """tomli_w writes one number per line; put each array of plain numbers on one line."""
+
+    def join(m):
+        nums = [x.strip().rstrip(",") for x in m.group(0)[1:-1].split("\n") if x.strip()]
+        return "[" + ", ".join(nums) + "]"
+
+    return _FLAT_ARRAY.sub(join, text)
 
 
 def _spec_to_toml(spec: dict) -> dict:

@@ -2,9 +2,7 @@
 //! to one engine call; ids index the engine's bodies, constraints and probes,
 //! and the Python package wraps them in handles.
 
-use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -22,10 +20,7 @@ fn py_err(e: Error) -> PyErr {
 fn points_of(arg: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 3]>> {
     let shape = a.shape();
     if shape[1] != 3 {
-        return Err(PyValueError::new_err(format!(
-            "{arg}: expected shape (n, 3), got ({}, {})",
-            shape[0], shape[1]
-        )));
+        return Err(PyValueError::new_err(format!("{arg}: expected shape (n, 3), got ({}, {})", shape[0], shape[1])));
     }
     let v = a.as_array();
     Ok(v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
@@ -80,13 +75,7 @@ fn free_dict<'py>(py: Python<'py>, d: &Bound<'py, PyDict>, f: &[FreeVar]) -> PyR
 impl World {
     #[new]
     #[pyo3(signature = (timestep, gravity, solver, epsilon, tau))]
-    fn new(
-        timestep: f64,
-        gravity: [f64; 3],
-        solver: &str,
-        epsilon: f64,
-        tau: Option<f64>,
-    ) -> PyResult<Self> {
+    fn new(timestep: f64, gravity: [f64; 3], solver: &str, epsilon: f64, tau: Option<f64>) -> PyResult<Self> {
         let solver = SolverKind::parse(solver).map_err(py_err)?;
         let mut inner = slidespline::World::new(timestep, gravity).map_err(py_err)?;
         inner.set_epsilon(epsilon).map_err(py_err)?;
@@ -184,10 +173,7 @@ impl World {
     fn energies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let e = self.inner.energies();
         let d = PyDict::new(py);
-        for (k, v) in ["kinetic", "gravity", "elastic", "springs", "probe"]
-            .iter()
-            .zip(e)
-        {
+        for (k, v) in ["kinetic", "gravity", "elastic", "springs", "probe"].iter().zip(e) {
             d.set_item(*k, v)?;
         }
         Ok(d)
@@ -196,9 +182,7 @@ impl World {
         self.inner.energy()
     }
     fn snapshot(&self) -> Snapshot {
-        Snapshot {
-            state: self.inner.state(),
-        }
+        Snapshot { state: self.inner.state() }
     }
     fn restore(&mut self, snap: &Snapshot) -> PyResult<()> {
         self.inner.restore(&snap.state).map_err(py_err)
@@ -227,50 +211,22 @@ impl World {
             ("bspline", Some(k)) => Basis::bspline_with_knots(n, degree, k.as_slice()?),
             ("uniform_bspline", _) => Basis::uniform_bspline(n),
             ("catmull_rom", _) => Basis::catmull_rom(n),
-            _ => {
-                return Err(PyValueError::new_err(format!(
-                    "kind: unknown curve kind {kind:?}"
-                )))
-            }
+            _ => return Err(PyValueError::new_err(format!("kind: unknown curve kind {kind:?}"))),
         }
         .map_err(py_err)?;
-        let params = CurveParams {
-            mass,
-            stretch,
-            bend,
-            damping,
-        };
-        let springs = springs.map(|(s, b, k)| SpringParams {
-            stretch: s,
-            bend: b,
-            samples: k,
-        });
-        self.inner
-            .add_curve(basis, q, params, springs)
-            .map_err(py_err)
+        let params = CurveParams { mass, stretch, bend, damping };
+        let springs = springs.map(|(s, b, k)| SpringParams { stretch: s, bend: b, samples: k });
+        self.inner.add_curve(basis, q, params, springs).map_err(py_err)
     }
     fn curve_points<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_array(py, self.inner.curve(id).map_err(py_err)?.control_points())
     }
-    fn curve_velocities<'py>(
-        &self,
-        py: Python<'py>,
-        id: usize,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn curve_velocities<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_array(py, self.inner.curve(id).map_err(py_err)?.velocities())
     }
-    fn set_curve_state(
-        &mut self,
-        id: usize,
-        which: &str,
-        x: PyReadonlyArray2<'_, f64>,
-    ) -> PyResult<()> {
+    fn set_curve_state(&mut self, id: usize, which: &str, x: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
         let v = points_of(which, &x)?;
-        self.inner
-            .curve_mut(id)
-            .map_err(py_err)?
-            .set_state(which, &v)
-            .map_err(py_err)
+        self.inner.curve_mut(id).map_err(py_err)?.set_state(which, &v).map_err(py_err)
     }
     fn curve_evaluate<'py>(
         &self,
@@ -281,15 +237,11 @@ impl World {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let c = self.inner.curve(id).map_err(py_err)?;
         if order > 4 {
-            return Err(PyValueError::new_err(format!(
-                "order: must be in 0..=4, got {order}"
-            )));
+            return Err(PyValueError::new_err(format!("order: must be in 0..=4, got {order}")));
         }
         let s = s.as_slice()?;
         if let Some(bad) = s.iter().find(|x| !(0.0..=1.0).contains(*x)) {
-            return Err(PyValueError::new_err(format!(
-                "s: must be in [0, 1], got {bad}"
-            )));
+            return Err(PyValueError::new_err(format!("s: must be in [0, 1], got {bad}")));
         }
         let pts: Vec<[f64; 3]> = s.iter().map(|&x| c.eval(x, order)).collect();
         to_array(py, &pts)
@@ -307,25 +259,12 @@ impl World {
         d.set_item("stretch", p.stretch)?;
         d.set_item("bend", p.bend)?;
         d.set_item("damping", p.damping)?;
-        d.set_item(
-            "springs",
-            c.spring_params().map(|s| (s.stretch, s.bend, s.samples)),
-        )?;
+        d.set_item("springs", c.spring_params().map(|s| (s.stretch, s.bend, s.samples)))?;
         d.set_item("length", c.length())?;
         Ok(d)
     }
-    fn set_curve_params(
-        &mut self,
-        id: usize,
-        stretch: f64,
-        bend: f64,
-        damping: f64,
-    ) -> PyResult<()> {
-        self.inner
-            .curve_mut(id)
-            .map_err(py_err)?
-            .set_params(stretch, bend, damping)
-            .map_err(py_err)
+    fn set_curve_params(&mut self, id: usize, stretch: f64, bend: f64, damping: f64) -> PyResult<()> {
+        self.inner.curve_mut(id).map_err(py_err)?.set_params(stretch, bend, damping).map_err(py_err)
     }
     #[getter]
     fn curve_count(&self) -> usize {
@@ -334,16 +273,8 @@ impl World {
 
     // ---- constraints ----
 
-    fn add_fixed_point(
-        &mut self,
-        body: usize,
-        s: f64,
-        target: Option<[f64; 3]>,
-        axes: &str,
-    ) -> PyResult<usize> {
-        self.inner
-            .add_fixed_point(body, s, target, axes)
-            .map_err(py_err)
+    fn add_fixed_point(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, axes: &str) -> PyResult<usize> {
+        self.inner.add_fixed_point(body, s, target, axes).map_err(py_err)
     }
     fn add_fixed_control_point(
         &mut self,
@@ -352,9 +283,7 @@ impl World {
         target: Option<[f64; 3]>,
         axes: &str,
     ) -> PyResult<usize> {
-        self.inner
-            .add_fixed_control_point(body, index, target, axes)
-            .map_err(py_err)
+        self.inner.add_fixed_control_point(body, index, target, axes).map_err(py_err)
     }
     fn add_sliding_point(
         &mut self,
@@ -364,48 +293,21 @@ impl World {
         on_exit: &str,
     ) -> PyResult<usize> {
         let e = self::on_exit(on_exit)?;
-        self.inner
-            .add_sliding_point(body, s, target, e)
-            .map_err(py_err)
+        self.inner.add_sliding_point(body, s, target, e).map_err(py_err)
     }
-    fn add_running_knot(
-        &mut self,
-        body: usize,
-        s: f64,
-        anchor: f64,
-        on_exit: &str,
-    ) -> PyResult<usize> {
+    fn add_running_knot(&mut self, body: usize, s: f64, anchor: f64, on_exit: &str) -> PyResult<usize> {
         let e = self::on_exit(on_exit)?;
-        self.inner
-            .add_running_knot(body, s, anchor, e)
-            .map_err(py_err)
+        self.inner.add_running_knot(body, s, anchor, e).map_err(py_err)
     }
-    fn add_double_sliding(
-        &mut self,
-        body: usize,
-        s1: f64,
-        s2: f64,
-        on_exit: &str,
-    ) -> PyResult<usize> {
+    fn add_double_sliding(&mut self, body: usize, s1: f64, s2: f64, on_exit: &str) -> PyResult<usize> {
         let e = self::on_exit(on_exit)?;
-        self.inner
-            .add_double_sliding(body, s1, s2, e)
-            .map_err(py_err)
+        self.inner.add_double_sliding(body, s1, s2, e).map_err(py_err)
     }
-    fn add_tangent_sliding(
-        &mut self,
-        of: usize,
-        tangent: Option<[f64; 3]>,
-        direction_only: bool,
-    ) -> PyResult<usize> {
-        self.inner
-            .add_tangent_sliding(of, tangent, direction_only)
-            .map_err(py_err)
+    fn add_tangent_sliding(&mut self, of: usize, tangent: Option<[f64; 3]>, direction_only: bool) -> PyResult<usize> {
+        self.inner.add_tangent_sliding(of, tangent, direction_only).map_err(py_err)
     }
     fn add_curvature_sliding(&mut self, of: usize, curvature: Option<[f64; 3]>) -> PyResult<usize> {
-        self.inner
-            .add_curvature_sliding(of, curvature)
-            .map_err(py_err)
+        self.inner.add_curvature_sliding(of, curvature).map_err(py_err)
     }
     fn remove_constraint(&mut self, id: usize) -> PyResult<()> {
         self.inner.remove_constraint(id).map_err(py_err)
@@ -438,35 +340,21 @@ impl World {
             Kind::FixedPoint { s } => d.set_item("s_fixed", *s)?,
             Kind::FixedControlPoint { index } => d.set_item("index", *index)?,
             Kind::RunningKnot { anchor } => d.set_item("anchor", *anchor)?,
-            Kind::TangentSliding {
-                of, direction_only, ..
-            } => {
+            Kind::TangentSliding { of, direction_only, .. } => {
                 d.set_item("of", *of)?;
                 d.set_item("direction_only", *direction_only)?;
             }
             Kind::CurvatureSliding { of } => d.set_item("of", *of)?,
             Kind::SlidingPoint | Kind::DoubleSliding => {}
         }
-        free_dict(
-            py,
-            &d,
-            &self.inner.constraint_free_vars(id).map_err(py_err)?,
-        )?;
+        free_dict(py, &d, &self.inner.constraint_free_vars(id).map_err(py_err)?)?;
         Ok(d)
     }
 
     // ---- probes ----
 
-    fn add_probe(
-        &mut self,
-        body: usize,
-        s: f64,
-        target: Option<[f64; 3]>,
-        stiffness: f64,
-    ) -> PyResult<usize> {
-        self.inner
-            .add_probe(body, s, target, stiffness)
-            .map_err(py_err)
+    fn add_probe(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, stiffness: f64) -> PyResult<usize> {
+        self.inner.add_probe(body, s, target, stiffness).map_err(py_err)
     }
     fn remove_probe(&mut self, id: usize) -> PyResult<()> {
         self.inner.remove_probe(id).map_err(py_err)
@@ -494,18 +382,10 @@ impl World {
         active: Option<bool>,
     ) -> PyResult<()> {
         // Validate everything first so that a bad value changes nothing.
-        let target = target
-            .map(|t| slidespline::error::finite3("target", t))
-            .transpose()
-            .map_err(py_err)?;
-        let stiffness = stiffness
-            .map(|k| slidespline::error::non_negative("stiffness", k))
-            .transpose()
-            .map_err(py_err)?;
-        let s = s
-            .map(|x| slidespline::error::unit("s", x))
-            .transpose()
-            .map_err(py_err)?;
+        let target = target.map(|t| slidespline::error::finite3("target", t)).transpose().map_err(py_err)?;
+        let stiffness =
+            stiffness.map(|k| slidespline::error::non_negative("stiffness", k)).transpose().map_err(py_err)?;
+        let s = s.map(|x| slidespline::error::unit("s", x)).transpose().map_err(py_err)?;
         let p = self.inner.probe_mut(id).map_err(py_err)?;
         if let Some(t) = target {
             p.target = t;

@@ -12,11 +12,7 @@ pub struct Band {
 impl Band {
     /// The zero matrix of size `n` and half-bandwidth `p`.
     pub fn zeros(n: usize, p: usize) -> Self {
-        Band {
-            n,
-            p,
-            data: vec![0.0; n * (2 * p + 1)],
-        }
+        Band { n, p, data: vec![0.0; n * (2 * p + 1)] }
     }
     /// Size `n`.
     pub fn n(&self) -> usize {
@@ -44,17 +40,8 @@ impl Band {
     /// `a·A + b·B` for two matrices of the same shape.
     pub fn combine(a: f64, x: &Band, b: f64, y: &Band) -> Band {
         assert_eq!((x.n, x.p), (y.n, y.p));
-        let data = x
-            .data
-            .iter()
-            .zip(&y.data)
-            .map(|(u, v)| a * u + b * v)
-            .collect();
-        Band {
-            n: x.n,
-            p: x.p,
-            data,
-        }
+        let data = x.data.iter().zip(&y.data).map(|(u, v)| a * u + b * v).collect();
+        Band { n: x.n, p: x.p, data }
     }
     /// `out_i = Σ_j A_ij x_j` for 3-vector entries (the same matrix on x, y and z).
     pub fn mul3(&self, x: &[[f64; 3]], out: &mut [[f64; 3]]) {
@@ -77,14 +64,10 @@ impl Band {
     pub fn quad3(&self, x: &[[f64; 3]]) -> f64 {
         let mut y = vec![[0.0; 3]; self.n];
         self.mul3(x, &mut y);
-        x.iter()
-            .zip(&y)
-            .map(|(a, b)| a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-            .sum()
+        x.iter().zip(&y).map(|(a, b)| a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).sum()
     }
     /// Upper-triangle entries `(i, j, A_ij)` with `i ≤ j`.
     pub fn upper_triplets(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
-        (0..self.n)
-            .flat_map(move |j| (j.saturating_sub(self.p)..=j).map(move |i| (i, j, self.get(i, j))))
+        (0..self.n).flat_map(move |j| (j.saturating_sub(self.p)..=j).map(move |i| (i, j, self.get(i, j))))
     }
 }

@@ -91,10 +91,7 @@ impl Basis {
         if n < degree + 1 {
             return Err(Error::arg(
                 "points",
-                format!(
-                    "a degree-{degree} B-spline needs at least {} control points, got {n}",
-                    degree + 1
-                ),
+                format!("a degree-{degree} B-spline needs at least {} control points, got {n}", degree + 1),
             ));
         }
         let interior = n - degree - 1;
@@ -110,51 +107,35 @@ impl Basis {
         check_degree(degree)?;
         let p = degree;
         if n < p + 1 {
-            return Err(Error::arg(
-                "points",
-                format!("need at least {} control points, got {n}", p + 1),
-            ));
+            return Err(Error::arg("points", format!("need at least {} control points, got {n}", p + 1)));
         }
         if knots.len() != n + p + 1 {
             return Err(Error::arg(
                 "knots",
-                format!(
-                    "must have n + degree + 1 = {} values, got {}",
-                    n + p + 1,
-                    knots.len()
-                ),
+                format!("must have n + degree + 1 = {} values, got {}", n + p + 1, knots.len()),
             ));
         }
         if let Some(k) = knots.iter().position(|t| !t.is_finite()) {
-            return Err(Error::arg(
-                "knots",
-                format!("must be finite, knots[{k}] = {}", knots[k]),
-            ));
+            return Err(Error::arg("knots", format!("must be finite, knots[{k}] = {}", knots[k])));
         }
         if let Some(k) = knots.windows(2).position(|w| w[1] < w[0]) {
             return Err(Error::arg(
                 "knots",
-                format!(
-                    "must be non-decreasing, knots[{}] = {} < knots[{k}] = {}",
-                    k + 1,
-                    knots[k + 1],
-                    knots[k]
-                ),
+                format!("must be non-decreasing, knots[{}] = {} < knots[{k}] = {}", k + 1, knots[k + 1], knots[k]),
             ));
         }
         let (lo, hi) = (knots[p], knots[n]);
         if hi <= lo {
-            return Err(Error::arg(
-                "knots",
-                format!("domain [knots[{p}], knots[{n}]] = [{lo}, {hi}] is empty"),
-            ));
+            return Err(Error::arg("knots", format!("domain [knots[{p}], knots[{n}]] = [{lo}, {hi}] is empty")));
         }
-        for i in (p + 1)..n {
-            let mult = knots.iter().filter(|&&t| t == knots[i]).count();
-            if mult > p {
+        // Interior knots (strictly inside the domain) of multiplicity > p would break the curve.
+        let mut run = 1;
+        for k in 1..knots.len() {
+            run = if knots[k] == knots[k - 1] { run + 1 } else { 1 };
+            if run > p && knots[k] > lo && knots[k] < hi {
                 return Err(Error::arg(
                     "knots",
-                    format!("interior knot {} has multiplicity {mult} > degree {p} (the curve would break)", knots[i]),
+                    format!("interior knot {} has multiplicity > degree {p} (the curve would break)", knots[k]),
                 ));
             }
         }
@@ -182,15 +163,7 @@ impl Basis {
             breaks.push(u[i + 1]);
         }
         *breaks.last_mut().expect("non-empty") = 1.0;
-        Ok(Basis {
-            kind: CurveKind::BSpline,
-            degree: p,
-            n,
-            knots: Some(u),
-            breaks,
-            first,
-            coef,
-        })
+        Ok(Basis { kind: CurveKind::BSpline, degree: p, n, knots: Some(u), breaks, first, coef })
     }
 
     /// Unclamped uniform cubic B-spline basis on `n ≥ 4` control points.
@@ -206,22 +179,15 @@ impl Basis {
 
     /// Uniform Catmull–Rom basis on `n ≥ 4` control points; the first and last act as handles.
     pub fn catmull_rom(n: usize) -> Result<Self> {
-        const C: [[f64; 4]; 4] = [
-            [0.0, -0.5, 1.0, -0.5],
-            [1.0, 0.0, -2.5, 1.5],
-            [0.0, 0.5, 2.0, -1.5],
-            [0.0, 0.0, -0.5, 0.5],
-        ];
+        const C: [[f64; 4]; 4] =
+            [[0.0, -0.5, 1.0, -0.5], [1.0, 0.0, -2.5, 1.5], [0.0, 0.5, 2.0, -1.5], [0.0, 0.0, -0.5, 0.5]];
         Self::uniform_cubic(CurveKind::CatmullRom, n, &C)
     }
 
     /// A uniform cubic kind given by its basis matrix `c[j][m]` (coefficient of `t^m` of `b_j`).
     fn uniform_cubic(kind: CurveKind, n: usize, c: &[[f64; 4]; 4]) -> Result<Self> {
         if n < 4 {
-            return Err(Error::arg(
-                "points",
-                format!("a {} curve needs at least 4 points, got {n}", kind.name()),
-            ));
+            return Err(Error::arg("points", format!("a {} curve needs at least 4 points, got {n}", kind.name())));
         }
         let spans = n - 3;
         let h = 1.0 / spans as f64;
@@ -234,15 +200,7 @@ impl Basis {
             }
         }
         let breaks = (0..=spans).map(|j| j as f64 * h).collect::<Vec<_>>();
-        Ok(Basis {
-            kind,
-            degree: 3,
-            n,
-            knots: None,
-            breaks,
-            first: (0..spans).collect(),
-            coef,
-        })
+        Ok(Basis { kind, degree: 3, n, knots: None, breaks, first: (0..spans).collect(), coef })
     }
 
     /// The kind of this basis.
@@ -299,11 +257,7 @@ impl Basis {
     pub fn eval_in_span(&self, span: usize, s: f64, nd: usize) -> BasisEval {
         let p1 = self.degree + 1;
         let x = s - self.breaks[span];
-        let mut out = BasisEval {
-            first: self.first[span],
-            len: p1,
-            d: [[0.0; MAX_SUPPORT]; MAX_DERIV + 1],
-        };
+        let mut out = BasisEval { first: self.first[span], len: p1, d: [[0.0; MAX_SUPPORT]; MAX_DERIV + 1] };
         let base = span * p1 * p1;
         for j in 0..p1 {
             let c = &self.coef[base + j * p1..base + (j + 1) * p1];
@@ -367,10 +321,7 @@ fn check_degree(degree: usize) -> Result<()> {
     if (2..=MAX_DEGREE).contains(&degree) {
         Ok(())
     } else {
-        Err(Error::arg(
-            "degree",
-            format!("must be between 2 and {MAX_DEGREE}, got {degree}"),
-        ))
+        Err(Error::arg("degree", format!("must be between 2 and {MAX_DEGREE}, got {degree}")))
     }
 }
 
@@ -446,11 +397,7 @@ fn ders_basis_funs(i: usize, u: f64, p: usize, nd: usize, knots: &[f64]) -> Vec<
                 d = a[s2][0] * ndu[rk as usize][pk];
             }
             let j1 = if rk >= -1 { 1 } else { (-rk) as usize };
-            let j2 = if r as isize - 1 <= pk as isize {
-                k - 1
-            } else {
-                p - r
-            };
+            let j2 = if r as isize - 1 <= pk as isize { k - 1 } else { p - r };
             for j in j1..=j2 {
                 let idx = (rk + j as isize) as usize;
                 a[s2][j] = (a[s1][j] - a[s1][j - 1]) / ndu[pk + 1][idx];
@@ -514,11 +461,7 @@ mod tests {
                     for j in 0..e.len {
                         let fd = (ep.d[k][j] - em.d[k][j]) / (2.0 * h);
                         let scale = 1.0 + e.d[k + 1][j].abs();
-                        assert!(
-                            (fd - e.d[k + 1][j]).abs() < 1e-5 * scale,
-                            "{:?} k={k} j={j}",
-                            b.kind()
-                        );
+                        assert!((fd - e.d[k + 1][j]).abs() < 1e-5 * scale, "{:?} k={k} j={j}", b.kind());
                     }
                 }
             }
@@ -539,11 +482,7 @@ mod tests {
             let (x, w) = gauss_legendre(n);
             for deg in 0..(2 * n) {
                 let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(deg as i32)).sum();
-                let exact = if deg % 2 == 1 {
-                    0.0
-                } else {
-                    2.0 / (deg as f64 + 1.0)
-                };
+                let exact = if deg % 2 == 1 { 0.0 } else { 2.0 / (deg as f64 + 1.0) };
                 assert!((q - exact).abs() < 1e-13, "n={n} deg={deg}");
             }
         }
@@ -568,9 +507,6 @@ mod tests {
         assert!(e.to_string().starts_with("knots"));
         let e = Basis::bspline_with_knots(4, 3, &[0., 0., 0., 0., 1., 1., 0.5, 1.]).unwrap_err();
         assert!(e.to_string().contains("non-decreasing"));
-        assert!(Basis::bspline(5, 1)
-            .unwrap_err()
-            .to_string()
-            .starts_with("degree"));
+        assert!(Basis::bspline(5, 1).unwrap_err().to_string().starts_with("degree"));
     }
 }

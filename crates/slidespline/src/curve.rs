@@ -54,33 +54,19 @@ pub struct Curve {
 
 impl Curve {
     /// A curve on `basis` through control points `q` at rest.
-    pub fn new(
-        basis: Basis,
-        q: Vec<[f64; 3]>,
-        params: CurveParams,
-        springs: Option<SpringParams>,
-    ) -> Result<Self> {
+    pub fn new(basis: Basis, q: Vec<[f64; 3]>, params: CurveParams, springs: Option<SpringParams>) -> Result<Self> {
         params.validate()?;
         if q.len() != basis.len() {
-            return Err(Error::arg(
-                "points",
-                format!("expected {} control points, got {}", basis.len(), q.len()),
-            ));
+            return Err(Error::arg("points", format!("expected {} control points, got {}", basis.len(), q.len())));
         }
         if let Some(i) = q.iter().position(|p| !p.iter().all(|x| x.is_finite())) {
-            return Err(Error::arg(
-                "points",
-                format!("must be finite, points[{i}] = {:?}", q[i]),
-            ));
+            return Err(Error::arg("points", format!("must be finite, points[{i}] = {:?}", q[i])));
         }
         if let Some(sp) = &springs {
             error::non_negative("springs.stretch", sp.stretch)?;
             error::non_negative("springs.bend", sp.bend)?;
             if sp.samples == 0 || sp.samples > 64 {
-                return Err(Error::arg(
-                    "springs.samples",
-                    format!("must be in 1..=64, got {}", sp.samples),
-                ));
+                return Err(Error::arg("springs.samples", format!("must be in 1..=64, got {}", sp.samples)));
             }
         }
         let g = basis.gram(0, 0);
@@ -139,12 +125,7 @@ impl Curve {
 
     /// Change stretch, bend and damping (the mass is fixed at creation).
     pub fn set_params(&mut self, stretch: f64, bend: f64, damping: f64) -> Result<()> {
-        let p = CurveParams {
-            stretch,
-            bend,
-            damping,
-            ..self.params
-        };
+        let p = CurveParams { stretch, bend, damping, ..self.params };
         p.validate()?;
         self.params = p;
         self.stiffness = Band::combine(stretch, &self.k1, bend, &self.k2);
@@ -154,16 +135,10 @@ impl Curve {
     /// Replace control points (`which` = "control_points") or velocities; all-or-nothing.
     pub fn set_state(&mut self, which: &str, x: &[[f64; 3]]) -> Result<()> {
         if x.len() != self.q.len() {
-            return Err(Error::arg(
-                which,
-                format!("expected shape ({}, 3), got ({}, 3)", self.q.len(), x.len()),
-            ));
+            return Err(Error::arg(which, format!("expected shape ({}, 3), got ({}, 3)", self.q.len(), x.len())));
         }
         if let Some(i) = x.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
-            return Err(Error::arg(
-                which,
-                format!("must be finite, row {i} = {:?}", x[i]),
-            ));
+            return Err(Error::arg(which, format!("must be finite, row {i} = {:?}", x[i])));
         }
         match which {
             "velocities" => self.qd.copy_from_slice(x),
@@ -261,15 +236,10 @@ impl Curve {
         let mut s = best;
         for _ in 0..20 {
             let e = self.basis.eval(s, 2);
-            let (p, d1, d2) = (
-                e.combine(0, &self.q),
-                e.combine(1, &self.q),
-                e.combine(2, &self.q),
-            );
+            let (p, d1, d2) = (e.combine(0, &self.q), e.combine(1, &self.q), e.combine(2, &self.q));
             let r = [p[0] - target[0], p[1] - target[1], p[2] - target[2]];
             let f = r[0] * d1[0] + r[1] * d1[1] + r[2] * d1[2];
-            let df =
-                d1.iter().map(|v| v * v).sum::<f64>() + r[0] * d2[0] + r[1] * d2[1] + r[2] * d2[2];
+            let df = d1.iter().map(|v| v * v).sum::<f64>() + r[0] * d2[0] + r[1] * d2[1] + r[2] * d2[2];
             if df <= 0.0 {
                 break;
             }

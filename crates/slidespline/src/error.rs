@@ -22,10 +22,7 @@ pub enum Error {
 impl Error {
     /// Shorthand for [`Error::InvalidArgument`].
     pub fn arg(arg: &str, msg: impl Into<String>) -> Self {
-        Error::InvalidArgument {
-            arg: arg.to_string(),
-            msg: msg.into(),
-        }
+        Error::InvalidArgument { arg: arg.to_string(), msg: msg.into() }
     }
 }
 
@@ -76,10 +73,7 @@ pub fn positive(arg: &str, x: f64) -> Result<f64> {
     if x.is_finite() && x > 0.0 {
         Ok(x)
     } else {
-        Err(Error::arg(
-            arg,
-            format!("must be a finite number > 0, got {x}"),
-        ))
+        Err(Error::arg(arg, format!("must be a finite number > 0, got {x}")))
     }
 }
 
@@ -88,9 +82,6 @@ pub fn non_negative(arg: &str, x: f64) -> Result<f64> {
     if x.is_finite() && x >= 0.0 {
         Ok(x)
     } else {
-        Err(Error::arg(
-            arg,
-            format!("must be a finite number >= 0, got {x}"),
-        ))
+        Err(Error::arg(arg, format!("must be a finite number >= 0, got {x}")))
     }
 }

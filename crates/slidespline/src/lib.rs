@@ -14,6 +14,7 @@ pub mod basis;
 pub mod constraint;
 pub mod curve;
 pub mod error;
+pub mod fpu;
 pub mod linalg;
 pub mod probe;
 pub mod solver;

@@ -26,19 +26,11 @@ pub struct UpperCsc {
 impl UpperCsc {
     /// Build from `(i, j, v)` with `i ≤ j`; duplicates are summed.
     pub fn from_triplets(n: usize, entries: &[(usize, usize, f64)]) -> Self {
-        let trip: Vec<Triplet<usize, usize, f64>> = entries
-            .iter()
-            .map(|&(i, j, v)| Triplet::new(i.min(j), i.max(j), v))
-            .collect();
-        let m =
-            SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip).expect("valid triplets");
+        let trip: Vec<Triplet<usize, usize, f64>> =
+            entries.iter().map(|&(i, j, v)| Triplet::new(i.min(j), i.max(j), v)).collect();
+        let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip).expect("valid triplets");
         let sym = m.symbolic();
-        UpperCsc {
-            n,
-            col_ptr: sym.col_ptr().to_vec(),
-            row_idx: sym.row_idx().to_vec(),
-            val: m.val().to_vec(),
-        }
+        UpperCsc { n, col_ptr: sym.col_ptr().to_vec(), row_idx: sym.row_idx().to_vec(), val: m.val().to_vec() }
     }
     /// Position of entry `(i, j)`, `i ≤ j`, in `val`.
     pub fn position(&self, i: usize, j: usize) -> Option<usize> {
@@ -48,13 +40,7 @@ impl UpperCsc {
     }
     fn faer(&self) -> SparseColMat<usize, f64> {
         // SAFETY-free: new_checked validates the pattern.
-        let sym = SymbolicSparseColMat::new_checked(
-            self.n,
-            self.n,
-            self.col_ptr.clone(),
-            None,
-            self.row_idx.clone(),
-        );
+        let sym = SymbolicSparseColMat::new_checked(self.n, self.n, self.col_ptr.clone(), None, self.row_idx.clone());
         SparseColMat::new(sym, self.val.clone())
     }
 }
@@ -70,13 +56,8 @@ impl SparseLlt {
     /// Factor `a`; `None` if it is not numerically positive definite.
     pub fn new(a: &UpperCsc) -> Option<Self> {
         let m = a.faer();
-        let symbolic = factorize_symbolic_cholesky(
-            m.symbolic(),
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            Default::default(),
-        )
-        .ok()?;
+        let symbolic =
+            factorize_symbolic_cholesky(m.symbolic(), Side::Upper, SymmetricOrdering::Amd, Default::default()).ok()?;
         let mut l_values = vec![0.0; symbolic.len_val()];
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
@@ -94,11 +75,7 @@ impl SparseLlt {
                 Default::default(),
             )
             .ok()?;
-        Some(SparseLlt {
-            symbolic,
-            l_values,
-            mem,
-        })
+        Some(SparseLlt { symbolic, l_values, mem })
     }
 
     /// Solve `A X = B` in place; `b` is column-major `n × k`.
@@ -129,24 +106,15 @@ impl SparseLdlt {
     /// Symbolic analysis (AMD ordering) of the pattern of `a`.
     pub fn analyse(a: &UpperCsc) -> Self {
         let matrix = a.faer();
-        let symbolic = factorize_symbolic_cholesky(
-            matrix.symbolic(),
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            Default::default(),
-        )
-        .expect("symbolic analysis of a valid pattern");
+        let symbolic =
+            factorize_symbolic_cholesky(matrix.symbolic(), Side::Upper, SymmetricOrdering::Amd, Default::default())
+                .expect("symbolic analysis of a valid pattern");
         let l_values = vec![0.0; symbolic.len_val()];
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         ]);
-        SparseLdlt {
-            symbolic,
-            matrix,
-            l_values,
-            mem: MemBuffer::new(req),
-        }
+        SparseLdlt { symbolic, matrix, l_values, mem: MemBuffer::new(req) }
     }
 
     /// Factor with new values (same pattern as at analysis), then solve `A x = b` in place.

@@ -42,8 +42,7 @@ impl Springs {
         let mut evals = Vec::new();
         for span in 0..basis.spans() {
             for k in 0..params.samples {
-                let s = breaks[span]
-                    + (breaks[span + 1] - breaks[span]) * k as f64 / params.samples as f64;
+                let s = breaks[span] + (breaks[span + 1] - breaks[span]) * k as f64 / params.samples as f64;
                 evals.push(basis.eval_in_span(span, s, 0));
             }
         }
@@ -51,12 +50,7 @@ impl Springs {
         let pts: Vec<[f64; 3]> = evals.iter().map(|e| e.combine(0, q)).collect();
         let rest_stretch = pts.windows(2).map(|w| norm(sub(w[1], w[0]))).collect();
         let rest_bend = pts.windows(3).map(|w| norm(sub(w[2], w[0]))).collect();
-        Springs {
-            params,
-            evals,
-            rest_stretch,
-            rest_bend,
-        }
+        Springs { params, evals, rest_stretch, rest_bend }
     }
 
     /// Sample positions `(K, 3)` for control points `q`.
@@ -69,10 +63,7 @@ impl Springs {
         let pts = self.samples(q);
         let mut fk = vec![[0.0; 3]; pts.len()];
         let mut energy = 0.0;
-        for (gap, rest, k) in [
-            (1, &self.rest_stretch, self.params.stretch),
-            (2, &self.rest_bend, self.params.bend),
-        ] {
+        for (gap, rest, k) in [(1, &self.rest_stretch, self.params.stretch), (2, &self.rest_bend, self.params.bend)] {
             if k == 0.0 {
                 continue;
             }

@@ -190,15 +190,11 @@ impl World {
     }
     /// A curve by id.
     pub fn curve(&self, id: usize) -> Result<&Curve> {
-        self.curves
-            .get(id)
-            .ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
+        self.curves.get(id).ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
     }
     /// A curve by id, mutable.
     pub fn curve_mut(&mut self, id: usize) -> Result<&mut Curve> {
-        self.curves
-            .get_mut(id)
-            .ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
+        self.curves.get_mut(id).ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
     }
 
     // ---- constraints ---------------------------------------------------------------------
@@ -233,13 +229,7 @@ impl World {
     }
 
     /// [`constraint::fixed_point`].
-    pub fn add_fixed_point(
-        &mut self,
-        body: usize,
-        s: f64,
-        target: Option<[f64; 3]>,
-        axes: &str,
-    ) -> Result<usize> {
+    pub fn add_fixed_point(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, axes: &str) -> Result<usize> {
         let b = constraint::fixed_point::build(self, body, s, target, axes)?;
         self.insert(b)
     }
@@ -266,84 +256,52 @@ impl World {
         self.insert(b)
     }
     /// [`constraint::running_knot`].
-    pub fn add_running_knot(
-        &mut self,
-        body: usize,
-        s: f64,
-        anchor: f64,
-        on_exit: OnExit,
-    ) -> Result<usize> {
+    pub fn add_running_knot(&mut self, body: usize, s: f64, anchor: f64, on_exit: OnExit) -> Result<usize> {
         let b = constraint::running_knot::build(self, body, s, anchor, on_exit)?;
         self.insert(b)
     }
     /// [`constraint::double_sliding`].
-    pub fn add_double_sliding(
-        &mut self,
-        body: usize,
-        s1: f64,
-        s2: f64,
-        on_exit: OnExit,
-    ) -> Result<usize> {
+    pub fn add_double_sliding(&mut self, body: usize, s1: f64, s2: f64, on_exit: OnExit) -> Result<usize> {
         let b = constraint::double_sliding::build(self, body, s1, s2, on_exit)?;
         self.insert(b)
     }
     /// [`constraint::tangent_sliding`].
-    pub fn add_tangent_sliding(
-        &mut self,
-        of: usize,
-        tangent: Option<[f64; 3]>,
-        direction_only: bool,
-    ) -> Result<usize> {
+    pub fn add_tangent_sliding(&mut self, of: usize, tangent: Option<[f64; 3]>, direction_only: bool) -> Result<usize> {
         let b = constraint::tangent_sliding::build(self, of, tangent, direction_only)?;
         self.insert(b)
     }
     /// [`constraint::curvature_sliding`].
-    pub fn add_curvature_sliding(
-        &mut self,
-        of: usize,
-        curvature: Option<[f64; 3]>,
-    ) -> Result<usize> {
+    pub fn add_curvature_sliding(&mut self, of: usize, curvature: Option<[f64; 3]>) -> Result<usize> {
         let b = constraint::curvature_sliding::build(self, of, curvature)?;
         self.insert(b)
     }
 
     /// A constraint by id.
     pub fn constraint(&self, id: usize) -> Result<&Constraint> {
-        self.constraints
-            .get(id)
-            .and_then(Option::as_ref)
-            .ok_or_else(|| {
-                Error::UnknownHandle(format!(
-                    "no constraint #{id} in this world (removed, or of another world)"
-                ))
-            })
+        self.constraints.get(id).and_then(Option::as_ref).ok_or_else(|| {
+            Error::UnknownHandle(format!("no constraint #{id} in this world (removed, or of another world)"))
+        })
     }
     fn constraint_mut(&mut self, id: usize) -> Result<&mut Constraint> {
-        self.constraints
-            .get_mut(id)
-            .and_then(Option::as_mut)
-            .ok_or_else(|| {
-                Error::UnknownHandle(format!(
-                    "no constraint #{id} in this world (removed, or of another world)"
-                ))
-            })
+        self.constraints.get_mut(id).and_then(Option::as_mut).ok_or_else(|| {
+            Error::UnknownHandle(format!("no constraint #{id} in this world (removed, or of another world)"))
+        })
     }
     /// Ids of the constraints in the world.
     pub fn constraint_ids(&self) -> Vec<usize> {
-        (0..self.constraints.len())
-            .filter(|&i| self.constraints[i].is_some())
-            .collect()
+        (0..self.constraints.len()).filter(|&i| self.constraints[i].is_some()).collect()
     }
     /// The single free variable of constraint `of` (for tangent/curvature constraints that share it).
     pub fn shared_free_var(&self, of: usize, arg: &str) -> Result<(usize, usize)> {
-        let c = self
-            .constraint(of)
-            .map_err(|_| Error::arg(arg, format!("constraint #{of} is not in this world")))?;
+        let c = self.constraint(of).map_err(|_| Error::arg(arg, format!("constraint #{of} is not in this world")))?;
         match c.owns.as_slice() {
             [id] => Ok((self.free_var(*id)?.body, *id)),
             _ => Err(Error::arg(
                 arg,
-                format!("must be a constraint with one free parameter (SlidingPoint or RunningKnot), got a {}", c.kind.name()),
+                format!(
+                    "must be a constraint with one free parameter (SlidingPoint or RunningKnot), got a {}",
+                    c.kind.name()
+                ),
             )),
         }
     }
@@ -356,11 +314,7 @@ impl World {
     }
     /// Free variables of constraint `id` (owned or shared), with their values.
     pub fn constraint_free_vars(&self, id: usize) -> Result<Vec<FreeVar>> {
-        self.constraint(id)?
-            .free_vars()
-            .iter()
-            .map(|&f| self.free_var(f).copied())
-            .collect()
+        self.constraint(id)?.free_vars().iter().map(|&f| self.free_var(f).copied()).collect()
     }
     /// Remove a constraint (and the free variables it owns). Refused while another
     /// constraint shares one of them.
@@ -371,10 +325,7 @@ impl World {
                 if k != id && c.free_vars().iter().any(|f| owns.contains(f)) {
                     return Err(Error::arg(
                         "constraint",
-                        format!(
-                            "constraint #{k} ({}) uses its free parameter: remove that one first",
-                            c.kind.name()
-                        ),
+                        format!("constraint #{k} ({}) uses its free parameter: remove that one first", c.kind.name()),
                     ));
                 }
             }
@@ -388,10 +339,7 @@ impl World {
     /// Whether a constraint takes part in the solve: enabled, and none of its free variables left `[0, 1]`.
     pub fn is_active(&self, id: usize) -> Result<bool> {
         let c = self.constraint(id)?;
-        Ok(c.enabled
-            && c.free_vars()
-                .iter()
-                .all(|&f| self.free[f].is_some_and(|v| !v.exited)))
+        Ok(c.enabled && c.free_vars().iter().all(|&f| self.free[f].is_some_and(|v| !v.exited)))
     }
     /// Enable or disable a constraint; enabling clears the "exited" state of its free variables.
     pub fn set_active(&mut self, id: usize, active: bool) -> Result<()> {
@@ -401,6 +349,7 @@ impl World {
             for f in free {
                 if let Some(v) = self.free[f].as_mut() {
                     v.exited = false;
+                    v.pinned = false;
                 }
             }
         }
@@ -449,12 +398,7 @@ impl World {
     }
     /// `|g|` of a constraint now.
     pub fn residual(&self, id: usize) -> Result<f64> {
-        Ok(self
-            .residual_rows(id)?
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt())
+        Ok(self.residual_rows(id)?.iter().map(|x| x * x).sum::<f64>().sqrt())
     }
     /// Largest `|g|` over the active constraints.
     pub fn max_residual(&self) -> f64 {
@@ -468,13 +412,7 @@ impl World {
     // ---- probes --------------------------------------------------------------------------
 
     /// Add a probe pulling `P_body(s)` toward `target` (default: where it is now).
-    pub fn add_probe(
-        &mut self,
-        body: usize,
-        s: f64,
-        target: Option<[f64; 3]>,
-        stiffness: f64,
-    ) -> Result<usize> {
+    pub fn add_probe(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, stiffness: f64) -> Result<usize> {
         let curve = self.curve(body)?;
         error::unit("s", s)?;
         error::non_negative("stiffness", stiffness)?;
@@ -482,13 +420,7 @@ impl World {
             Some(t) => error::finite3("target", t)?,
             None => curve.eval(s, 0),
         };
-        self.probes.push(Some(Probe {
-            body,
-            s,
-            target,
-            stiffness,
-            enabled: true,
-        }));
+        self.probes.push(Some(Probe { body, s, target, stiffness, enabled: true }));
         Ok(self.probes.len() - 1)
     }
     /// A probe by id.
@@ -513,9 +445,7 @@ impl World {
     }
     /// Ids of the probes.
     pub fn probe_ids(&self) -> Vec<usize> {
-        (0..self.probes.len())
-            .filter(|&i| self.probes[i].is_some())
-            .collect()
+        (0..self.probes.len()).filter(|&i| self.probes[i].is_some()).collect()
     }
 
     // ---- energy --------------------------------------------------------------------------
@@ -547,25 +477,18 @@ impl World {
     pub fn state(&self) -> State {
         State {
             time: self.time,
-            bodies: self
-                .curves
-                .iter()
-                .map(|c| (c.q.clone(), c.qd.clone()))
-                .collect(),
+            bodies: self.curves.iter().map(|c| (c.q.clone(), c.qd.clone())).collect(),
             free: self.free.clone(),
         }
     }
     /// Put a state back (taken from this world).
     pub fn restore(&mut self, s: &State) -> Result<()> {
         if s.bodies.len() != self.curves.len() || s.free.len() != self.free.len() {
-            return Err(Error::arg(
-                "state",
-                "was taken from a world with other bodies or constraints",
-            ));
+            return Err(Error::arg("snapshot", "was taken from a world with other bodies or constraints"));
         }
         for (c, (q, qd)) in self.curves.iter().zip(&s.bodies) {
             if q.len() != c.len() || qd.len() != c.len() {
-                return Err(Error::arg("state", "body sizes differ"));
+                return Err(Error::arg("snapshot", "was taken from a world whose bodies have other sizes"));
             }
         }
         self.time = s.time;
@@ -586,6 +509,10 @@ impl World {
     /// Run `n` steps. A step that produces a non-finite state is undone (the world is as
     /// it was before that step) and reported.
     pub fn step(&mut self, n: usize) -> Result<()> {
+        crate::fpu::flush_denormals(|| self.step_n(n))
+    }
+
+    fn step_n(&mut self, n: usize) -> Result<()> {
         for k in 0..n {
             if !self.step_once() {
                 return Err(Error::NonFinite(format!(
@@ -610,12 +537,7 @@ impl World {
             ws.tmp.resize(c.len(), [0.0; 3]);
             c.forces(self.gravity, f, &mut ws.tmp);
         }
-        for p in self
-            .probes
-            .iter()
-            .flatten()
-            .filter(|p| p.enabled && p.stiffness > 0.0)
-        {
+        for p in self.probes.iter().flatten().filter(|p| p.enabled && p.stiffness > 0.0) {
             let c = &self.curves[p.body];
             let e = c.basis.eval(p.s, 0);
             let x = e.combine(0, &c.q);
@@ -636,13 +558,7 @@ impl World {
             LinearSolver::Auto => ws.rows.nrows <= solver::SCHUR_MAX_ROWS,
         };
         if use_schur {
-            solver::schur::solve(
-                &mut self.curves,
-                &ws.forces,
-                &ws.rows,
-                &mut ws.sol,
-                &mut ws.schur,
-            );
+            solver::schur::solve(&mut self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.schur);
         } else {
             solver::kkt::solve(&self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.kkt);
         }
@@ -652,36 +568,36 @@ impl World {
             let lam = &ws.sol.lambda[g.row0..g.row0 + g.nrows];
             // C A per row (conflict check) and L_raw A per raw row (exact σ̈).
             let w3 = 3 * g.terms.len();
-            let mut conflict = false;
+            // The group's acceleration scale (its rows share units): |E| + |C A| + |C diag(M)⁻¹ B|.
+            let mut scale = f64::MIN_POSITIVE;
             for r in 0..g.nrows {
-                let ca = solver::apply_row(
-                    &g.c[r * w3..(r + 1) * w3],
-                    &g.terms,
-                    &ws.rows.terms,
-                    &ws.sol.acc,
-                );
-                let scale = g.e[r].abs() + ca.abs() + g.accel_scale[r] + f64::MIN_POSITIVE;
-                if (g.delta[r] * lam[r]).abs() > solver::CONFLICT_REL * scale {
-                    conflict = true;
-                }
+                let row = &g.c[r * w3..(r + 1) * w3];
+                let ca = solver::apply_row(row, &g.terms, &ws.rows.terms, &ws.sol.acc);
+                scale = scale.max(g.e[r].abs() + ca.abs() + g.accel_scale[r]);
             }
+            let conflict = (0..g.nrows).any(|r| (g.delta[r] * lam[r]).abs() > solver::CONFLICT_REL * scale);
             if conflict {
                 ws.sol.conflicts.extend_from_slice(&g.constraints);
             }
             let la_raw: Vec<f64> = match g.recover {
                 Recover::Exact { .. } => (0..g.raw)
-                    .map(|r| {
-                        solver::apply_row(
-                            &g.c_raw[r * w3..(r + 1) * w3],
-                            &g.terms,
-                            &ws.rows.terms,
-                            &ws.sol.acc,
-                        )
-                    })
+                    .map(|r| solver::apply_row(&g.c_raw[r * w3..(r + 1) * w3], &g.terms, &ws.rows.terms, &ws.sol.acc))
                     .collect(),
                 Recover::Epsilon { .. } => Vec::new(),
             };
             g.sigma_acc(lam, &la_raw, &mut ws.sol.sigma_acc);
+            // A pinned (clamped) parameter is released when the force on it, Ls_jᵀ λ, points inward.
+            if !g.pinned.is_empty() {
+                let lam_raw = g.raw_lambda(lam);
+                for (j, col) in &g.pinned {
+                    let force: f64 = col.iter().zip(&lam_raw).map(|(a, b)| a * b).sum();
+                    let id = g.free[*j];
+                    let f = self.free[id].as_mut().expect("live free variable");
+                    if (f.value >= 1.0 && force < 0.0) || (f.value <= 0.0 && force > 0.0) {
+                        f.pinned = false;
+                    }
+                }
+            }
         }
         // 4. Semi-implicit Euler into spare buffers; commit only if finite.
         ws.spare.resize_with(self.curves.len(), Default::default);
@@ -690,16 +606,8 @@ impl World {
             qd.clear();
             q.clear();
             for i in 0..c.len() {
-                let v = [
-                    c.qd[i][0] + h * acc[i][0],
-                    c.qd[i][1] + h * acc[i][1],
-                    c.qd[i][2] + h * acc[i][2],
-                ];
-                let x = [
-                    c.q[i][0] + h * v[0],
-                    c.q[i][1] + h * v[1],
-                    c.q[i][2] + h * v[2],
-                ];
+                let v = [c.qd[i][0] + h * acc[i][0], c.qd[i][1] + h * acc[i][1], c.qd[i][2] + h * acc[i][2]];
+                let x = [c.q[i][0] + h * v[0], c.q[i][1] + h * v[1], c.q[i][2] + h * v[2]];
                 finite &= v.iter().chain(&x).all(|a| a.is_finite());
                 qd.push(v);
                 q.push(x);
@@ -723,14 +631,17 @@ impl World {
         // 5. Free variables leaving [0, 1]: release or clamp (paper §8, shoelace).
         for (id, x, v) in new_free {
             let f = self.free[id].as_mut().expect("live free variable");
-            if (0.0..=1.0).contains(&x) {
+            if f.pinned {
+                f.velocity = 0.0;
+            } else if (0.0..=1.0).contains(&x) {
                 f.value = x;
                 f.velocity = v;
             } else {
                 f.value = x.clamp(0.0, 1.0);
                 f.velocity = 0.0;
-                if f.on_exit == OnExit::Release {
-                    f.exited = true;
+                match f.on_exit {
+                    OnExit::Release => f.exited = true,
+                    OnExit::Clamp => f.pinned = true,
                 }
             }
         }
@@ -743,11 +654,8 @@ impl World {
     /// variables and transformed for the solver.
     fn assemble(&mut self) {
         let inv_tau = 1.0 / self.tau();
-        let ids: Vec<usize> = self
-            .constraint_ids()
-            .into_iter()
-            .filter(|&i| self.is_active(i).unwrap_or(false))
-            .collect();
+        let ids: Vec<usize> =
+            self.constraint_ids().into_iter().filter(|&i| self.is_active(i).unwrap_or(false)).collect();
         // Group constraints that share a free variable (union–find on constraint positions).
         let mut parent: Vec<usize> = (0..ids.len()).collect();
         fn root(p: &mut [usize], mut i: usize) -> usize {
@@ -795,6 +703,7 @@ impl World {
                 e_raw: Vec::new(),
                 ls: Vec::new(),
                 recover: Recover::Epsilon { cw: Vec::new() },
+                pinned: Vec::new(),
             };
             for &id in &cons {
                 for f in self.constraints[id].as_ref().expect("live").free_vars() {
@@ -820,44 +729,20 @@ impl World {
                         Param::Control(i) => {
                             let mut w = [0.0; MAX_SUPPORT];
                             w[0] = 1.0;
-                            (
-                                TermData {
-                                    body: t.body,
-                                    first: i,
-                                    len: 1,
-                                    w,
-                                },
-                                None,
-                            )
+                            (TermData { body: t.body, first: i, len: 1, w }, None)
                         }
                         Param::Fixed(s) => {
                             let e = curve.basis.eval(s, t.order);
                             let mut w = [0.0; MAX_SUPPORT];
                             w[..e.len].copy_from_slice(&e.d[t.order][..e.len]);
-                            (
-                                TermData {
-                                    body: t.body,
-                                    first: e.first,
-                                    len: e.len,
-                                    w,
-                                },
-                                None,
-                            )
+                            (TermData { body: t.body, first: e.first, len: e.len, w }, None)
                         }
                         Param::Free(f) => {
                             let fv = self.free[f].expect("live free variable");
                             let e = curve.basis.eval(fv.value, t.order + 2);
                             let mut w = [0.0; MAX_SUPPORT];
                             w[..e.len].copy_from_slice(&e.d[t.order][..e.len]);
-                            (
-                                TermData {
-                                    body: t.body,
-                                    first: e.first,
-                                    len: e.len,
-                                    w,
-                                },
-                                Some((f, fv.velocity, e)),
-                            )
+                            (TermData { body: t.body, first: e.first, len: e.len, w }, Some((f, fv.velocity, e)))
                         }
                         Param::NewFree(_) => unreachable!("resolved at insertion"),
                     };
@@ -885,22 +770,12 @@ impl World {
                     locals.push((local, t.sign));
                 }
                 for d in &c.dirs {
-                    let gv = dot3(
-                        *d,
-                        [
-                            value[0] - c.target[0],
-                            value[1] - c.target[1],
-                            value[2] - c.target[2],
-                        ],
-                    );
+                    let gv = dot3(*d, [value[0] - c.target[0], value[1] - c.target[1], value[2] - c.target[2]]);
                     let gd = dot3(*d, vel);
                     // Eq. 8–10: g̈ + (2/τ) ġ + (1/τ²) g = 0.
                     let e = -dot3(*d, quad) - 2.0 * inv_tau * gd - inv_tau * inv_tau * gv;
                     let ls = dsig.iter().map(|v| dot3(*d, *v)).collect();
-                    let coefs = locals
-                        .iter()
-                        .map(|&(k, s)| (k, [s * d[0], s * d[1], s * d[2]]))
-                        .collect();
+                    let coefs = locals.iter().map(|&(k, s)| (k, [s * d[0], s * d[1], s * d[2]])).collect();
                     row_data.push((coefs, e, ls));
                 }
             }
@@ -915,9 +790,7 @@ impl World {
                     // (L M⁻¹ Lᵀ)_rr ≈ Σ |coef|² Σ_i w_i² / M_ii.
                     let td = &rows.terms[g.terms[k]];
                     let mass = &self.curves[td.body].mass;
-                    let wm: f64 = (0..td.len)
-                        .map(|i| td.w[i] * td.w[i] / mass.get(td.first + i, td.first + i))
-                        .sum();
+                    let wm: f64 = (0..td.len).map(|i| td.w[i] * td.w[i] / mass.get(td.first + i, td.first + i)).sum();
                     s_rows[r] += dot3(v, v) * wm;
                     // Unconstrained acceleration of the row, estimated with diag M.
                     let f = &self.ws.forces[td.body];
@@ -934,6 +807,16 @@ impl World {
                 g.ls.extend(ls);
             }
             g.accel_raw = accel;
+            // A pinned parameter acts as a fixed one: no Ls column, no σ̈.
+            for (j, &f) in g.free.iter().enumerate() {
+                if self.free[f].is_some_and(|v| v.pinned) {
+                    let col: Vec<f64> = (0..g.raw).map(|r| g.ls[r * nf + j]).collect();
+                    for r in 0..g.raw {
+                        g.ls[r * nf + j] = 0.0;
+                    }
+                    g.pinned.push((j, col));
+                }
+            }
             g.transform(self.solver, self.epsilon, &s_rows);
             rows.nrows += g.nrows;
             rows.groups.push(g);

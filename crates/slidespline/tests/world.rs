@@ -3,30 +3,18 @@
 use slidespline::{Basis, CurveParams, LinearSolver, OnExit, SolverKind, World};
 
 fn line(n: usize) -> Vec<[f64; 3]> {
-    (0..n)
-        .map(|i| [i as f64 / (n - 1) as f64, 0.0, 0.0])
-        .collect()
+    (0..n).map(|i| [i as f64 / (n - 1) as f64, 0.0, 0.0]).collect()
 }
 
 fn rope(solver: SolverKind, linear: LinearSolver) -> (World, usize, usize) {
     let mut w = World::new(1e-3, [0.0, 0.0, -9.81]).unwrap();
     w.set_solver(solver);
     w.set_linear_solver(linear);
-    let params = CurveParams {
-        mass: 0.1,
-        stretch: 1.0,
-        bend: 0.01,
-        damping: 20.0,
-    };
-    let c = w
-        .add_curve(Basis::bspline(12, 3).unwrap(), line(12), params, None)
-        .unwrap();
+    let params = CurveParams { mass: 0.1, stretch: 1.0, bend: 0.01, damping: 20.0 };
+    let c = w.add_curve(Basis::bspline(12, 3).unwrap(), line(12), params, None).unwrap();
     w.add_fixed_point(c, 0.0, None, "xyz").unwrap();
-    w.add_fixed_point(c, 1.0, Some([1.0, 0.0, 0.0]), "xyz")
-        .unwrap();
-    let ring = w
-        .add_sliding_point(c, Some(0.4), Some([0.4, 0.0, 0.0]), OnExit::Release)
-        .unwrap();
+    w.add_fixed_point(c, 1.0, Some([1.0, 0.0, 0.0]), "xyz").unwrap();
+    let ring = w.add_sliding_point(c, Some(0.4), Some([0.4, 0.0, 0.0]), OnExit::Release).unwrap();
     (w, c, ring)
 }
 
@@ -38,11 +26,7 @@ fn residuals_decay_for_both_solvers_and_both_factorisations() {
             w.step(2000).unwrap();
             w.set_target(ring, [0.35, 0.0, -0.1]).unwrap();
             w.step(3000).unwrap();
-            assert!(
-                w.max_residual() < 1e-9,
-                "{solver:?} {linear:?}: {}",
-                w.max_residual()
-            );
+            assert!(w.max_residual() < 1e-9, "{solver:?} {linear:?}: {}", w.max_residual());
             assert!(w.is_active(ring).unwrap());
         }
     }
@@ -57,20 +41,10 @@ fn schur_and_kkt_give_the_same_trajectory() {
         b.set_target(rb, [0.3, 0.1, -0.2]).unwrap();
         a.step(500).unwrap();
         b.step(500).unwrap();
-        let (qa, qb) = (
-            a.curve(ca).unwrap().control_points(),
-            b.curve(cb).unwrap().control_points(),
-        );
-        let diff = qa
-            .iter()
-            .zip(qb)
-            .flat_map(|(x, y)| (0..3).map(move |k| (x[k] - y[k]).abs()))
-            .fold(0.0, f64::max);
+        let (qa, qb) = (a.curve(ca).unwrap().control_points(), b.curve(cb).unwrap().control_points());
+        let diff = qa.iter().zip(qb).flat_map(|(x, y)| (0..3).map(move |k| (x[k] - y[k]).abs())).fold(0.0, f64::max);
         assert!(diff < 1e-9, "{solver:?}: {diff}");
-        let (sa, sb) = (
-            a.constraint_free_vars(ra).unwrap()[0].value,
-            b.constraint_free_vars(rb).unwrap()[0].value,
-        );
+        let (sa, sb) = (a.constraint_free_vars(ra).unwrap()[0].value, b.constraint_free_vars(rb).unwrap()[0].value);
         assert!((sa - sb).abs() < 1e-9);
     }
 }

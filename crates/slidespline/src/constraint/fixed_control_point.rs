@@ -5,21 +5,12 @@ use crate::error::{self, Error, Result};
 use crate::world::World;
 
 /// Hold control point `index` of `body` at `target` (default: where it is now) on `axes`.
-pub fn build(
-    world: &World,
-    body: usize,
-    index: usize,
-    target: Option<[f64; 3]>,
-    axes: &str,
-) -> Result<Built> {
+pub fn build(world: &World, body: usize, index: usize, target: Option<[f64; 3]>, axes: &str) -> Result<Built> {
     let curve = world.curve(body)?;
     if index >= curve.len() {
         return Err(Error::arg(
             "index",
-            format!(
-                "must be < {} (the number of control points), got {index}",
-                curve.len()
-            ),
+            format!("must be < {} (the number of control points), got {index}", curve.len()),
         ));
     }
     let dirs = axes_rows(axes)?;
@@ -29,12 +20,7 @@ pub fn build(
     };
     Ok(Built {
         kind: Kind::FixedControlPoint { index },
-        terms: vec![Term {
-            body,
-            order: 0,
-            param: Param::Control(index),
-            sign: 1.0,
-        }],
+        terms: vec![Term { body, order: 0, param: Param::Control(index), sign: 1.0 }],
         dirs,
         target,
         new_free: vec![],

@@ -6,13 +6,7 @@ use crate::error::{self, Result};
 use crate::world::World;
 
 /// Hold the point `P(s)` of `body` at `target` (default: where it is now) on `axes`.
-pub fn build(
-    world: &World,
-    body: usize,
-    s: f64,
-    target: Option<[f64; 3]>,
-    axes: &str,
-) -> Result<Built> {
+pub fn build(world: &World, body: usize, s: f64, target: Option<[f64; 3]>, axes: &str) -> Result<Built> {
     error::unit("s", s)?;
     let dirs = axes_rows(axes)?;
     let curve = world.curve(body)?;
@@ -22,12 +16,7 @@ pub fn build(
     };
     Ok(Built {
         kind: Kind::FixedPoint { s },
-        terms: vec![Term {
-            body,
-            order: 0,
-            param: Param::Fixed(s),
-            sign: 1.0,
-        }],
+        terms: vec![Term { body, order: 0, param: Param::Fixed(s), sign: 1.0 }],
         dirs,
         target,
         new_free: vec![],

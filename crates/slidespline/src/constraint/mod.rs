@@ -70,10 +70,7 @@ impl OnExit {
         match s {
             "release" => Ok(OnExit::Release),
             "clamp" => Ok(OnExit::Clamp),
-            _ => Err(Error::arg(
-                "on_exit",
-                format!("must be \"release\" or \"clamp\", got {s:?}"),
-            )),
+            _ => Err(Error::arg("on_exit", format!("must be \"release\" or \"clamp\", got {s:?}"))),
         }
     }
     /// The name of the policy.
@@ -98,18 +95,15 @@ pub struct FreeVar {
     pub on_exit: OnExit,
     /// True once it left `[0, 1]` under [`OnExit::Release`].
     pub exited: bool,
+    /// True while it is held at an end under [`OnExit::Clamp`]: it then acts as a fixed
+    /// parameter, until the constraint force on it points back into `[0, 1]`.
+    pub pinned: bool,
 }
 
 impl FreeVar {
     /// A free variable at rest at `value` on `body`.
     pub fn new(body: usize, value: f64, on_exit: OnExit) -> Self {
-        FreeVar {
-            body,
-            value,
-            velocity: 0.0,
-            on_exit,
-            exited: false,
-        }
+        FreeVar { body, value, velocity: 0.0, on_exit, exited: false, pinned: false }
     }
 }
 
@@ -216,11 +210,7 @@ impl Constraint {
     pub fn set_target(&mut self, target: [f64; 3]) -> Result<()> {
         crate::error::finite3("target", target)?;
         match &mut self.kind {
-            Kind::TangentSliding {
-                direction_only: true,
-                tangent,
-                ..
-            } => {
+            Kind::TangentSliding { direction_only: true, tangent, .. } => {
                 self.dirs = tangent_sliding::perpendiculars(target)?.to_vec();
                 *tangent = target;
             }
@@ -229,10 +219,7 @@ impl Constraint {
                 self.target = target;
             }
             Kind::DoubleSliding | Kind::RunningKnot { .. } => {
-                return Err(Error::arg(
-                    "target",
-                    format!("a {} has no target", self.kind.name()),
-                ));
+                return Err(Error::arg("target", format!("a {} has no target", self.kind.name())));
             }
             _ => self.target = target,
         }
@@ -264,10 +251,7 @@ pub fn axes_rows(axes: &str) -> Result<Vec<[f64; 3]>> {
         }
     }
     if rows.is_empty() || axes.chars().any(|c| !"xyz".contains(c)) {
-        return Err(Error::arg(
-            "axes",
-            format!("must be a non-empty combination of x, y, z, got {axes:?}"),
-        ));
+        return Err(Error::arg("axes", format!("must be a non-empty combination of x, y, z, got {axes:?}")));
     }
     Ok(rows)
 }

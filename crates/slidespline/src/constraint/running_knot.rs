@@ -13,26 +13,13 @@ pub fn build(world: &World, body: usize, s: f64, anchor: f64, on_exit: OnExit) -
     error::unit("s", s)?;
     error::unit("anchor", anchor)?;
     if s == anchor {
-        return Err(Error::arg(
-            "s",
-            format!("must differ from anchor ({anchor}): the knot needs a loop"),
-        ));
+        return Err(Error::arg("s", format!("must differ from anchor ({anchor}): the knot needs a loop")));
     }
     Ok(Built {
         kind: Kind::RunningKnot { anchor },
         terms: vec![
-            Term {
-                body,
-                order: 0,
-                param: Param::NewFree(0),
-                sign: 1.0,
-            },
-            Term {
-                body,
-                order: 0,
-                param: Param::Fixed(anchor),
-                sign: -1.0,
-            },
+            Term { body, order: 0, param: Param::NewFree(0), sign: 1.0 },
+            Term { body, order: 0, param: Param::Fixed(anchor), sign: -1.0 },
         ],
         dirs: xyz(),
         target: [0.0; 3],

@@ -13,25 +13,15 @@ use crate::world::World;
 pub fn perpendiculars(t: [f64; 3]) -> Result<[[f64; 3]; 2]> {
     let len = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
     if !(len > 0.0 && len.is_finite()) {
-        return Err(Error::arg(
-            "tangent",
-            format!("must be a non-zero finite vector, got {t:?}"),
-        ));
+        return Err(Error::arg("tangent", format!("must be a non-zero finite vector, got {t:?}")));
     }
     let u = [t[0] / len, t[1] / len, t[2] / len];
     // Cross with the axis least aligned with u.
-    let k = (0..3)
-        .min_by(|&a, &b| u[a].abs().total_cmp(&u[b].abs()))
-        .unwrap_or(0);
+    let k = (0..3).min_by(|&a, &b| u[a].abs().total_cmp(&u[b].abs())).unwrap_or(0);
     let mut e = [0.0; 3];
     e[k] = 1.0;
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
+    let cross =
+        |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     let n1 = cross(u, e);
     let l1 = (n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]).sqrt();
     let n1 = [n1[0] / l1, n1[1] / l1, n1[2] / l1];
@@ -39,34 +29,16 @@ pub fn perpendiculars(t: [f64; 3]) -> Result<[[f64; 3]; 2]> {
 }
 
 /// Constrain the tangent at the free parameter of constraint `of`.
-pub fn build(
-    world: &World,
-    of: usize,
-    tangent: Option<[f64; 3]>,
-    direction_only: bool,
-) -> Result<Built> {
+pub fn build(world: &World, of: usize, tangent: Option<[f64; 3]>, direction_only: bool) -> Result<Built> {
     let (body, free) = world.shared_free_var(of, "sliding")?;
     let tangent = match tangent {
         Some(t) => error::finite3("tangent", t)?,
         None => world.curve(body)?.eval(world.free_var(free)?.value, 1),
     };
-    let (dirs, target) = if direction_only {
-        (perpendiculars(tangent)?.to_vec(), [0.0; 3])
-    } else {
-        (xyz(), tangent)
-    };
+    let (dirs, target) = if direction_only { (perpendiculars(tangent)?.to_vec(), [0.0; 3]) } else { (xyz(), tangent) };
     Ok(Built {
-        kind: Kind::TangentSliding {
-            of,
-            direction_only,
-            tangent,
-        },
-        terms: vec![Term {
-            body,
-            order: 1,
-            param: Param::Free(free),
-            sign: 1.0,
-        }],
+        kind: Kind::TangentSliding { of, direction_only, tangent },
+        terms: vec![Term { body, order: 1, param: Param::Free(free), sign: 1.0 }],
         dirs,
         target,
         new_free: vec![],

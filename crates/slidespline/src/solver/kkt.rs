@@ -38,12 +38,7 @@ fn pattern_key(curves: &[Curve], rows: &Rows) -> Vec<usize> {
 }
 
 /// Visit the constraint entries `(row of A, column in the λ block, value)` in a fixed order.
-fn constraint_entries(
-    rows: &Rows,
-    offsets: &[usize],
-    n_dof: usize,
-    mut f: impl FnMut(usize, usize, f64),
-) {
+fn constraint_entries(rows: &Rows, offsets: &[usize], n_dof: usize, mut f: impl FnMut(usize, usize, f64)) {
     for g in &rows.groups {
         let w3 = 3 * g.terms.len();
         for r in 0..g.nrows {
@@ -65,13 +60,7 @@ fn constraint_entries(
 }
 
 /// Solve (*) for `A` and `λ`.
-pub fn solve(
-    curves: &[Curve],
-    forces: &[Vec<[f64; 3]>],
-    rows: &Rows,
-    sol: &mut Solution,
-    ws: &mut KktWs,
-) {
+pub fn solve(curves: &[Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut KktWs) {
     let mut offsets = Vec::with_capacity(curves.len());
     let mut n_dof = 0;
     for c in curves {
@@ -99,10 +88,7 @@ pub fn solve(
         for &(i, j, v) in &trip[..mass_len] {
             ws.base[csc.position(i, j).expect("in pattern")] += v;
         }
-        ws.pos = trip[mass_len..]
-            .iter()
-            .map(|&(i, j, _)| csc.position(i, j).expect("in pattern"))
-            .collect();
+        ws.pos = trip[mass_len..].iter().map(|&(i, j, _)| csc.position(i, j).expect("in pattern")).collect();
         ws.ldlt = Some(SparseLdlt::analyse(&csc));
         ws.key = key;
         ws.analyses += 1;
@@ -126,11 +112,7 @@ pub fn solve(
     for g in &rows.groups {
         ws.x.extend_from_slice(&g.e);
     }
-    let ok = ws
-        .ldlt
-        .as_mut()
-        .expect("analysed")
-        .factor_solve(&ws.val, &mut ws.x);
+    let ok = ws.ldlt.as_mut().expect("analysed").factor_solve(&ws.val, &mut ws.x);
     if !ok {
         ws.x.iter_mut().for_each(|x| *x = f64::NAN);
     }
@@ -138,9 +120,7 @@ pub fn solve(
     for (b, c) in curves.iter().enumerate() {
         let o = 3 * offsets[b];
         sol.acc[b].clear();
-        sol.acc[b].extend(
-            (0..c.len()).map(|i| [ws.x[o + 3 * i], ws.x[o + 3 * i + 1], ws.x[o + 3 * i + 2]]),
-        );
+        sol.acc[b].extend((0..c.len()).map(|i| [ws.x[o + 3 * i], ws.x[o + 3 * i + 1], ws.x[o + 3 * i + 2]]));
     }
     debug_assert_eq!(n_pts * 3, n_dof);
     sol.lambda.clear();

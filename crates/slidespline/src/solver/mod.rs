@@ -50,10 +50,7 @@ impl SolverKind {
         match s {
             "epsilon" => Ok(SolverKind::Epsilon),
             "exact" => Ok(SolverKind::Exact),
-            _ => Err(crate::error::Error::arg(
-                "solver",
-                format!("must be \"epsilon\" or \"exact\", got {s:?}"),
-            )),
+            _ => Err(crate::error::Error::arg("solver", format!("must be \"epsilon\" or \"exact\", got {s:?}"))),
         }
     }
     /// Its name.
@@ -148,6 +145,9 @@ pub struct Group {
     pub ls: Vec<f64>,
     /// How `σ̈` comes back.
     pub recover: Recover,
+    /// Pinned free variables (clamped at an end): position in `free` and their true `∂g/∂σ`
+    /// column (raw rows), kept to see when the constraint force pulls them back inside.
+    pub pinned: Vec<(usize, Vec<f64>)>,
 }
 
 /// Every active row of one step.
@@ -277,12 +277,17 @@ impl Group {
                         r[c * rank + i] = *v;
                     }
                 }
-                self.recover = Recover::Exact {
-                    q: q.concat(),
-                    r,
-                    cols,
-                    n: n.concat(),
-                };
+                self.recover = Recover::Exact { q: q.concat(), r, cols, n: n.concat() };
+            }
+        }
+    }
+
+    /// `λ` on the raw rows (`N μ` for the exact solver).
+    pub fn raw_lambda(&self, lambda: &[f64]) -> Vec<f64> {
+        match &self.recover {
+            Recover::Epsilon { .. } => lambda.to_vec(),
+            Recover::Exact { n, .. } => {
+                (0..self.raw).map(|r| (0..self.nrows).map(|k| n[k * self.raw + r] * lambda[k]).sum()).collect()
             }
         }
     }
@@ -301,13 +306,8 @@ impl Group {
             Recover::Exact { q, r, cols, .. } => {
                 let rank = cols.len();
                 // y = Qᵀ (E_raw − L_raw A), then back-substitute R x = y.
-                let mut y: Vec<f64> = (0..rank)
-                    .map(|k| {
-                        (0..raw)
-                            .map(|i| q[k * raw + i] * (self.e_raw[i] - la_raw[i]))
-                            .sum()
-                    })
-                    .collect();
+                let mut y: Vec<f64> =
+                    (0..rank).map(|k| (0..raw).map(|i| q[k * raw + i] * (self.e_raw[i] - la_raw[i])).sum()).collect();
                 for k in (0..rank).rev() {
                     let mut v = y[k];
                     for j in (k + 1)..rank {

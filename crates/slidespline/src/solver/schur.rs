@@ -28,13 +28,7 @@ pub struct SchurWs {
 }
 
 /// Solve (*) for `A` (into `sol.acc`) and `λ` (into `sol.lambda`).
-pub fn solve(
-    curves: &mut [Curve],
-    forces: &[Vec<[f64; 3]>],
-    rows: &Rows,
-    sol: &mut Solution,
-    ws: &mut SchurWs,
-) {
+pub fn solve(curves: &mut [Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut SchurWs) {
     let nb = curves.len();
     // 1. Weight columns next to the forces, per body; one multi-column banded solve per body.
     ws.cols.resize_with(nb, Vec::new);
@@ -133,10 +127,7 @@ pub fn solve(
     for g in &rows.groups {
         let w3 = 3 * g.terms.len();
         for r in 0..g.nrows {
-            ws.rhs.push(
-                g.e[r]
-                    - super::apply_row(&g.c[r * w3..(r + 1) * w3], &g.terms, &rows.terms, &sol.acc),
-            );
+            ws.rhs.push(g.e[r] - super::apply_row(&g.c[r * w3..(r + 1) * w3], &g.terms, &rows.terms, &sol.acc));
         }
     }
     // 4. Dense Cholesky of S (symmetric positive definite: D ≥ δ I).

@@ -1,0 +1,145 @@
+"""Per-step cost of the engine. Run: ``python bench/run.py`` (or ``./dev bench``).
+
+Prints a Markdown table (paste it into bench/RESULTS.md): per-step medians for
+
+* the shoelace-like scene (40 control points, 6 sliding points, one end dragged by a
+  moving fixed point) — the paper's fig. 1, 12 ms per step on a Pentium IV;
+* a sweep of the number of control points n with 10 sliding points;
+* a sweep of the number of sliding points on n = 10 000;
+
+with the exponents fitted on log–log axes. Each case warms up, snapshots the state,
+then times ``repeats`` runs of ``steps`` steps (restoring the snapshot before each).
+Timing is a benchmark, never a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+import slidespline as ss
+
+
+def shoelace(n: int = 40, eyelets: int = 6, linear: str = "auto") -> tuple[ss.World, ss.FixedPoint]:
+    """A lace along x through a row of eyelets, its end held by a fixed point that is dragged."""
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    world.linear_solver = linear
+    x = np.linspace(0.0, 1.0, n)
+    pts = np.stack([x, 0.02 * np.sin(2 * np.pi * 3 * x), np.zeros(n)], axis=1)
+    # The paper's discrete springs keep the lace's length (the variational stretch
+    # energy alone has zero rest length and would collapse a free lace).
+    springs = ss.Springs(stretch=200.0, bend=2.0, samples=2)
+    lace = world.add_curve(ss.bspline(pts), mass=0.05, bend=1e-6, damping=2.0, springs=springs)
+    for k in range(eyelets):
+        s = 0.2 + 0.6 * k / (eyelets - 1)
+        world.add(ss.SlidingPoint(lace, s=s))
+    end = world.add(ss.FixedPoint(lace, s=1.0))
+    return world, end
+
+
+def line_world(n: int, sliding: int, linear: str = "auto") -> ss.World:
+    """A straight rope of n control points with fixed ends and `sliding` sliding points."""
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    world.linear_solver = linear
+    pts = np.linspace([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], n)
+    rope = world.add_curve(ss.bspline(pts), mass=1.0, damping=1.0)
+    world.add(ss.FixedPoint(rope, s=0.0))
+    world.add(ss.FixedPoint(rope, s=1.0))
+    for k in range(sliding):
+        world.add(ss.SlidingPoint(rope, s=(k + 0.5) / sliding * 0.98 + 0.01))
+    return world
+
+
+def time_steps(
+    world: ss.World, steps: int, repeats: int, drag: ss.FixedPoint | None = None
+) -> float:
+    """Median seconds per step over `repeats` runs of `steps` steps from the same snapshot."""
+    chunk = 10 if drag is not None else steps
+    world.step(min(steps, 50))  # warm-up: symbolic analysis, buffers
+    snap = world.snapshot()
+    start_target = None if drag is None else drag.target.copy()
+    runs = []
+    for _ in range(repeats):
+        world.restore(snap)
+        if drag is not None:
+            drag.target = start_target
+        t0 = time.perf_counter()
+        done = 0
+        while done < steps:
+            if drag is not None:
+                drag.target = drag.target + np.array([2e-4 * chunk, 0.0, 0.0])
+            world.step(chunk)
+            done += chunk
+        runs.append((time.perf_counter() - t0) / steps)
+    return statistics.median(runs)
+
+
+def fit_exponent(xs: list[float], ts: list[float]) -> float:
+    """Slope of log t against log x (least squares)."""
+    return float(np.polyfit(np.log(xs), np.log(ts), 1)[0])
+
+
+def fmt(t: float) -> str:
+    return f"{t * 1e6:,.1f} µs" if t < 1e-3 else f"{t * 1e3:,.2f} ms"
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats and smaller sweeps")
+    args = ap.parse_args()
+    reps = 3 if args.quick else 7
+
+    print(f"Machine: {machine()}\n")
+    print("| case | linear solver | per step | paper (P4 2.4 GHz) | ratio |")
+    print("|---|---|---|---|---|")
+    for linear in ("auto", "schur", "kkt"):
+        world, end = shoelace(linear=linear)
+        t = time_steps(world, 2000, reps, drag=end)
+        print(
+            f"| shoelace-like: n = 40, 6 sliding + 1 dragged fixed | {linear} | {fmt(t)} "
+            f"| 12 ms | {12e-3 / t:,.0f}× |"
+        )
+
+    sizes = [100, 1000, 10000] if args.quick else [100, 1000, 10000, 100000]
+    print("\n| n (control points), 10 sliding | per step | steps timed |")
+    print("|---|---|---|")
+    ts = []
+    for n in sizes:
+        steps = max(20, min(2000, 2_000_000 // n))
+        t = time_steps(line_world(n, 10), steps, reps)
+        ts.append(t)
+        print(f"| {n:,} | {fmt(t)} | {steps} |")
+    print(f"\nFitted exponent in n: **{fit_exponent(sizes, ts):.2f}** (target ≤ 1.15)")
+
+    counts = [1, 10, 100] if args.quick else [1, 10, 100, 1000]
+    print("\n| sliding points on n = 10,000 | rows | per step |")
+    print("|---|---|---|")
+    ts = []
+    for c in counts:
+        t = time_steps(line_world(10000, c), 100, reps)
+        ts.append(t)
+        print(f"| {c:,} | {3 * c + 6:,} | {fmt(t)} |")
+    print(
+        f"\nFitted exponent in sliding points: **{fit_exponent(counts, ts):.2f}** (target ≤ 1.15)"
+    )
+
+
+if __name__ == "__main__":
+    main()
