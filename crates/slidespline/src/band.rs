@@ -45,17 +45,18 @@ impl Band {
     }
     /// `out_i = Σ_j A_ij x_j` for 3-vector entries (the same matrix on x, y and z).
     pub fn mul3(&self, x: &[[f64; 3]], out: &mut [[f64; 3]]) {
-        let w = 2 * self.p + 1;
-        for (i, o) in out.iter_mut().enumerate() {
-            let lo = i.saturating_sub(self.p);
-            let hi = (i + self.p).min(self.n - 1);
-            let row = &self.data[i * w..(i + 1) * w];
+        let (n, p) = (self.n, self.p);
+        let w = 2 * p + 1;
+        for (i, (o, row)) in out.iter_mut().zip(self.data.chunks_exact(w)).enumerate() {
+            // Row i of the band covers columns i − p ..= i + p; clip it to 0 .. n.
+            let lo = i.saturating_sub(p);
+            let hi = (i + p + 1).min(n);
+            let band = &row[lo + p - i..hi + p - i];
             let mut acc = [0.0; 3];
-            for j in lo..=hi {
-                let a = row[j + self.p - i];
-                acc[0] += a * x[j][0];
-                acc[1] += a * x[j][1];
-                acc[2] += a * x[j][2];
+            for (a, xj) in band.iter().zip(&x[lo..hi]) {
+                acc[0] += a * xj[0];
+                acc[1] += a * xj[1];
+                acc[2] += a * xj[2];
             }
             *o = acc;
         }
@@ -69,5 +70,116 @@ impl Band {
     /// Upper-triangle entries `(i, j, A_ij)` with `i ≤ j`.
     pub fn upper_triplets(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
         (0..self.n).flat_map(move |j| (j.saturating_sub(self.p)..=j).map(move |i| (i, j, self.get(i, j))))
+    }
+}
+
+/// `A = L Lᵀ` of a symmetric positive definite band matrix, `L` lower with the same bandwidth.
+///
+/// The mass matrix of a curve is constant: it is factored once, and every step solves
+/// `M X = B` for a few columns in `O(n p)` each (forward then backward substitution).
+#[derive(Clone, Debug)]
+pub struct BandCholesky {
+    n: usize,
+    p: usize,
+    /// Row `i` of `L` left of the diagonal: `lower[i · p + (j + p − i)] = L_ij`, `i − p ≤ j < i`.
+    lower: Vec<f64>,
+    /// Column `i` of `L` below the diagonal: `upper[i · p + (j − i − 1)] = L_ji`, `i < j ≤ i + p`.
+    upper: Vec<f64>,
+    /// `1 / L_ii`, `(n,)`.
+    inv_diag: Vec<f64>,
+}
+
+impl BandCholesky {
+    /// Factor `a`; `None` if it is not numerically positive definite.
+    pub fn new(a: &Band) -> Option<Self> {
+        let (n, p) = (a.n, a.p);
+        let w = p + 1;
+        let mut l = vec![0.0; n * w];
+        for i in 0..n {
+            for j in i.saturating_sub(p)..=i {
+                // A_ij − Σ_k L_ik L_jk over the columns both rows share.
+                let mut sum = a.get(i, j);
+                for k in i.saturating_sub(p).max(j.saturating_sub(p))..j {
+                    sum -= l[i * w + k + p - i] * l[j * w + k + p - j];
+                }
+                if i == j {
+                    if !(sum > 0.0 && sum.is_finite()) {
+                        return None;
+                    }
+                    l[i * w + p] = sum.sqrt();
+                } else {
+                    l[i * w + j + p - i] = sum / l[j * w + p];
+                }
+            }
+        }
+        let mut lower = vec![0.0; n * p];
+        let mut upper = vec![0.0; n * p];
+        for i in 0..n {
+            for j in i.saturating_sub(p)..i {
+                lower[i * p + j + p - i] = l[i * w + j + p - i];
+                upper[j * p + i - j - 1] = l[i * w + j + p - i];
+            }
+        }
+        let inv_diag = (0..n).map(|i| 1.0 / l[i * w + p]).collect();
+        Some(BandCholesky { n, p, lower, upper, inv_diag })
+    }
+
+    /// Solve `A X = B` in place for `B` row-major `n × k` (row `i` holds the `k` right-hand
+    /// sides' entries `i`), so that the columns advance together, contiguous in memory.
+    pub fn solve_rows_in_place(&self, b: &mut [f64], k: usize) {
+        let (n, p) = (self.n, self.p);
+        debug_assert_eq!(b.len(), n * k);
+        // L Y = B, row by row: Y_i = (B_i − Σ_j L_ij Y_j) / L_ii.
+        for i in 0..n {
+            let lo = i.saturating_sub(p);
+            let (done, rest) = b.split_at_mut(i * k);
+            let xi = &mut rest[..k];
+            for (j, l) in (lo..i).zip(&self.lower[i * p + lo + p - i..i * p + p]) {
+                for (x, y) in xi.iter_mut().zip(&done[j * k..(j + 1) * k]) {
+                    *x -= l * y;
+                }
+            }
+            let inv = self.inv_diag[i];
+            xi.iter_mut().for_each(|x| *x *= inv);
+        }
+        // Lᵀ X = Y, from the last row: X_i = (Y_i − Σ_j L_ji X_j) / L_ii.
+        for i in (0..n).rev() {
+            let hi = (i + p + 1).min(n);
+            let (head, later) = b.split_at_mut((i + 1) * k);
+            let xi = &mut head[i * k..];
+            for (j, l) in (i + 1..hi).zip(&self.upper[i * p..i * p + (hi - i - 1)]) {
+                let off = (j - i - 1) * k;
+                for (x, y) in xi.iter_mut().zip(&later[off..off + k]) {
+                    *x -= l * y;
+                }
+            }
+            let inv = self.inv_diag[i];
+            xi.iter_mut().for_each(|x| *x *= inv);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_cholesky_solves_like_the_matrix() {
+        let basis = crate::basis::Basis::bspline(30, 3).unwrap();
+        let m = basis.gram(0, 0);
+        let f = BandCholesky::new(&m).unwrap();
+        let x: Vec<[f64; 3]> = (0..30).map(|i| [(i as f64).sin(), (i as f64 * 0.3).cos(), 1.0]).collect();
+        let mut b = vec![[0.0; 3]; 30];
+        m.mul3(&x, &mut b);
+        let mut rows: Vec<f64> = b.iter().flatten().copied().collect();
+        f.solve_rows_in_place(&mut rows, 3);
+        for i in 0..30 {
+            for a in 0..3 {
+                assert!((rows[i * 3 + a] - x[i][a]).abs() < 1e-10);
+            }
+        }
+        let mut bad = Band::zeros(3, 1);
+        bad.add(0, 0, -1.0);
+        assert!(BandCholesky::new(&bad).is_none());
     }
 }

@@ -1,9 +1,8 @@
 //! A spline curve body: control points, velocities, mass and stiffness (paper §3.2).
 
-use crate::band::Band;
+use crate::band::{Band, BandCholesky};
 use crate::basis::Basis;
 use crate::error::{self, Error, Result};
-use crate::linalg::{SparseLlt, UpperCsc};
 use crate::springs::{SpringParams, Springs};
 
 /// Physical parameters of a curve.
@@ -46,7 +45,7 @@ pub struct Curve {
     /// `α K1 + β K2`.
     pub(crate) stiffness: Band,
     /// `M = L Lᵀ`, factored once.
-    pub(crate) mass_llt: SparseLlt,
+    pub(crate) mass_llt: BandCholesky,
     /// `∫ b_i ds`, `(n,)`: gravity acts as `m g ∫ b_i ds`.
     pub(crate) integrals: Vec<f64>,
     pub(crate) springs: Option<Springs>,
@@ -74,9 +73,7 @@ impl Curve {
         let k1 = basis.gram(1, 1);
         let k2 = basis.gram(2, 2);
         let stiffness = Band::combine(params.stretch, &k1, params.bend, &k2);
-        let upper: Vec<_> = mass.upper_triplets().collect();
-        let mass_llt = SparseLlt::new(&UpperCsc::from_triplets(q.len(), &upper))
-            .ok_or_else(|| Error::arg("points", "the mass matrix is singular"))?;
+        let mass_llt = BandCholesky::new(&mass).ok_or_else(|| Error::arg("points", "the mass matrix is singular"))?;
         let springs = springs.map(|sp| Springs::new(&basis, &q, sp));
         let n = q.len();
         Ok(Curve {
@@ -152,27 +149,41 @@ impl Curve {
         self.basis.eval(s, k).combine(k, &self.q)
     }
 
-    /// Generalised forces `B` (right-hand side of eq. 2) without constraints, into `f` `(n, 3)`:
-    /// gravity `m g ∫ b_i`, elastic `−(α K1 + β K2) q`, springs, damping `−γ M q̇`.
-    pub(crate) fn forces(&self, gravity: [f64; 3], f: &mut [[f64; 3]], tmp: &mut [[f64; 3]]) {
-        self.stiffness.mul3(&self.q, f);
+    /// Generalised forces `B` (right-hand side of eq. 2) without constraints and without
+    /// damping, into `f` `(n, 3)`: gravity `m g ∫ b_i`, elastic `−(α K1 + β K2) q`, springs.
+    ///
+    /// Damping `−γ M q̇` is left to the solver: its acceleration is exactly `−γ q̇`, which the
+    /// Schur path adds without a product by `M`; the KKT path adds `−γ M q̇` to its right-hand side.
+    pub(crate) fn forces(&self, gravity: [f64; 3], f: &mut [[f64; 3]], scratch: &mut [Vec<[f64; 3]>; 2]) {
+        let [pts, fk] = scratch;
+        if self.params.stretch > 0.0 || self.params.bend > 0.0 {
+            self.stiffness.mul3(&self.q, f);
+        } else {
+            f.iter_mut().for_each(|x| *x = [0.0; 3]);
+        }
         let m = self.params.mass;
         for (fi, int) in f.iter_mut().zip(&self.integrals) {
             for x in 0..3 {
                 fi[x] = m * int * gravity[x] - fi[x];
             }
         }
-        if self.params.damping > 0.0 {
-            self.mass.mul3(&self.qd, tmp);
-            let g = self.params.damping;
-            for (fi, t) in f.iter_mut().zip(tmp.iter()) {
-                for x in 0..3 {
-                    fi[x] -= g * t[x];
-                }
-            }
-        }
         if let Some(sp) = &self.springs {
-            sp.add_forces(&self.q, f);
+            sp.add_forces(&self.q, f, pts, fk);
+        }
+    }
+
+    /// Add the damping force `−γ M q̇` to `f`, using `tmp` `(n, 3)` as scratch.
+    pub(crate) fn add_damping_force(&self, f: &mut [[f64; 3]], tmp: &mut Vec<[f64; 3]>) {
+        let g = self.params.damping;
+        if g == 0.0 {
+            return;
+        }
+        tmp.resize(self.len(), [0.0; 3]);
+        self.mass.mul3(&self.qd, tmp);
+        for (fi, t) in f.iter_mut().zip(tmp.iter()) {
+            for x in 0..3 {
+                fi[x] -= g * t[x];
+            }
         }
     }
 

@@ -1,12 +1,9 @@
-//! Thin wrappers over faer's sparse Cholesky factorisations (AMD ordering,
+//! Thin wrapper over faer's sparse `LDLᵀ` factorisation (AMD ordering,
 //! symbolic analysis reused while the pattern does not change).
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky, SymmetricOrdering,
-};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, SymbolicCholesky, SymmetricOrdering};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -42,54 +39,6 @@ impl UpperCsc {
         // SAFETY-free: new_checked validates the pattern.
         let sym = SymbolicSparseColMat::new_checked(self.n, self.n, self.col_ptr.clone(), None, self.row_idx.clone());
         SparseColMat::new(sym, self.val.clone())
-    }
-}
-
-/// Sparse `LLᵀ` of a symmetric positive definite matrix, factored once (the mass matrix).
-pub struct SparseLlt {
-    symbolic: SymbolicCholesky<usize>,
-    l_values: Vec<f64>,
-    mem: MemBuffer,
-}
-
-impl SparseLlt {
-    /// Factor `a`; `None` if it is not numerically positive definite.
-    pub fn new(a: &UpperCsc) -> Option<Self> {
-        let m = a.faer();
-        let symbolic =
-            factorize_symbolic_cholesky(m.symbolic(), Side::Upper, SymmetricOrdering::Amd, Default::default()).ok()?;
-        let mut l_values = vec![0.0; symbolic.len_val()];
-        let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(16, Par::Seq),
-        ]);
-        let mut mem = MemBuffer::new(req);
-        symbolic
-            .factorize_numeric_llt(
-                &mut l_values,
-                m.as_ref(),
-                Side::Upper,
-                LltRegularization::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .ok()?;
-        Some(SparseLlt { symbolic, l_values, mem })
-    }
-
-    /// Solve `A X = B` in place; `b` is column-major `n × k`.
-    pub fn solve_in_place(&mut self, b: &mut [f64], k: usize) {
-        let n = self.symbolic.nrows();
-        if k > 16 {
-            let req = self.symbolic.solve_in_place_scratch::<f64>(k, Par::Seq);
-            if req.size_bytes() > self.mem.len() {
-                self.mem = MemBuffer::new(req);
-            }
-        }
-        let llt = LltRef::<usize, f64>::new(&self.symbolic, &self.l_values);
-        let rhs = MatMut::from_column_major_slice_mut(b, n, k);
-        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
     }
 }
 

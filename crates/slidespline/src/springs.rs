@@ -3,7 +3,7 @@
 //! springs (every other sample), rest lengths taken from the initial shape.
 //! Forces on the samples are mapped back to the control points by `b_i(s_k)`.
 
-use crate::basis::{Basis, BasisEval};
+use crate::basis::Basis;
 
 /// Parameters of the discrete spring model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,8 +21,10 @@ pub struct SpringParams {
 pub struct Springs {
     /// The parameters.
     pub params: SpringParams,
-    /// Basis at each sample, shape `(K,)`.
-    evals: Vec<BasisEval>,
+    /// First control point of each sample, `(K,)`, and its `p + 1` weights `b_i(s_k)`, `(K, p + 1)`.
+    first: Vec<usize>,
+    weights: Vec<f64>,
+    support: usize,
     /// Rest lengths of the stretch springs `(K − 1,)` and bending springs `(K − 2,)`.
     rest_stretch: Vec<f64>,
     rest_bend: Vec<f64>,
@@ -50,18 +52,36 @@ impl Springs {
         let pts: Vec<[f64; 3]> = evals.iter().map(|e| e.combine(0, q)).collect();
         let rest_stretch = pts.windows(2).map(|w| norm(sub(w[1], w[0]))).collect();
         let rest_bend = pts.windows(3).map(|w| norm(sub(w[2], w[0]))).collect();
-        Springs { params, evals, rest_stretch, rest_bend }
-    }
-
-    /// Sample positions `(K, 3)` for control points `q`.
-    fn samples(&self, q: &[[f64; 3]]) -> Vec<[f64; 3]> {
-        self.evals.iter().map(|e| e.combine(0, q)).collect()
+        let support = basis.degree() + 1;
+        let first = evals.iter().map(|e| e.first).collect();
+        let weights = evals.iter().flat_map(|e| e.d[0][..support].to_vec()).collect();
+        Springs { params, first, weights, support, rest_stretch, rest_bend }
     }
 
     /// Add the spring forces on the control points to `f`; returns the spring energy.
-    pub fn add_forces(&self, q: &[[f64; 3]], f: &mut [[f64; 3]]) -> f64 {
-        let pts = self.samples(q);
-        let mut fk = vec![[0.0; 3]; pts.len()];
+    /// `pts` and `fk` are scratch buffers (resized to the sample count).
+    pub fn add_forces(
+        &self,
+        q: &[[f64; 3]],
+        f: &mut [[f64; 3]],
+        pts: &mut Vec<[f64; 3]>,
+        fk: &mut Vec<[f64; 3]>,
+    ) -> f64 {
+        // Sample positions P(s_k).
+        let p1 = self.support;
+        pts.clear();
+        pts.extend(self.first.iter().zip(self.weights.chunks_exact(p1)).map(|(&i0, w)| {
+            let mut x = [0.0; 3];
+            for (b, qi) in w.iter().zip(&q[i0..i0 + p1]) {
+                x[0] += b * qi[0];
+                x[1] += b * qi[1];
+                x[2] += b * qi[2];
+            }
+            x
+        }));
+        fk.clear();
+        fk.resize(pts.len(), [0.0; 3]);
+        // Forces on the samples: ½ k (|d| − l0)² for neighbours (stretch) and every other (bend).
         let mut energy = 0.0;
         for (gap, rest, k) in [(1, &self.rest_stretch, self.params.stretch), (2, &self.rest_bend, self.params.bend)] {
             if k == 0.0 {
@@ -80,11 +100,12 @@ impl Springs {
                 }
             }
         }
-        for (e, force) in self.evals.iter().zip(&fk) {
-            for j in 0..e.len {
-                for x in 0..3 {
-                    f[e.first + j][x] += e.d[0][j] * force[x];
-                }
+        // Back to the control points by b_i(s_k).
+        for ((&i0, w), force) in self.first.iter().zip(self.weights.chunks_exact(p1)).zip(fk.iter()) {
+            for (b, fi) in w.iter().zip(&mut f[i0..i0 + p1]) {
+                fi[0] += b * force[0];
+                fi[1] += b * force[1];
+                fi[2] += b * force[2];
             }
         }
         energy
@@ -93,6 +114,6 @@ impl Springs {
     /// Spring energy of the shape `q`.
     pub fn energy(&self, q: &[[f64; 3]]) -> f64 {
         let mut f = vec![[0.0; 3]; q.len()];
-        self.add_forces(q, &mut f)
+        self.add_forces(q, &mut f, &mut Vec::new(), &mut Vec::new())
     }
 }

@@ -33,9 +33,6 @@ pub const DEFAULT_EPSILON: f64 = 1e-3;
 /// Control points and velocities of one body, each `(n, 3)`.
 pub type BodyState = (Vec<[f64; 3]>, Vec<[f64; 3]>);
 
-/// One raw constraint row: `(term, coefficient 3-vector)` pairs, `E`, and `Ls` per free variable.
-type RawRow = (Vec<(usize, [f64; 3])>, f64, Vec<f64>);
-
 /// Everything that changes while the world runs (for snapshots and rollback).
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
@@ -67,12 +64,18 @@ pub struct World {
 #[derive(Default)]
 struct Workspace {
     forces: Vec<Vec<[f64; 3]>>,
-    tmp: Vec<[f64; 3]>,
+    scratch: [Vec<[f64; 3]>; 2],
     rows: Rows,
     sol: Solution,
     schur: SchurWs,
     kkt: KktWs,
     spare: Vec<BodyState>,
+    /// Constraint ids of each group.
+    members: Vec<Vec<usize>>,
+    /// Basis at each term's free parameter (assembly scratch).
+    evals: Vec<Option<crate::basis::BasisEval>>,
+    /// `∂(Σ sign V)/∂σ_j` of one constraint (assembly scratch).
+    dsig: Vec<[f64; 3]>,
 }
 
 fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -534,8 +537,7 @@ impl World {
         ws.forces.resize_with(self.curves.len(), Vec::new);
         for (c, f) in self.curves.iter().zip(ws.forces.iter_mut()) {
             f.resize(c.len(), [0.0; 3]);
-            ws.tmp.resize(c.len(), [0.0; 3]);
-            c.forces(self.gravity, f, &mut ws.tmp);
+            c.forces(self.gravity, f, &mut ws.scratch);
         }
         for p in self.probes.iter().flatten().filter(|p| p.enabled && p.stiffness > 0.0) {
             let c = &self.curves[p.body];
@@ -551,6 +553,7 @@ impl World {
         // 2. Rows of the active constraints, grouped by shared free variables.
         self.assemble();
         // 3. Accelerations A, σ̈.
+        let inv_tau2 = 1.0 / (self.tau() * self.tau());
         let ws = &mut self.ws;
         let use_schur = match self.linear {
             LinearSolver::Schur => true,
@@ -558,7 +561,7 @@ impl World {
             LinearSolver::Auto => ws.rows.nrows <= solver::SCHUR_MAX_ROWS,
         };
         if use_schur {
-            solver::schur::solve(&mut self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.schur);
+            solver::schur::solve(&self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.schur);
         } else {
             solver::kkt::solve(&self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.kkt);
         }
@@ -575,7 +578,9 @@ impl World {
                 let ca = solver::apply_row(row, &g.terms, &ws.rows.terms, &ws.sol.acc);
                 scale = scale.max(g.e[r].abs() + ca.abs() + g.accel_scale[r]);
             }
-            let conflict = (0..g.nrows).any(|r| (g.delta[r] * lam[r]).abs() > solver::CONFLICT_REL * scale);
+            let floor = solver::CONFLICT_RESIDUAL * inv_tau2;
+            let conflict =
+                (0..g.nrows).any(|r| (g.delta[r] * lam[r]).abs() > (solver::CONFLICT_REL * scale).max(floor));
             if conflict {
                 ws.sol.conflicts.extend_from_slice(&g.constraints);
             }
@@ -651,101 +656,73 @@ impl World {
     }
 
     /// Rows `L`, `Ls`, `E` of every active constraint (eq. 8–10), grouped by shared free
-    /// variables and transformed for the solver.
+    /// variables and transformed for the solver. Buffers are reused from step to step.
     fn assemble(&mut self) {
         let inv_tau = 1.0 / self.tau();
-        let ids: Vec<usize> =
-            self.constraint_ids().into_iter().filter(|&i| self.is_active(i).unwrap_or(false)).collect();
-        // Group constraints that share a free variable (union–find on constraint positions).
-        let mut parent: Vec<usize> = (0..ids.len()).collect();
-        fn root(p: &mut [usize], mut i: usize) -> usize {
-            while p[i] != i {
-                p[i] = p[p[i]];
-                i = p[i];
-            }
-            i
-        }
-        let mut owner_of_free: std::collections::HashMap<usize, usize> = Default::default();
-        for (k, &id) in ids.iter().enumerate() {
-            for f in self.constraints[id].as_ref().expect("live").free_vars() {
-                if let Some(&other) = owner_of_free.get(&f) {
-                    let (a, b) = (root(&mut parent, k), root(&mut parent, other));
-                    parent[a] = b;
-                } else {
-                    owner_of_free.insert(f, k);
-                }
-            }
-        }
-        let mut members: Vec<Vec<usize>> = vec![Vec::new(); ids.len()];
-        for k in 0..ids.len() {
-            let r = root(&mut parent, k);
-            members[r].push(ids[k]);
-        }
+        self.group_constraints();
         let rows = &mut self.ws.rows;
         rows.terms.clear();
-        rows.groups.clear();
         rows.nrows = 0;
-        for cons in members.into_iter().filter(|m| !m.is_empty()) {
-            let mut g = Group {
-                constraints: cons.clone(),
-                terms: Vec::new(),
-                free: Vec::new(),
-                row0: rows.nrows,
-                nrows: 0,
-                c: Vec::new(),
-                e: Vec::new(),
-                d: Vec::new(),
-                delta: Vec::new(),
-                accel_scale: Vec::new(),
-                accel_raw: Vec::new(),
-                raw: 0,
-                c_raw: Vec::new(),
-                e_raw: Vec::new(),
-                ls: Vec::new(),
-                recover: Recover::Epsilon { cw: Vec::new() },
-                pinned: Vec::new(),
-            };
-            for &id in &cons {
-                for f in self.constraints[id].as_ref().expect("live").free_vars() {
-                    if !g.free.contains(&f) {
-                        g.free.push(f);
+        let ngroups = self.ws.members.len();
+        rows.groups.resize_with(ngroups, Group::default);
+        for (gi, cons) in self.ws.members.iter().enumerate() {
+            let g = &mut rows.groups[gi];
+            g.reset(cons, rows.nrows);
+            for &id in cons {
+                for t in &self.constraints[id].as_ref().expect("live").terms {
+                    if let Param::Free(f) = t.param {
+                        if !g.free.contains(&f) {
+                            g.free.push(f);
+                        }
                     }
                 }
             }
             let nf = g.free.len();
-            // Per raw row: its terms' coefficient 3-vectors, E and Ls; assembled densely below.
-            let mut row_data: Vec<RawRow> = Vec::new();
-            for &id in &cons {
-                let c = self.constraints[id].as_ref().expect("live");
-                // Σ_t sign_t V_t, its velocity and the velocity-product terms of eq. 10.
-                let mut value = [0.0; 3];
-                let mut vel = [0.0; 3];
-                let mut quad = [0.0; 3];
-                let mut dsig = vec![[0.0; 3]; nf];
-                let mut locals = Vec::new();
-                for t in &c.terms {
+            // Terms first (their count fixes the width of C), with the basis at free parameters.
+            let evals = &mut self.ws.evals;
+            evals.clear();
+            for &id in cons {
+                for t in &self.constraints[id].as_ref().expect("live").terms {
                     let curve = &self.curves[t.body];
-                    let (td, sigma) = match t.param {
+                    let mut w = [0.0; MAX_SUPPORT];
+                    let (td, eval) = match t.param {
                         Param::Control(i) => {
-                            let mut w = [0.0; MAX_SUPPORT];
                             w[0] = 1.0;
                             (TermData { body: t.body, first: i, len: 1, w }, None)
                         }
                         Param::Fixed(s) => {
                             let e = curve.basis.eval(s, t.order);
-                            let mut w = [0.0; MAX_SUPPORT];
                             w[..e.len].copy_from_slice(&e.d[t.order][..e.len]);
                             (TermData { body: t.body, first: e.first, len: e.len, w }, None)
                         }
                         Param::Free(f) => {
                             let fv = self.free[f].expect("live free variable");
                             let e = curve.basis.eval(fv.value, t.order + 2);
-                            let mut w = [0.0; MAX_SUPPORT];
                             w[..e.len].copy_from_slice(&e.d[t.order][..e.len]);
-                            (TermData { body: t.body, first: e.first, len: e.len, w }, Some((f, fv.velocity, e)))
+                            (TermData { body: t.body, first: e.first, len: e.len, w }, Some(e))
                         }
                         Param::NewFree(_) => unreachable!("resolved at insertion"),
                     };
+                    rows.terms.push(td);
+                    g.terms.push(rows.terms.len() - 1);
+                    evals.push(eval);
+                }
+            }
+            let w3 = 3 * g.terms.len();
+            // Then the rows of each constraint: g, ġ and the velocity-product terms of eq. 10.
+            let mut local = 0;
+            for &id in cons {
+                let c = self.constraints[id].as_ref().expect("live");
+                let mut value = [0.0; 3];
+                let mut vel = [0.0; 3];
+                let mut quad = [0.0; 3];
+                let dsig = &mut self.ws.dsig;
+                dsig.clear();
+                dsig.resize(nf, [0.0; 3]);
+                let first_local = local;
+                for t in &c.terms {
+                    let curve = &self.curves[t.body];
+                    let td = &rows.terms[g.terms[local]];
                     let (q, qd) = (&curve.q, &curve.qd);
                     for i in 0..td.len {
                         for a in 0..3 {
@@ -753,7 +730,9 @@ impl World {
                             vel[a] += t.sign * td.w[i] * qd[td.first + i][a];
                         }
                     }
-                    if let Some((f, sd, e)) = sigma {
+                    if let (Param::Free(f), Some(e)) = (t.param, &evals[local]) {
+                        let fv = self.free[f].expect("live free variable");
+                        let sd = fv.velocity;
                         let j = g.free.iter().position(|&x| x == f).expect("in group");
                         let v1 = e.combine(t.order + 1, q);
                         let v2 = e.combine(t.order + 2, q);
@@ -764,49 +743,44 @@ impl World {
                             quad[a] += t.sign * (2.0 * w1[a] * sd + v2[a] * sd * sd);
                         }
                     }
-                    rows.terms.push(td);
-                    let local = g.terms.len();
-                    g.terms.push(rows.terms.len() - 1);
-                    locals.push((local, t.sign));
+                    local += 1;
                 }
                 for d in &c.dirs {
                     let gv = dot3(*d, [value[0] - c.target[0], value[1] - c.target[1], value[2] - c.target[2]]);
                     let gd = dot3(*d, vel);
                     // Eq. 8–10: g̈ + (2/τ) ġ + (1/τ²) g = 0.
-                    let e = -dot3(*d, quad) - 2.0 * inv_tau * gd - inv_tau * inv_tau * gv;
-                    let ls = dsig.iter().map(|v| dot3(*d, *v)).collect();
-                    let coefs = locals.iter().map(|&(k, s)| (k, [s * d[0], s * d[1], s * d[2]])).collect();
-                    row_data.push((coefs, e, ls));
-                }
-            }
-            let w3 = 3 * g.terms.len();
-            g.raw = row_data.len();
-            g.c_raw = vec![0.0; g.raw * w3];
-            let mut s_rows = vec![0.0; g.raw];
-            let mut accel = vec![0.0; g.raw];
-            for (r, (coefs, e, ls)) in row_data.into_iter().enumerate() {
-                for (k, v) in coefs {
-                    g.c_raw[r * w3 + 3 * k..r * w3 + 3 * k + 3].copy_from_slice(&v);
-                    // (L M⁻¹ Lᵀ)_rr ≈ Σ |coef|² Σ_i w_i² / M_ii.
-                    let td = &rows.terms[g.terms[k]];
-                    let mass = &self.curves[td.body].mass;
-                    let wm: f64 = (0..td.len).map(|i| td.w[i] * td.w[i] / mass.get(td.first + i, td.first + i)).sum();
-                    s_rows[r] += dot3(v, v) * wm;
-                    // Unconstrained acceleration of the row, estimated with diag M.
-                    let f = &self.ws.forces[td.body];
-                    let mut a = [0.0; 3];
-                    for i in 0..td.len {
-                        let m = mass.get(td.first + i, td.first + i);
-                        for x in 0..3 {
-                            a[x] += td.w[i] * f[td.first + i][x] / m;
+                    g.e_raw.push(-dot3(*d, quad) - 2.0 * inv_tau * gd - inv_tau * inv_tau * gv);
+                    g.ls.extend(dsig.iter().map(|v| dot3(*d, *v)));
+                    let r = g.raw;
+                    g.raw += 1;
+                    g.c_raw.resize(g.raw * w3, 0.0);
+                    let mut s_row = 0.0;
+                    let mut accel = 0.0;
+                    for (k, t) in c.terms.iter().enumerate() {
+                        let kk = first_local + k;
+                        let v = [t.sign * d[0], t.sign * d[1], t.sign * d[2]];
+                        g.c_raw[r * w3 + 3 * kk..r * w3 + 3 * kk + 3].copy_from_slice(&v);
+                        // (L M⁻¹ Lᵀ)_rr ≈ Σ |coef|² Σ_i w_i² / M_ii, and the unconstrained
+                        // acceleration of the row, both estimated with diag M.
+                        let td = &rows.terms[g.terms[kk]];
+                        let mass = &self.curves[td.body].mass;
+                        let f = &self.ws.forces[td.body];
+                        let mut wm = 0.0;
+                        let mut acc = [0.0; 3];
+                        for i in 0..td.len {
+                            let m = mass.get(td.first + i, td.first + i);
+                            wm += td.w[i] * td.w[i] / m;
+                            for x in 0..3 {
+                                acc[x] += td.w[i] * f[td.first + i][x] / m;
+                            }
                         }
+                        s_row += dot3(v, v) * wm;
+                        accel += dot3(v, acc);
                     }
-                    accel[r] += dot3(v, a);
+                    g.s_rows.push(s_row);
+                    g.accel_raw.push(accel);
                 }
-                g.e_raw.push(e);
-                g.ls.extend(ls);
             }
-            g.accel_raw = accel;
             // A pinned parameter acts as a fixed one: no Ls column, no σ̈.
             for (j, &f) in g.free.iter().enumerate() {
                 if self.free[f].is_some_and(|v| v.pinned) {
@@ -817,10 +791,51 @@ impl World {
                     g.pinned.push((j, col));
                 }
             }
-            g.transform(self.solver, self.epsilon, &s_rows);
+            g.transform(self.solver, self.epsilon);
             rows.nrows += g.nrows;
-            rows.groups.push(g);
         }
+    }
+
+    /// Active constraints grouped by shared free variables (union–find), into `ws.members`.
+    fn group_constraints(&mut self) {
+        let ids: Vec<usize> = (0..self.constraints.len()).filter(|&i| self.is_active(i).unwrap_or(false)).collect();
+        let mut parent: Vec<usize> = (0..ids.len()).collect();
+        fn root(p: &mut [usize], mut i: usize) -> usize {
+            while p[i] != i {
+                p[i] = p[p[i]];
+                i = p[i];
+            }
+            i
+        }
+        let mut owner = vec![usize::MAX; self.free.len()];
+        for (k, &id) in ids.iter().enumerate() {
+            for t in &self.constraints[id].as_ref().expect("live").terms {
+                if let Param::Free(f) = t.param {
+                    if owner[f] == usize::MAX {
+                        owner[f] = k;
+                    } else {
+                        let (a, b) = (root(&mut parent, k), root(&mut parent, owner[f]));
+                        parent[a] = b;
+                    }
+                }
+            }
+        }
+        let mut slot = vec![usize::MAX; ids.len()];
+        let members = &mut self.ws.members;
+        members.iter_mut().for_each(Vec::clear);
+        let mut count = 0;
+        for k in 0..ids.len() {
+            let r = root(&mut parent, k);
+            if slot[r] == usize::MAX {
+                slot[r] = count;
+                count += 1;
+                if members.len() < count {
+                    members.push(Vec::new());
+                }
+            }
+            members[slot[r]].push(ids[k]);
+        }
+        members.truncate(count);
     }
 
     /// Which kind a constraint is.

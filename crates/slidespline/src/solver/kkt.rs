@@ -12,6 +12,9 @@ use crate::linalg::{SparseLdlt, UpperCsc};
 #[derive(Default)]
 pub struct KktWs {
     key: Vec<usize>,
+    /// Forces with damping, per body.
+    damped: Vec<Vec<[f64; 3]>>,
+    tmp: Vec<[f64; 3]>,
     /// Values of the mass blocks in pattern order (constraint entries zero).
     base: Vec<f64>,
     /// Positions in `val` of the constraint entries, in assembly order.
@@ -102,10 +105,13 @@ pub fn solve(curves: &[Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut 
         val[pos[k]] += v;
         k += 1;
     });
-    // 3. Right-hand side [B; E], factor and solve.
+    // 3. Right-hand side [B − γ M q̇; E], factor and solve.
     ws.x.clear();
-    for f in forces {
-        for p in f {
+    ws.damped.resize_with(curves.len(), Vec::new);
+    for ((c, f), d) in curves.iter().zip(forces).zip(ws.damped.iter_mut()) {
+        d.clone_from(f);
+        c.add_damping_force(d, &mut ws.tmp);
+        for p in d.iter() {
             ws.x.extend_from_slice(p);
         }
     }

@@ -34,6 +34,9 @@ use crate::basis::MAX_SUPPORT;
 pub const DELTA_REL: f64 = 1e-8;
 /// A row is in conflict when `|δ λ|` exceeds this fraction of `|E| + |C A| + |C diag(M)⁻¹ B|`.
 pub const CONFLICT_REL: f64 = 1e-3;
+/// ... and when the residual it would sustain, `|δ λ| τ²`, exceeds this (m): round-off in a
+/// world at rest is not a conflict.
+pub const CONFLICT_RESIDUAL: f64 = 1e-9;
 
 /// The resolution of the free variables' equations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -111,7 +114,7 @@ pub enum Recover {
 }
 
 /// A group of constraint rows that share free variables, after the solver's transform.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Group {
     /// Constraints of the group.
     pub constraints: Vec<usize>,
@@ -135,6 +138,8 @@ pub struct Group {
     pub accel_scale: Vec<f64>,
     /// The same per raw row.
     pub accel_raw: Vec<f64>,
+    /// Estimate of `(L M⁻¹ Lᵀ)_rr` per raw row (with `diag M`).
+    pub s_rows: Vec<f64>,
     /// Raw rows: count, `C_raw` (`raw × 3T`), `E_raw`, `Ls` (`raw × nfree` row-major).
     pub raw: usize,
     /// See above.
@@ -174,19 +179,46 @@ pub struct Solution {
     pub conflicts: Vec<usize>,
 }
 
+impl Default for Recover {
+    fn default() -> Self {
+        Recover::Epsilon { cw: Vec::new() }
+    }
+}
+
 impl Group {
+    /// Empty the group for new rows (keeping its buffers), with `constraints` starting at row `row0`.
+    pub fn reset(&mut self, constraints: &[usize], row0: usize) {
+        self.constraints.clear();
+        self.constraints.extend_from_slice(constraints);
+        self.row0 = row0;
+        self.raw = 0;
+        self.nrows = 0;
+        for v in [&mut self.c_raw, &mut self.e_raw, &mut self.ls, &mut self.accel_raw, &mut self.s_rows] {
+            v.clear();
+        }
+        self.terms.clear();
+        self.free.clear();
+        self.pinned.clear();
+    }
+
     /// Transform the raw rows for `solver` (see the module docs).
-    ///
-    /// `s_rows[r]` is the estimate of `(L M⁻¹ Lᵀ)_rr` for raw row `r`.
-    pub fn transform(&mut self, solver: SolverKind, epsilon: f64, s_rows: &[f64]) {
+    pub fn transform(&mut self, solver: SolverKind, epsilon: f64) {
         let (raw, nf, w3) = (self.raw, self.free.len(), 3 * self.terms.len());
+        let s_rows = &self.s_rows;
         let s_bar = s_rows.iter().sum::<f64>() / raw.max(1) as f64;
         let delta = DELTA_REL * s_bar.max(f64::MIN_POSITIVE);
         match solver {
             SolverKind::Epsilon => {
                 // D = Σ_j Ls_j Ls_jᵀ / ε_j + δ I, with ε_j = ε |Ls_j|² / s̄.
-                let mut cw = vec![0.0; nf];
-                let mut d = vec![0.0; raw * raw];
+                let mut cw = match std::mem::take(&mut self.recover) {
+                    Recover::Epsilon { cw } => cw,
+                    Recover::Exact { .. } => Vec::new(),
+                };
+                cw.clear();
+                cw.resize(nf, 0.0);
+                let mut d = std::mem::take(&mut self.d);
+                d.clear();
+                d.resize(raw * raw, 0.0);
                 for (j, cwj) in cw.iter_mut().enumerate() {
                     let l2: f64 = (0..raw).map(|r| self.ls[r * nf + j].powi(2)).sum();
                     if l2 > 0.0 && l2.is_finite() {
@@ -202,11 +234,13 @@ impl Group {
                     d[r * raw + r] += delta;
                 }
                 self.nrows = raw;
-                self.c = self.c_raw.clone();
-                self.e = self.e_raw.clone();
+                self.c.clone_from(&self.c_raw);
+                self.e.clone_from(&self.e_raw);
                 self.d = d;
-                self.delta = vec![delta; raw];
-                self.accel_scale = self.accel_raw.iter().map(|a| a.abs()).collect();
+                self.delta.clear();
+                self.delta.resize(raw, delta);
+                self.accel_scale.clear();
+                self.accel_scale.extend(self.accel_raw.iter().map(|a| a.abs()));
                 self.recover = Recover::Epsilon { cw };
             }
             SolverKind::Exact => {

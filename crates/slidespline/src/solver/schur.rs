@@ -15,9 +15,11 @@ use faer::{Conj, MatMut, MatRef, Par};
 /// Reused buffers.
 #[derive(Default)]
 pub struct SchurWs {
-    /// Per body: column-major `n_b × (3 + T_b)`: `B` then the weight columns, solved in place.
+    /// Per body: row-major `n_b × k_b`, `k_b = 3 + T_b`: `B` then the weight columns, solved in place.
     cols: Vec<Vec<f64>>,
-    /// Per term: (column in its body's buffer).
+    /// Per body: `k_b`.
+    width: Vec<usize>,
+    /// Per term: its column in its body's buffer.
     col_of: Vec<usize>,
     /// Per term: its group and its position in the group.
     owner: Vec<(usize, usize)>,
@@ -28,7 +30,7 @@ pub struct SchurWs {
 }
 
 /// Solve (*) for `A` (into `sol.acc`) and `λ` (into `sol.lambda`).
-pub fn solve(curves: &mut [Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut SchurWs) {
+pub fn solve(curves: &[Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut SchurWs) {
     let nb = curves.len();
     // 1. Weight columns next to the forces, per body; one multi-column banded solve per body.
     ws.cols.resize_with(nb, Vec::new);
@@ -38,33 +40,35 @@ pub fn solve(curves: &mut [Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &
         ws.col_of.push(count[t.body]);
         count[t.body] += 1;
     }
-    for (b, curve) in curves.iter_mut().enumerate() {
-        let n = curve.len();
+    // Rows padded to a multiple of 4 columns: the solve's inner loop is then whole SIMD lanes.
+    count.iter_mut().for_each(|k| *k = k.div_ceil(4) * 4);
+    for (b, curve) in curves.iter().enumerate() {
+        let (n, k) = (curve.len(), count[b]);
         let buf = &mut ws.cols[b];
         buf.clear();
-        buf.resize(n * count[b], 0.0);
+        buf.resize(n * k, 0.0);
         for (i, f) in forces[b].iter().enumerate() {
-            for a in 0..3 {
-                buf[a * n + i] = f[a];
-            }
+            buf[i * k..i * k + 3].copy_from_slice(f);
         }
         for (t, td) in rows.terms.iter().enumerate() {
             if td.body == b {
                 let col = ws.col_of[t];
                 for i in 0..td.len {
-                    buf[col * n + td.first + i] = td.w[i];
+                    buf[(td.first + i) * k + col] = td.w[i];
                 }
             }
         }
-        curve.mass_llt.solve_in_place(buf, count[b]);
+        curve.mass_llt.solve_rows_in_place(buf, k);
     }
-    // A_t = M⁻¹ B.
+    ws.width.clone_from(&count);
+    // A_t = M⁻¹ B − γ q̇ (the damping force −γ M q̇ accelerates by exactly −γ q̇).
     sol.acc.resize_with(nb, Vec::new);
     for (b, curve) in curves.iter().enumerate() {
-        let n = curve.len();
-        let buf = &ws.cols[b];
+        let (k, g) = (count[b], curve.params.damping);
         sol.acc[b].clear();
-        sol.acc[b].extend((0..n).map(|i| [buf[i], buf[n + i], buf[2 * n + i]]));
+        sol.acc[b].extend(
+            ws.cols[b].chunks_exact(k).zip(&curve.qd).map(|(r, v)| [r[0] - g * v[0], r[1] - g * v[1], r[2] - g * v[2]]),
+        );
     }
     let c = rows.nrows;
     sol.lambda.clear();
@@ -85,9 +89,9 @@ pub fn solve(curves: &mut [Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &
         if tt.body != tu.body {
             return 0.0;
         }
-        let n = curves[tt.body].len();
-        let col = &ws.cols[tt.body][ws.col_of[u] * n..];
-        (0..tt.len).map(|i| tt.w[i] * col[tt.first + i]).sum()
+        let (k, col) = (ws.width[tt.body], ws.col_of[u]);
+        let buf = &ws.cols[tt.body];
+        (0..tt.len).map(|i| tt.w[i] * buf[(tt.first + i) * k + col]).sum()
     };
     ws.s.clear();
     ws.s.resize(c * c, 0.0);
@@ -171,9 +175,9 @@ pub fn solve(curves: &mut [Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &
                 *fa += g.c[r * w3 + 3 * k + a] * l;
             }
         }
-        let n = curves[td.body].len();
-        let col = &ws.cols[td.body][ws.col_of[t] * n..(ws.col_of[t] + 1) * n];
-        for (acc, u) in sol.acc[td.body].iter_mut().zip(col) {
+        let (k, col) = (ws.width[td.body], ws.col_of[t]);
+        for (acc, row) in sol.acc[td.body].iter_mut().zip(ws.cols[td.body].chunks_exact(k)) {
+            let u = row[col];
             acc[0] += u * f[0];
             acc[1] += u * f[1];
             acc[2] += u * f[2];
