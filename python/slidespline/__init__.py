@@ -24,12 +24,15 @@ from ._api import (
     catmull_rom,
     uniform_bspline,
 )
+from .scene import Scene, SceneError, list_scenes, load_scene, save_scene
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ConflictWarning",
     "Constraint",
+    "Scene",
+    "SceneError",
     "CurvatureSliding",
     "Curve",
     "CurveShape",
@@ -44,5 +47,8 @@ __all__ = [
     "World",
     "bspline",
     "catmull_rom",
+    "list_scenes",
+    "load_scene",
+    "save_scene",
     "uniform_bspline",
 ]
