@@ -6,6 +6,7 @@ handles, scenes, pictures and a command line.
 """
 
 from ._api import (
+    Cloth,
     ConflictWarning,
     Constraint,
     CurvatureSliding,
@@ -14,21 +15,38 @@ from ._api import (
     DoubleSliding,
     FixedControlPoint,
     FixedPoint,
+    Link,
     Probe,
     RunningKnot,
     SlidingPoint,
     Springs,
+    Surface,
+    SurfaceShape,
+    Suture,
+    SutureNormal,
     TangentSliding,
     World,
     bspline,
+    bspline_surface,
     catmull_rom,
+    catmull_rom_surface,
     uniform_bspline,
+    uniform_bspline_surface,
 )
 from .scene import Scene, SceneError, list_scenes, load_scene, save_scene
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Cloth",
+    "Link",
+    "Surface",
+    "SurfaceShape",
+    "Suture",
+    "SutureNormal",
+    "bspline_surface",
+    "catmull_rom_surface",
+    "uniform_bspline_surface",
     "ConflictWarning",
     "Constraint",
     "Scene",

@@ -19,6 +19,15 @@ from . import _core
 ArrayLike = Union[Sequence[float], np.ndarray]
 
 __all__ = [
+    "uniform_bspline_surface",
+    "catmull_rom_surface",
+    "bspline_surface",
+    "SutureNormal",
+    "Suture",
+    "SurfaceShape",
+    "Surface",
+    "Link",
+    "Cloth",
     "ConflictWarning",
     "Constraint",
     "Curve",
@@ -123,6 +132,61 @@ def catmull_rom(points: ArrayLike) -> CurveShape:
 
 
 @dataclass(frozen=True)
+class SurfaceShape:
+    """A surface before it joins a world: a kind per direction, control grid ``(nu, nv, 3)``,
+    degrees and optional knot vectors ``(knots_u, knots_v)``."""
+
+    kinds: tuple[str, str]
+    grid: np.ndarray
+    degree: tuple[int, int] = (3, 3)
+    knots: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+
+
+def _grid(value: Any) -> np.ndarray:
+    return _array("grid", value, (None, None, 3))
+
+
+def bspline_surface(
+    grid: ArrayLike,
+    degree: tuple[int, int] | int = (3, 3),
+    knots: tuple[ArrayLike | None, ArrayLike | None] | None = None,
+) -> SurfaceShape:
+    """Tensor-product clamped B-spline surface on the control ``grid`` ``(nu, nv, 3)``
+    (paper §7); ``degree`` per direction, optional knot vectors ``(knots_u, knots_v)``."""
+    g = _grid(grid)
+    deg = (degree, degree) if isinstance(degree, (int, np.integer)) else tuple(degree)
+    if len(deg) != 2:
+        raise ValueError(f"degree: expected an int or a pair (du, dv), got {degree!r}")
+    du, dv = _index("degree[0]", deg[0]), _index("degree[1]", deg[1])
+    ku, kv = (None, None) if knots is None else knots
+    ku = None if ku is None else _array("knots[0]", ku, (None,))
+    kv = None if kv is None else _array("knots[1]", kv, (None,))
+    return SurfaceShape(("bspline", "bspline"), g, (du, dv), (ku, kv))
+
+
+def uniform_bspline_surface(grid: ArrayLike) -> SurfaceShape:
+    """Unclamped uniform bicubic B-spline surface on ``grid`` ``(nu >= 4, nv >= 4, 3)``."""
+    return SurfaceShape(("uniform_bspline", "uniform_bspline"), _grid(grid), (3, 3))
+
+
+def catmull_rom_surface(grid: ArrayLike) -> SurfaceShape:
+    """Bicubic Catmull–Rom surface: interpolates the grid's interior points."""
+    return SurfaceShape(("catmull_rom", "catmull_rom"), _grid(grid), (3, 3))
+
+
+@dataclass(frozen=True)
+class Cloth:
+    """Cloth springs on a surface: structural (grid neighbours), shear (diagonals) and bending
+    (every other sample) springs between ``samples`` points per span, N/m, rest lengths from
+    the initial shape."""
+
+    stretch: float = 0.0
+    shear: float = 0.0
+    bend: float = 0.0
+    samples: int = 2
+
+
+@dataclass(frozen=True)
 class Springs:
     """The paper's discrete spring model: ``samples`` points per span, stretch springs
     between neighbours and bending springs every other sample (stiffness in N/m), rest
@@ -163,6 +227,7 @@ class World:
             _opt_number("tau", tau),
         )
         self._curves: list[Curve] = []
+        self._surfaces: list[Surface] = []
         self._constraints: dict[int, Constraint] = {}
         self._probes: dict[int, Probe] = {}
         self._warned_conflict = False
@@ -278,6 +343,56 @@ class World:
         curve = Curve(self, cid)
         self._curves.append(curve)
         return curve
+
+    def add_surface(
+        self,
+        shape: SurfaceShape,
+        mass: float,
+        stretch: float = 0.0,
+        bend: float = 0.0,
+        damping: float = 0.0,
+        cloth: Cloth | None = None,
+    ) -> Surface:
+        """Add a surface of total ``mass`` with membrane energy ``½·stretch·∫∫|P_u|²+|P_v|²``,
+        thin-plate energy ``½·bend·∫∫|P_uu|²+2|P_uv|²+|P_vv|²``, damping and optional cloth
+        springs."""
+        if not isinstance(shape, SurfaceShape):
+            raise TypeError(
+                "shape: expected a SurfaceShape (ss.bspline_surface, ss.uniform_bspline_surface,"
+                f" ss.catmull_rom_surface), got {type(shape).__name__}"
+            )
+        if cloth is not None and not isinstance(cloth, Cloth):
+            raise TypeError(f"cloth: expected ss.Cloth, got {type(cloth).__name__}")
+        cl = None
+        if cloth is not None:
+            cl = (
+                _number("cloth.stretch", cloth.stretch),
+                _number("cloth.shear", cloth.shear),
+                _number("cloth.bend", cloth.bend),
+                _index("cloth.samples", cloth.samples),
+            )
+        nu, nv, _ = shape.grid.shape
+        sid = self._core.add_surface(
+            shape.kinds,
+            np.ascontiguousarray(shape.grid.reshape(nu * nv, 3)),
+            nu,
+            nv,
+            shape.degree,
+            shape.knots,
+            _number("mass", mass),
+            _number("stretch", stretch),
+            _number("bend", bend),
+            _number("damping", damping),
+            cl,
+        )
+        surface = Surface(self, sid)
+        self._surfaces.append(surface)
+        return surface
+
+    @property
+    def surfaces(self) -> list[Surface]:
+        """The surfaces, in the order they were added."""
+        return list(self._surfaces)
 
     # constraints and probes
     def add(self, item: Constraint | Probe) -> Any:
@@ -441,6 +556,100 @@ class Curve:
         return f"Curve(#{self._id}, {self.kind}, n={self.n})"
 
 
+class Surface:
+    """A spline surface of a world. Control points and velocities are ``(nu, nv, 3)`` arrays."""
+
+    def __init__(self, world: World, ident: int) -> None:
+        self._world = world
+        self._id = ident
+
+    def _info(self) -> dict[str, Any]:
+        return self._world._core.surface_info(self._id)
+
+    @property
+    def world(self) -> World:
+        """The world the surface is in."""
+        return self._world
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(nu, nv)``."""
+        return tuple(self._info()["shape"])
+
+    @property
+    def control_points(self) -> np.ndarray:
+        """Control grid ``q``, shape ``(nu, nv, 3)`` (a copy; assign to change)."""
+        nu, nv = self.shape
+        return self._world._core.body_points(self._id).reshape(nu, nv, 3)
+
+    @control_points.setter
+    def control_points(self, value: ArrayLike) -> None:
+        nu, nv = self.shape
+        arr = _array("control_points", value, (nu, nv, 3)).reshape(nu * nv, 3)
+        self._world._core.set_body_state(self._id, "control_points", arr)
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """Velocities, shape ``(nu, nv, 3)``."""
+        nu, nv = self.shape
+        return self._world._core.body_velocities(self._id).reshape(nu, nv, 3)
+
+    @velocities.setter
+    def velocities(self, value: ArrayLike) -> None:
+        nu, nv = self.shape
+        arr = _array("velocities", value, (nu, nv, 3)).reshape(nu * nv, 3)
+        self._world._core.set_body_state(self._id, "velocities", arr)
+
+    kind = property(lambda self: tuple(self._info()["kind"]), doc="Kind per direction.")
+    degree = property(lambda self: tuple(self._info()["degree"]), doc="Degrees (du, dv).")
+    mass = property(lambda self: self._info()["mass"], doc="Total mass (kg).")
+
+    def _set_params(self, **kw: float) -> None:
+        info = self._info()
+        vals = {k: _number(k, kw.get(k, info[k])) for k in ("stretch", "bend", "damping")}
+        self._world._core.set_surface_params(
+            self._id, vals["stretch"], vals["bend"], vals["damping"]
+        )
+
+    stretch = property(
+        lambda self: self._info()["stretch"],
+        lambda self, v: self._set_params(stretch=v),
+        doc="Membrane weight.",
+    )
+    bend = property(
+        lambda self: self._info()["bend"],
+        lambda self, v: self._set_params(bend=v),
+        doc="Thin-plate weight.",
+    )
+    damping = property(
+        lambda self: self._info()["damping"],
+        lambda self, v: self._set_params(damping=v),
+        doc="γ of −γ M q̇.",
+    )
+
+    def evaluate(self, uv: ArrayLike, du: int = 0, dv: int = 0) -> np.ndarray:
+        """``∂^(du+dv) P / ∂u^du ∂v^dv`` at parameters ``uv``: ``(k, 2)`` → ``(k, 3)``,
+        ``(2,)`` → ``(3,)``."""
+        arr = np.asarray(uv, dtype=float)
+        single = arr.ndim == 1
+        a = _array("uv", np.atleast_2d(arr), (None, 2))
+        out = self._world._core.surface_evaluate(self._id, a, _index("du", du), _index("dv", dv))
+        return out[0] if single else out
+
+    def normal(self, uv: ArrayLike) -> np.ndarray:
+        """Unit normal ``P_u × P_v / |P_u × P_v|`` at ``uv`` (same shapes as :meth:`evaluate`)."""
+        arr = np.asarray(uv, dtype=float)
+        single = arr.ndim == 1
+        out = self._world._core.surface_normal(
+            self._id, _array("uv", np.atleast_2d(arr), (None, 2))
+        )
+        return out[0] if single else out
+
+    def __repr__(self) -> str:
+        nu, nv = self.shape
+        return f"Surface(#{self._id}, {nu}×{nv})"
+
+
 # ---- constraints --------------------------------------------------------------------------------
 
 
@@ -557,6 +766,33 @@ def _curve(name: str, curve: Any) -> Curve:
     return curve
 
 
+def _body(name: str, body: Any) -> Curve | Surface:
+    if not isinstance(body, (Curve, Surface)):
+        raise TypeError(
+            f"{name}: expected a Curve or a Surface (from world.add_curve / add_surface),"
+            f" got {type(body).__name__}"
+        )
+    return body
+
+
+def _uv(body: Any, s: Any, uv: Any, required: bool) -> tuple[float, float] | None:
+    """The surface parameters of a point of ``body`` (None on a curve, where ``s`` is used)."""
+    if isinstance(body, Surface):
+        if s is not None:
+            raise ValueError("s: a surface point is given by uv=(u, v), not s")
+        if uv is None:
+            if required:
+                raise ValueError("uv: a point of a surface needs uv=(u, v)")
+            return None
+        a = _array("uv", uv, (2,))
+        return (float(a[0]), float(a[1]))
+    if uv is not None:
+        raise ValueError("uv: a curve point is given by s, not uv")
+    if s is None and required:
+        raise ValueError("s: a point of a curve needs s")
+    return None
+
+
 def _axes(axes: Any) -> str:
     if not isinstance(axes, str):
         raise TypeError(f"axes: expected a string such as 'xyz' or 'z', got {type(axes).__name__}")
@@ -570,12 +806,21 @@ def _on_exit(value: Any) -> str:
 
 
 class FixedPoint(_Targeted):
-    """``P(s) = target`` on ``axes`` (paper §3.2). ``target`` defaults to ``P(s)`` now."""
+    """``P(s) = target`` on ``axes`` (paper §3.2); on a surface ``P(u, v) = target`` with
+    ``uv=(u, v)``. ``target`` defaults to where the point is now."""
 
-    def __init__(self, curve: Curve, s: float, target: ArrayLike | None = None, axes: str = "xyz"):
+    def __init__(
+        self,
+        curve: Curve | Surface,
+        s: float | None = None,
+        target: ArrayLike | None = None,
+        axes: str = "xyz",
+        uv: ArrayLike | None = None,
+    ):
         super().__init__()
-        self.curve = _curve("curve", curve)
-        self.s_fixed = _number("s", s)
+        self.curve = _body("curve", curve)
+        self.uv_fixed = _uv(self.curve, s, uv, required=True)
+        self.s_fixed = None if self.uv_fixed is not None else _number("s", s)
         self._target = _vec3("target", target)
         self.axes = _axes(axes)
 
@@ -583,7 +828,16 @@ class FixedPoint(_Targeted):
         return [self.curve]
 
     def _attach(self, core: Any) -> int:
+        if self.uv_fixed is not None:
+            return core.add_surface_fixed_point(
+                self.curve._id, self.uv_fixed, self._target, self.axes
+            )
         return core.add_fixed_point(self.curve._id, self.s_fixed, self._target, self.axes)
+
+    @property
+    def uv(self) -> tuple[float, float] | None:
+        """The surface parameters held (None on a curve)."""
+        return self.uv_fixed
 
     @property
     def s(self) -> float:
@@ -618,25 +872,41 @@ class SlidingPoint(_Targeted, _Sliding):
 
     def __init__(
         self,
-        curve: Curve,
+        curve: Curve | Surface,
         target: ArrayLike | None = None,
         s: float | None = None,
         on_exit: str = "release",
+        uv: ArrayLike | None = None,
     ):
         super().__init__()
-        self.curve = _curve("curve", curve)
+        self.curve = _body("curve", curve)
         self._target = _vec3("target", target)
-        self._initial = [] if s is None else [_number("s", s)]
-        if s is None and target is None:
-            raise ValueError("target: a SlidingPoint needs a target or an s")
+        start = _uv(self.curve, s, uv, required=False)
+        if isinstance(self.curve, Surface):
+            self._initial = [] if start is None else list(start)
+        else:
+            self._initial = [] if s is None else [_number("s", s)]
+        if not self._initial and target is None:
+            raise ValueError("target: a SlidingPoint needs a target or a starting parameter")
         self._on_exit = _on_exit(on_exit)
 
     def _bodies(self) -> list[Curve]:
         return [self.curve]
 
     def _attach(self, core: Any) -> int:
+        if isinstance(self.curve, Surface):
+            uv = tuple(self._initial) if self._initial else None
+            return core.add_surface_sliding_point(self.curve._id, uv, self._target, self._on_exit)
         s = self._initial[0] if self._initial else None
         return core.add_sliding_point(self.curve._id, s, self._target, self._on_exit)
+
+    @property
+    def uv(self) -> tuple[float, float] | None:
+        """The free surface parameters ``(u(t), v(t))`` (None on a curve)."""
+        if not isinstance(self.curve, Surface):
+            return None
+        f = self._free()
+        return (f[0], f[1]) if f else None
 
     @property
     def s(self) -> float | None:
@@ -752,6 +1022,115 @@ class CurvatureSliding(_Targeted):
     s = property(lambda self: self.sliding.s, doc="The shared free parameter.")
 
 
+def _at(name: str, body: Any, at: Any) -> tuple[float, float]:
+    if isinstance(body, Surface):
+        a = _array(name, at, (2,))
+        return (float(a[0]), float(a[1]))
+    return (_number(name, at), 0.0)
+
+
+class Link(_Sliding):
+    """``P_a(at_a) = P_b(at_b)`` between two bodies (curves or surfaces). ``at`` is ``s`` on a
+    curve and ``(u, v)`` on a surface; a side with ``slide_*=True`` has free parameters that
+    start at ``at`` and slide (e.g. a curve end on a surface it may glide over)."""
+
+    def __init__(
+        self,
+        a: Curve | Surface,
+        b: Curve | Surface,
+        at_a: Any,
+        at_b: Any,
+        slide_a: bool = False,
+        slide_b: bool = False,
+        on_exit: str = "release",
+    ):
+        super().__init__()
+        self.a, self.b = _body("a", a), _body("b", b)
+        self.at_a, self.at_b = _at("at_a", self.a, at_a), _at("at_b", self.b, at_b)
+        self.slide = (bool(slide_a), bool(slide_b))
+        self._on_exit = _on_exit(on_exit)
+        self._initial = []
+        for body, at, free in ((self.a, self.at_a, slide_a), (self.b, self.at_b, slide_b)):
+            if free:
+                self._initial += list(at) if isinstance(body, Surface) else [at[0]]
+
+    def _bodies(self) -> list[Any]:
+        return [self.a, self.b]
+
+    def _attach(self, core: Any) -> int:
+        return core.add_link(
+            self.a._id,
+            self.at_a,
+            self.slide[0],
+            self.b._id,
+            self.at_b,
+            self.slide[1],
+            self._on_exit,
+        )
+
+    @property
+    def free_parameters(self) -> list[float]:
+        """Current values of the sliding sides' parameters."""
+        return self._free()
+
+
+class Suture(Link):
+    """A thread through a material point of a deformable surface (none of the peers does this):
+    ``P_thread(s(t)) = P_tissue(u0, v0)``. The hole moves with the tissue and the thread slides
+    through it; when ``s`` leaves ``[0, 1]`` the thread has left the hole."""
+
+    def __init__(
+        self,
+        thread: Curve,
+        tissue: Surface,
+        uv: ArrayLike,
+        s: float | None = None,
+        on_exit: str = "release",
+    ):
+        if not isinstance(thread, Curve):
+            raise TypeError(f"thread: expected a Curve, got {type(thread).__name__}")
+        if not isinstance(tissue, Surface):
+            raise TypeError(f"tissue: expected a Surface, got {type(tissue).__name__}")
+        hole = _at("uv", tissue, uv)
+        if s is None:
+            # start at the thread point closest to the hole (a convenience of the handle)
+            p = tissue.evaluate(hole)
+            ss_ = np.linspace(0.0, 1.0, 2001)
+            s = float(ss_[np.argmin(np.linalg.norm(thread.evaluate(ss_) - p, axis=1))])
+        super().__init__(thread, tissue, s, hole, slide_a=True, on_exit=on_exit)
+
+    @property
+    def s(self) -> float:
+        """The thread's free parameter at the hole."""
+        return self._free()[0]
+
+    @property
+    def uv(self) -> tuple[float, float]:
+        """The hole's material parameters on the tissue."""
+        return self.at_b
+
+
+class SutureNormal(Constraint):
+    """The thread's tangent at a :class:`Suture`'s hole held along the tissue's normal there
+    (direction only, ``P'(s) ∥ n``); the rows follow the tissue as it moves."""
+
+    def __init__(self, suture: Suture):
+        super().__init__()
+        if not isinstance(suture, Suture):
+            raise TypeError(f"suture: expected a Suture, got {type(suture).__name__}")
+        self.suture = suture
+
+    def _bodies(self) -> list[Any]:
+        return [self.suture.a, self.suture.b]
+
+    def _check_world(self, world: World) -> None:
+        if self.suture._world is not world:
+            raise ValueError("suture: add the Suture to this world first")
+
+    def _attach(self, core: Any) -> int:
+        return core.add_tangent_along_normal(self.suture._id, self.suture.b._id, self.suture.at_b)
+
+
 # ---- probe --------------------------------------------------------------------------------------
 
 
@@ -759,10 +1138,17 @@ class Probe:
     """A spring of ``stiffness`` (N/m) pulling ``P(s)`` toward ``target`` (default: ``P(s)``)."""
 
     def __init__(
-        self, curve: Curve, s: float, target: ArrayLike | None = None, stiffness: float = 100.0
+        self,
+        curve: Curve | Surface,
+        s: float | None = None,
+        target: ArrayLike | None = None,
+        stiffness: float = 100.0,
+        uv: ArrayLike | None = None,
     ):
-        self.curve = _curve("curve", curve)
-        self._s = _number("s", s)
+        self.curve = _body("curve", curve)
+        at = _uv(self.curve, s, uv, required=True)
+        self._s = _number("s", s) if at is None else at[0]
+        self._uv = (self._s, 0.0) if at is None else at
         self._target = _vec3("target", target)
         self._stiffness = _number("stiffness", stiffness)
         self._world: World | None = None
@@ -773,7 +1159,7 @@ class Probe:
             raise ValueError("Probe: its curve belongs to another world")
 
     def _attach(self, core: Any) -> int:
-        return core.add_probe(self.curve._id, self._s, self._target, self._stiffness)
+        return core.add_probe(self.curve._id, self._uv, self._target, self._stiffness)
 
     def _detach(self, info: dict[str, Any]) -> None:
         self._s, self._target, self._stiffness = info["s"], tuple(info["target"]), info["stiffness"]

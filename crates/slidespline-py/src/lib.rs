@@ -6,9 +6,13 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArra
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use slidespline::body::Body;
+use slidespline::constraint::link::Side;
 use slidespline::constraint::{FreeVar, Kind};
 use slidespline::world::State;
-use slidespline::{Basis, CurveParams, Error, LinearSolver, OnExit, SolverKind, SpringParams};
+use slidespline::{
+    Basis, ClothParams, CurveParams, Error, LinearSolver, OnExit, SolverKind, SpringParams, SurfaceParams,
+};
 
 fn py_err(e: Error) -> PyErr {
     match e {
@@ -267,8 +271,160 @@ impl World {
         self.inner.curve_mut(id).map_err(py_err)?.set_params(stretch, bend, damping).map_err(py_err)
     }
     #[getter]
-    fn curve_count(&self) -> usize {
-        self.inner.curve_count()
+    fn body_count(&self) -> usize {
+        self.inner.body_count()
+    }
+    fn body_kind(&self, id: usize) -> PyResult<&'static str> {
+        Ok(self.inner.body(id).map_err(py_err)?.kind_name())
+    }
+    fn body_points<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_array(py, self.inner.body(id).map_err(py_err)?.q())
+    }
+    fn body_velocities<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_array(py, self.inner.body(id).map_err(py_err)?.qd())
+    }
+
+    // ---- surfaces ----
+
+    #[pyo3(signature = (kinds, grid, nu, nv, degree, knots, mass, stretch, bend, damping, cloth))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_surface(
+        &mut self,
+        kinds: (String, String),
+        grid: PyReadonlyArray2<'_, f64>,
+        nu: usize,
+        nv: usize,
+        degree: (usize, usize),
+        knots: (Option<PyReadonlyArray1<'_, f64>>, Option<PyReadonlyArray1<'_, f64>>),
+        mass: f64,
+        stretch: f64,
+        bend: f64,
+        damping: f64,
+        cloth: Option<(f64, f64, f64, usize)>,
+    ) -> PyResult<usize> {
+        let q = points_of("grid", &grid)?;
+        if q.len() != nu * nv {
+            return Err(PyValueError::new_err(format!("grid: expected {nu} × {nv} points, got {}", q.len())));
+        }
+        let make =
+            |kind: &str, n: usize, p: usize, k: &Option<PyReadonlyArray1<'_, f64>>, which: &str| -> PyResult<Basis> {
+                match (kind, k) {
+                    ("bspline", None) => Basis::bspline(n, p),
+                    ("bspline", Some(k)) => Basis::bspline_with_knots(n, p, k.as_slice()?),
+                    ("uniform_bspline", _) => Basis::uniform_bspline(n),
+                    ("catmull_rom", _) => Basis::catmull_rom(n),
+                    _ => {
+                        return Err(PyValueError::new_err(format!("kind: unknown surface kind {kind:?} along {which}")))
+                    }
+                }
+                .map_err(|e| PyValueError::new_err(format!("{e} (along {which})")))
+            };
+        let bu = make(&kinds.0, nu, degree.0, &knots.0, "u")?;
+        let bv = make(&kinds.1, nv, degree.1, &knots.1, "v")?;
+        let params = SurfaceParams { mass, stretch, bend, damping };
+        let cloth = cloth.map(|(s, sh, b, k)| ClothParams { stretch: s, shear: sh, bend: b, samples: k });
+        self.inner.add_surface(bu, bv, q, params, cloth).map_err(py_err)
+    }
+    fn set_body_state(&mut self, id: usize, which: &str, x: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        let v = points_of(which, &x)?;
+        match self.inner.body(id).map_err(py_err)? {
+            Body::Curve(_) => self.inner.curve_mut(id).map_err(py_err)?.set_state(which, &v).map_err(py_err),
+            Body::Surface(_) => self.inner.surface_mut(id).map_err(py_err)?.set_state(which, &v).map_err(py_err),
+        }
+    }
+    #[pyo3(signature = (id, uv, du=0, dv=0))]
+    fn surface_evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        id: usize,
+        uv: PyReadonlyArray2<'_, f64>,
+        du: usize,
+        dv: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let s = self.inner.surface(id).map_err(py_err)?;
+        if uv.shape()[1] != 2 {
+            return Err(PyValueError::new_err(format!("uv: expected shape (k, 2), got {:?}", uv.shape())));
+        }
+        if du + dv > 4 {
+            return Err(PyValueError::new_err("order: derivatives up to a total order of 4"));
+        }
+        let uv = uv.as_array();
+        if let Some(bad) = uv.iter().find(|x| !(0.0..=1.0).contains(*x)) {
+            return Err(PyValueError::new_err(format!("uv: must be in [0, 1], got {bad}")));
+        }
+        let pts: Vec<[f64; 3]> = uv.rows().into_iter().map(|r| s.eval(r[0], r[1], du, dv)).collect();
+        to_array(py, &pts)
+    }
+    fn surface_normal<'py>(
+        &self,
+        py: Python<'py>,
+        id: usize,
+        uv: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let s = self.inner.surface(id).map_err(py_err)?;
+        let uv = uv.as_array();
+        if let Some(bad) = uv.iter().find(|x| !(0.0..=1.0).contains(*x)) {
+            return Err(PyValueError::new_err(format!("uv: must be in [0, 1], got {bad}")));
+        }
+        let pts: Vec<[f64; 3]> = uv.rows().into_iter().map(|r| s.normal(r[0], r[1]).unwrap_or([f64::NAN; 3])).collect();
+        to_array(py, &pts)
+    }
+    fn surface_info<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.surface(id).map_err(py_err)?;
+        let d = PyDict::new(py);
+        let (bu, bv) = s.bases();
+        let p = s.params();
+        d.set_item("shape", s.shape())?;
+        d.set_item("kind", (bu.kind().name(), bv.kind().name()))?;
+        d.set_item("degree", (bu.degree(), bv.degree()))?;
+        d.set_item("knots", (bu.knots().map(|k| k.to_vec()), bv.knots().map(|k| k.to_vec())))?;
+        d.set_item("mass", p.mass)?;
+        d.set_item("stretch", p.stretch)?;
+        d.set_item("bend", p.bend)?;
+        d.set_item("damping", p.damping)?;
+        d.set_item("cloth", s.cloth_params().map(|c| (c.stretch, c.shear, c.bend, c.samples)))?;
+        Ok(d)
+    }
+    fn set_surface_params(&mut self, id: usize, stretch: f64, bend: f64, damping: f64) -> PyResult<()> {
+        self.inner.surface_mut(id).map_err(py_err)?.set_params(stretch, bend, damping).map_err(py_err)
+    }
+    fn add_surface_fixed_point(
+        &mut self,
+        body: usize,
+        uv: [f64; 2],
+        target: Option<[f64; 3]>,
+        axes: &str,
+    ) -> PyResult<usize> {
+        self.inner.add_surface_fixed_point(body, uv, target, axes).map_err(py_err)
+    }
+    fn add_surface_sliding_point(
+        &mut self,
+        body: usize,
+        uv: Option<[f64; 2]>,
+        target: Option<[f64; 3]>,
+        on_exit: &str,
+    ) -> PyResult<usize> {
+        let e = self::on_exit(on_exit)?;
+        self.inner.add_surface_sliding_point(body, uv, target, e).map_err(py_err)
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn add_link(
+        &mut self,
+        a: usize,
+        at_a: [f64; 2],
+        slide_a: bool,
+        b: usize,
+        at_b: [f64; 2],
+        slide_b: bool,
+        on_exit: &str,
+    ) -> PyResult<usize> {
+        let e = self::on_exit(on_exit)?;
+        let sa = Side { body: a, at: at_a, free: slide_a };
+        let sb = Side { body: b, at: at_b, free: slide_b };
+        self.inner.add_link(sa, sb, e).map_err(py_err)
+    }
+    fn add_tangent_along_normal(&mut self, of: usize, surface: usize, uv: [f64; 2]) -> PyResult<usize> {
+        self.inner.add_tangent_along_normal(of, surface, uv).map_err(py_err)
     }
 
     // ---- constraints ----
@@ -340,12 +496,18 @@ impl World {
             Kind::FixedPoint { s } => d.set_item("s_fixed", *s)?,
             Kind::FixedControlPoint { index } => d.set_item("index", *index)?,
             Kind::RunningKnot { anchor } => d.set_item("anchor", *anchor)?,
-            Kind::TangentSliding { of, direction_only, .. } => {
+            Kind::TangentSliding { of, direction_only, normal_of, .. } => {
                 d.set_item("of", *of)?;
                 d.set_item("direction_only", *direction_only)?;
+                d.set_item("normal_of", normal_of.map(|(b, uv)| (b, uv)))?;
             }
             Kind::CurvatureSliding { of } => d.set_item("of", *of)?,
-            Kind::SlidingPoint | Kind::DoubleSliding => {}
+            Kind::SurfaceFixedPoint { uv } => d.set_item("uv_fixed", *uv)?,
+            Kind::Link { free } => {
+                d.set_item("slide", *free)?;
+                d.set_item("bodies", (c.terms[0].body, c.terms[1].body))?;
+            }
+            Kind::SlidingPoint | Kind::DoubleSliding | Kind::SurfaceSlidingPoint => {}
         }
         free_dict(py, &d, &self.inner.constraint_free_vars(id).map_err(py_err)?)?;
         Ok(d)
@@ -353,8 +515,8 @@ impl World {
 
     // ---- probes ----
 
-    fn add_probe(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, stiffness: f64) -> PyResult<usize> {
-        self.inner.add_probe(body, s, target, stiffness).map_err(py_err)
+    fn add_probe(&mut self, body: usize, at: [f64; 2], target: Option<[f64; 3]>, stiffness: f64) -> PyResult<usize> {
+        self.inner.add_probe(body, at, target, stiffness).map_err(py_err)
     }
     fn remove_probe(&mut self, id: usize) -> PyResult<()> {
         self.inner.remove_probe(id).map_err(py_err)
@@ -366,13 +528,14 @@ impl World {
         let p = self.inner.probe(id).map_err(py_err)?;
         let d = PyDict::new(py);
         d.set_item("body", p.body)?;
-        d.set_item("s", p.s)?;
+        d.set_item("s", p.at[0])?;
+        d.set_item("uv", p.at)?;
         d.set_item("target", p.target)?;
         d.set_item("stiffness", p.stiffness)?;
         d.set_item("active", p.enabled)?;
         Ok(d)
     }
-    #[pyo3(signature = (id, target=None, stiffness=None, s=None, active=None))]
+    #[pyo3(signature = (id, target=None, stiffness=None, s=None, active=None, uv=None))]
     fn set_probe(
         &mut self,
         id: usize,
@@ -380,12 +543,19 @@ impl World {
         stiffness: Option<f64>,
         s: Option<f64>,
         active: Option<bool>,
+        uv: Option<[f64; 2]>,
     ) -> PyResult<()> {
         // Validate everything first so that a bad value changes nothing.
         let target = target.map(|t| slidespline::error::finite3("target", t)).transpose().map_err(py_err)?;
         let stiffness =
             stiffness.map(|k| slidespline::error::non_negative("stiffness", k)).transpose().map_err(py_err)?;
         let s = s.map(|x| slidespline::error::unit("s", x)).transpose().map_err(py_err)?;
+        let uv = uv
+            .map(|x| -> slidespline::Result<[f64; 2]> {
+                Ok([slidespline::error::unit("uv[0]", x[0])?, slidespline::error::unit("uv[1]", x[1])?])
+            })
+            .transpose()
+            .map_err(py_err)?;
         let p = self.inner.probe_mut(id).map_err(py_err)?;
         if let Some(t) = target {
             p.target = t;
@@ -394,7 +564,10 @@ impl World {
             p.stiffness = k;
         }
         if let Some(x) = s {
-            p.s = x;
+            p.at[0] = x;
+        }
+        if let Some(x) = uv {
+            p.at = x;
         }
         if let Some(a) = active {
             p.enabled = a;

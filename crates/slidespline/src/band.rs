@@ -61,6 +61,21 @@ impl Band {
             *o = acc;
         }
     }
+    /// `Y = A X` for `X` row-major `n × k` (row `i` holds `k` values), into `y` (same shape).
+    pub fn mul_rows(&self, x: &[f64], k: usize, y: &mut [f64]) {
+        let (n, p) = (self.n, self.p);
+        let w = 2 * p + 1;
+        for (i, (yi, row)) in y.chunks_exact_mut(k).zip(self.data.chunks_exact(w)).enumerate() {
+            let lo = i.saturating_sub(p);
+            let hi = (i + p + 1).min(n);
+            yi.iter_mut().for_each(|v| *v = 0.0);
+            for (j, a) in (lo..hi).zip(&row[lo + p - i..hi + p - i]) {
+                for (v, xj) in yi.iter_mut().zip(&x[j * k..(j + 1) * k]) {
+                    *v += a * xj;
+                }
+            }
+        }
+    }
     /// `Σ_axes xᵀ A x`.
     pub fn quad3(&self, x: &[[f64; 3]]) -> f64 {
         let mut y = vec![[0.0; 3]; self.n];

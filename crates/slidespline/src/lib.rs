@@ -11,6 +11,7 @@
 
 pub mod band;
 pub mod basis;
+pub mod body;
 pub mod constraint;
 pub mod curve;
 pub mod error;
@@ -19,6 +20,7 @@ pub mod linalg;
 pub mod probe;
 pub mod solver;
 pub mod springs;
+pub mod surface;
 pub mod world;
 
 pub use basis::{Basis, CurveKind};
@@ -27,4 +29,5 @@ pub use curve::CurveParams;
 pub use error::{Error, Result};
 pub use solver::{LinearSolver, SolverKind};
 pub use springs::SpringParams;
+pub use surface::{ClothParams, SurfaceParams};
 pub use world::World;

@@ -7,15 +7,17 @@
 //! 4. `q̇ += h A`, `q += h q̇`, `σ̇ += h σ̈`, `σ += h σ̇`;
 //! 5. free variables that left `[0, 1]` release or clamp their constraints.
 
-use crate::basis::{Basis, MAX_SUPPORT};
+use crate::basis::Basis;
+use crate::body::{Body, Scratch};
 use crate::constraint::{self, Built, Constraint, FreeVar, Kind, OnExit, Param};
 use crate::curve::{Curve, CurveParams};
 use crate::error::{self, Error, Result};
 use crate::probe::Probe;
 use crate::solver::kkt::KktWs;
 use crate::solver::schur::SchurWs;
-use crate::solver::{self, Group, LinearSolver, Recover, Rows, Solution, SolverKind, TermData};
+use crate::solver::{self, Group, LinearSolver, Recover, Rows, Solution, SolverKind};
 use crate::springs::SpringParams;
+use crate::surface::{ClothParams, Surface, SurfaceParams};
 
 /// The default Baumgarte time constant, in time steps: `τ = 2 h`.
 ///
@@ -53,7 +55,7 @@ pub struct World {
     tau: Option<f64>,
     linear: LinearSolver,
     time: f64,
-    curves: Vec<Curve>,
+    bodies: Vec<Body>,
     constraints: Vec<Option<Constraint>>,
     free: Vec<Option<FreeVar>>,
     probes: Vec<Option<Probe>>,
@@ -64,7 +66,7 @@ pub struct World {
 #[derive(Default)]
 struct Workspace {
     forces: Vec<Vec<[f64; 3]>>,
-    scratch: [Vec<[f64; 3]>; 2],
+    scratch: Scratch,
     rows: Rows,
     sol: Solution,
     schur: SchurWs,
@@ -73,7 +75,7 @@ struct Workspace {
     /// Constraint ids of each group.
     members: Vec<Vec<usize>>,
     /// Basis at each term's free parameter (assembly scratch).
-    evals: Vec<Option<crate::basis::BasisEval>>,
+    evals: Vec<crate::body::TermEval>,
     /// `∂(Σ sign V)/∂σ_j` of one constraint (assembly scratch).
     dsig: Vec<[f64; 3]>,
 }
@@ -95,7 +97,7 @@ impl World {
             tau: None,
             linear: LinearSolver::Auto,
             time: 0.0,
-            curves: Vec::new(),
+            bodies: Vec::new(),
             constraints: Vec::new(),
             free: Vec::new(),
             probes: Vec::new(),
@@ -184,20 +186,58 @@ impl World {
         params: CurveParams,
         springs: Option<SpringParams>,
     ) -> Result<usize> {
-        self.curves.push(Curve::new(basis, q, params, springs)?);
-        Ok(self.curves.len() - 1)
+        self.bodies.push(Body::Curve(Box::new(Curve::new(basis, q, params, springs)?)));
+        Ok(self.bodies.len() - 1)
     }
-    /// Number of curves.
-    pub fn curve_count(&self) -> usize {
-        self.curves.len()
+    /// Add a surface on bases `bu × bv` through the control grid `q` (row by row); returns its id.
+    pub fn add_surface(
+        &mut self,
+        bu: Basis,
+        bv: Basis,
+        q: Vec<[f64; 3]>,
+        params: SurfaceParams,
+        cloth: Option<ClothParams>,
+    ) -> Result<usize> {
+        self.bodies.push(Body::Surface(Box::new(Surface::new(bu, bv, q, params, cloth)?)));
+        Ok(self.bodies.len() - 1)
+    }
+    /// Number of bodies.
+    pub fn body_count(&self) -> usize {
+        self.bodies.len()
+    }
+    /// A body by id.
+    pub fn body(&self, id: usize) -> Result<&Body> {
+        self.bodies.get(id).ok_or_else(|| Error::UnknownHandle(format!("no body #{id} in this world")))
     }
     /// A curve by id.
     pub fn curve(&self, id: usize) -> Result<&Curve> {
-        self.curves.get(id).ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
+        match self.body(id)? {
+            Body::Curve(c) => Ok(c.as_ref()),
+            Body::Surface(_) => Err(Error::arg("curve", format!("body #{id} is a surface, not a curve"))),
+        }
     }
     /// A curve by id, mutable.
     pub fn curve_mut(&mut self, id: usize) -> Result<&mut Curve> {
-        self.curves.get_mut(id).ok_or_else(|| Error::UnknownHandle(format!("no curve #{id} in this world")))
+        match self.bodies.get_mut(id) {
+            Some(Body::Curve(c)) => Ok(c.as_mut()),
+            Some(Body::Surface(_)) => Err(Error::arg("curve", format!("body #{id} is a surface, not a curve"))),
+            None => Err(Error::UnknownHandle(format!("no body #{id} in this world"))),
+        }
+    }
+    /// A surface by id.
+    pub fn surface(&self, id: usize) -> Result<&Surface> {
+        match self.body(id)? {
+            Body::Surface(s) => Ok(s.as_ref()),
+            Body::Curve(_) => Err(Error::arg("surface", format!("body #{id} is a curve, not a surface"))),
+        }
+    }
+    /// A surface by id, mutable.
+    pub fn surface_mut(&mut self, id: usize) -> Result<&mut Surface> {
+        match self.bodies.get_mut(id) {
+            Some(Body::Surface(s)) => Ok(s.as_mut()),
+            Some(Body::Curve(_)) => Err(Error::arg("surface", format!("body #{id} is a curve, not a surface"))),
+            None => Err(Error::UnknownHandle(format!("no body #{id} in this world"))),
+        }
     }
 
     // ---- constraints ---------------------------------------------------------------------
@@ -214,8 +254,10 @@ impl World {
             .iter()
             .map(|t| {
                 let mut t = *t;
-                if let Param::NewFree(k) = t.param {
-                    t.param = Param::Free(ids[k]);
+                for p in t.param.iter_mut() {
+                    if let Param::NewFree(k) = *p {
+                        *p = Param::Free(ids[k]);
+                    }
                 }
                 t
             })
@@ -277,6 +319,56 @@ impl World {
     pub fn add_curvature_sliding(&mut self, of: usize, curvature: Option<[f64; 3]>) -> Result<usize> {
         let b = constraint::curvature_sliding::build(self, of, curvature)?;
         self.insert(b)
+    }
+
+    /// [`constraint::fixed_point::build_surface`].
+    pub fn add_surface_fixed_point(
+        &mut self,
+        body: usize,
+        uv: [f64; 2],
+        target: Option<[f64; 3]>,
+        axes: &str,
+    ) -> Result<usize> {
+        let b = constraint::fixed_point::build_surface(self, body, uv, target, axes)?;
+        self.insert(b)
+    }
+    /// [`constraint::sliding_point::build_surface`].
+    pub fn add_surface_sliding_point(
+        &mut self,
+        body: usize,
+        uv: Option<[f64; 2]>,
+        target: Option<[f64; 3]>,
+        on_exit: OnExit,
+    ) -> Result<usize> {
+        let b = constraint::sliding_point::build_surface(self, body, uv, target, on_exit)?;
+        self.insert(b)
+    }
+    /// [`constraint::link`].
+    pub fn add_link(&mut self, a: constraint::link::Side, b: constraint::link::Side, on_exit: OnExit) -> Result<usize> {
+        let built = constraint::link::build(self, a, b, on_exit)?;
+        self.insert(built)
+    }
+    /// [`constraint::tangent_sliding::build_along_normal`].
+    pub fn add_tangent_along_normal(&mut self, of: usize, surface: usize, uv: [f64; 2]) -> Result<usize> {
+        let b = constraint::tangent_sliding::build_along_normal(self, of, surface, uv)?;
+        self.insert(b)
+    }
+
+    /// Re-orient the rows of constraints that follow a moving frame (a tangent held along a
+    /// surface normal): `D` is taken constant within a step.
+    fn update_moving_frames(&mut self) {
+        for c in self.constraints.iter_mut().flatten() {
+            if let Kind::TangentSliding { normal_of: Some((sb, uv)), tangent, .. } = &mut c.kind {
+                if let Some(Body::Surface(s)) = self.bodies.get(*sb) {
+                    if let Some(n) = s.normal(uv[0], uv[1]) {
+                        if let Ok(rows) = constraint::tangent_sliding::perpendiculars(n) {
+                            c.dirs = rows.to_vec();
+                            *tangent = n;
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// A constraint by id.
@@ -385,13 +477,7 @@ impl World {
         let c = self.constraint(id)?;
         let mut v = [0.0; 3];
         for t in &c.terms {
-            let curve = &self.curves[t.body];
-            let p = match t.param {
-                Param::Fixed(s) => curve.eval(s, t.order),
-                Param::Free(f) => curve.eval(self.free_var(f)?.value, t.order),
-                Param::Control(i) => curve.q[i],
-                Param::NewFree(_) => unreachable!("resolved at insertion"),
-            };
+            let p = self.bodies[t.body].term_value(t, &self.free);
             for x in 0..3 {
                 v[x] += t.sign * p[x];
             }
@@ -414,16 +500,19 @@ impl World {
 
     // ---- probes --------------------------------------------------------------------------
 
-    /// Add a probe pulling `P_body(s)` toward `target` (default: where it is now).
-    pub fn add_probe(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, stiffness: f64) -> Result<usize> {
-        let curve = self.curve(body)?;
-        error::unit("s", s)?;
+    /// Add a probe pulling `P_body(at)` toward `target` (default: where it is now); `at` is
+    /// `[s, 0]` on a curve and `[u, v]` on a surface.
+    pub fn add_probe(&mut self, body: usize, at: [f64; 2], target: Option<[f64; 3]>, stiffness: f64) -> Result<usize> {
+        let b = self.body(body)?;
+        error::unit("s", at[0])?;
+        error::unit("s", at[1])?;
         error::non_negative("stiffness", stiffness)?;
+        let probe = Probe { body, at, target: [0.0; 3], stiffness, enabled: true };
         let target = match target {
             Some(t) => error::finite3("target", t)?,
-            None => curve.eval(s, 0),
+            None => b.term_value(&probe.term(), &self.free),
         };
-        self.probes.push(Some(Probe { body, s, target, stiffness, enabled: true }));
+        self.probes.push(Some(Probe { target, ..probe }));
         Ok(self.probes.len() - 1)
     }
     /// A probe by id.
@@ -456,14 +545,14 @@ impl World {
     /// `(kinetic, gravity, elastic, springs, probes)` energies.
     pub fn energies(&self) -> [f64; 5] {
         let mut e = [0.0; 5];
-        for c in &self.curves {
-            e[0] += c.kinetic_energy();
-            e[1] += c.gravity_energy(self.gravity);
-            e[2] += c.elastic_energy();
-            e[3] += c.spring_energy();
+        for b in &self.bodies {
+            let be = b.energies(self.gravity);
+            for k in 0..4 {
+                e[k] += be[k];
+            }
         }
         for p in self.probes.iter().flatten().filter(|p| p.enabled) {
-            let x = self.curves[p.body].eval(p.s, 0);
+            let x = self.bodies[p.body].term_value(&p.term(), &self.free);
             let d2: f64 = (0..3).map(|k| (x[k] - p.target[k]).powi(2)).sum();
             e[4] += 0.5 * p.stiffness * d2;
         }
@@ -480,24 +569,25 @@ impl World {
     pub fn state(&self) -> State {
         State {
             time: self.time,
-            bodies: self.curves.iter().map(|c| (c.q.clone(), c.qd.clone())).collect(),
+            bodies: self.bodies.iter().map(|b| (b.q().to_vec(), b.qd().to_vec())).collect(),
             free: self.free.clone(),
         }
     }
     /// Put a state back (taken from this world).
     pub fn restore(&mut self, s: &State) -> Result<()> {
-        if s.bodies.len() != self.curves.len() || s.free.len() != self.free.len() {
+        if s.bodies.len() != self.bodies.len() || s.free.len() != self.free.len() {
             return Err(Error::arg("snapshot", "was taken from a world with other bodies or constraints"));
         }
-        for (c, (q, qd)) in self.curves.iter().zip(&s.bodies) {
+        for (c, (q, qd)) in self.bodies.iter().zip(&s.bodies) {
             if q.len() != c.len() || qd.len() != c.len() {
                 return Err(Error::arg("snapshot", "was taken from a world whose bodies have other sizes"));
             }
         }
         self.time = s.time;
-        for (c, (q, qd)) in self.curves.iter_mut().zip(&s.bodies) {
-            c.q.clone_from(q);
-            c.qd.clone_from(qd);
+        for (b, (q, qd)) in self.bodies.iter_mut().zip(&s.bodies) {
+            let (bq, bqd) = b.state_mut();
+            bq.clone_from(q);
+            bqd.clone_from(qd);
         }
         for (slot, v) in self.free.iter_mut().zip(&s.free) {
             if let (Some(a), Some(b)) = (slot.as_mut(), v) {
@@ -534,23 +624,22 @@ impl World {
         let h = self.h;
         // 1. Generalised forces B of every body and probe.
         let ws = &mut self.ws;
-        ws.forces.resize_with(self.curves.len(), Vec::new);
-        for (c, f) in self.curves.iter().zip(ws.forces.iter_mut()) {
-            f.resize(c.len(), [0.0; 3]);
-            c.forces(self.gravity, f, &mut ws.scratch);
+        ws.forces.resize_with(self.bodies.len(), Vec::new);
+        for (b, f) in self.bodies.iter().zip(ws.forces.iter_mut()) {
+            f.resize(b.len(), [0.0; 3]);
+            b.forces(self.gravity, f, &mut ws.scratch);
         }
         for p in self.probes.iter().flatten().filter(|p| p.enabled && p.stiffness > 0.0) {
-            let c = &self.curves[p.body];
-            let e = c.basis.eval(p.s, 0);
-            let x = e.combine(0, &c.q);
+            let te = self.bodies[p.body].eval_term(&p.term(), &self.free);
             let f = &mut ws.forces[p.body];
-            for j in 0..e.len {
+            for j in 0..te.data.len {
                 for a in 0..3 {
-                    f[e.first + j][a] += e.d[0][j] * p.stiffness * (p.target[a] - x[a]);
+                    f[te.data.idx[j]][a] += te.data.w[j] * p.stiffness * (p.target[a] - te.value[a]);
                 }
             }
         }
         // 2. Rows of the active constraints, grouped by shared free variables.
+        self.update_moving_frames();
         self.assemble();
         // 3. Accelerations A, σ̈.
         let inv_tau2 = 1.0 / (self.tau() * self.tau());
@@ -561,9 +650,9 @@ impl World {
             LinearSolver::Auto => ws.rows.nrows <= solver::SCHUR_MAX_ROWS,
         };
         if use_schur {
-            solver::schur::solve(&self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.schur);
+            solver::schur::solve(&self.bodies, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.schur);
         } else {
-            solver::kkt::solve(&self.curves, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.kkt);
+            solver::kkt::solve(&self.bodies, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.kkt);
         }
         ws.sol.sigma_acc.clear();
         ws.sol.conflicts.clear();
@@ -605,14 +694,15 @@ impl World {
             }
         }
         // 4. Semi-implicit Euler into spare buffers; commit only if finite.
-        ws.spare.resize_with(self.curves.len(), Default::default);
+        ws.spare.resize_with(self.bodies.len(), Default::default);
         let mut finite = true;
-        for ((c, acc), (q, qd)) in self.curves.iter().zip(&ws.sol.acc).zip(ws.spare.iter_mut()) {
+        for ((b, acc), (q, qd)) in self.bodies.iter().zip(&ws.sol.acc).zip(ws.spare.iter_mut()) {
             qd.clear();
             q.clear();
-            for i in 0..c.len() {
-                let v = [c.qd[i][0] + h * acc[i][0], c.qd[i][1] + h * acc[i][1], c.qd[i][2] + h * acc[i][2]];
-                let x = [c.q[i][0] + h * v[0], c.q[i][1] + h * v[1], c.q[i][2] + h * v[2]];
+            let (bq, bqd) = (b.q(), b.qd());
+            for i in 0..b.len() {
+                let v = [bqd[i][0] + h * acc[i][0], bqd[i][1] + h * acc[i][1], bqd[i][2] + h * acc[i][2]];
+                let x = [bq[i][0] + h * v[0], bq[i][1] + h * v[1], bq[i][2] + h * v[2]];
                 finite &= v.iter().chain(&x).all(|a| a.is_finite());
                 qd.push(v);
                 q.push(x);
@@ -629,9 +719,10 @@ impl World {
         if !finite {
             return false;
         }
-        for (c, (q, qd)) in self.curves.iter_mut().zip(ws.spare.iter_mut()) {
-            std::mem::swap(&mut c.q, q);
-            std::mem::swap(&mut c.qd, qd);
+        for (b, (q, qd)) in self.bodies.iter_mut().zip(ws.spare.iter_mut()) {
+            let (bq, bqd) = b.state_mut();
+            std::mem::swap(bq, q);
+            std::mem::swap(bqd, qd);
         }
         // 5. Free variables leaving [0, 1]: release or clamp (paper §8, shoelace).
         for (id, x, v) in new_free {
@@ -670,42 +761,25 @@ impl World {
             g.reset(cons, rows.nrows);
             for &id in cons {
                 for t in &self.constraints[id].as_ref().expect("live").terms {
-                    if let Param::Free(f) = t.param {
-                        if !g.free.contains(&f) {
-                            g.free.push(f);
+                    for p in t.param {
+                        if let Param::Free(f) = p {
+                            if !g.free.contains(&f) {
+                                g.free.push(f);
+                            }
                         }
                     }
                 }
             }
             let nf = g.free.len();
-            // Terms first (their count fixes the width of C), with the basis at free parameters.
+            // Terms first (their count fixes the width of C), evaluated with their derivatives.
             let evals = &mut self.ws.evals;
             evals.clear();
             for &id in cons {
                 for t in &self.constraints[id].as_ref().expect("live").terms {
-                    let curve = &self.curves[t.body];
-                    let mut w = [0.0; MAX_SUPPORT];
-                    let (td, eval) = match t.param {
-                        Param::Control(i) => {
-                            w[0] = 1.0;
-                            (TermData { body: t.body, first: i, len: 1, w }, None)
-                        }
-                        Param::Fixed(s) => {
-                            let e = curve.basis.eval(s, t.order);
-                            w[..e.len].copy_from_slice(&e.d[t.order][..e.len]);
-                            (TermData { body: t.body, first: e.first, len: e.len, w }, None)
-                        }
-                        Param::Free(f) => {
-                            let fv = self.free[f].expect("live free variable");
-                            let e = curve.basis.eval(fv.value, t.order + 2);
-                            w[..e.len].copy_from_slice(&e.d[t.order][..e.len]);
-                            (TermData { body: t.body, first: e.first, len: e.len, w }, Some(e))
-                        }
-                        Param::NewFree(_) => unreachable!("resolved at insertion"),
-                    };
-                    rows.terms.push(td);
+                    let te = self.bodies[t.body].eval_term(t, &self.free);
+                    rows.terms.push(te.data);
                     g.terms.push(rows.terms.len() - 1);
-                    evals.push(eval);
+                    evals.push(te);
                 }
             }
             let w3 = 3 * g.terms.len();
@@ -721,26 +795,27 @@ impl World {
                 dsig.resize(nf, [0.0; 3]);
                 let first_local = local;
                 for t in &c.terms {
-                    let curve = &self.curves[t.body];
-                    let td = &rows.terms[g.terms[local]];
-                    let (q, qd) = (&curve.q, &curve.qd);
-                    for i in 0..td.len {
-                        for a in 0..3 {
-                            value[a] += t.sign * td.w[i] * q[td.first + i][a];
-                            vel[a] += t.sign * td.w[i] * qd[td.first + i][a];
-                        }
+                    let te = &evals[local];
+                    for a in 0..3 {
+                        value[a] += t.sign * te.value[a];
+                        vel[a] += t.sign * te.vel[a];
                     }
-                    if let (Param::Free(f), Some(e)) = (t.param, &evals[local]) {
-                        let fv = self.free[f].expect("live free variable");
-                        let sd = fv.velocity;
+                    // Free parameters of the term: ∂/∂σ (Ls), and eq. 10's σ̇ products.
+                    for k in 0..2 {
+                        let Some(f) = te.free[k] else { continue };
+                        let sd = self.free[f].expect("live free variable").velocity;
                         let j = g.free.iter().position(|&x| x == f).expect("in group");
-                        let v1 = e.combine(t.order + 1, q);
-                        let v2 = e.combine(t.order + 2, q);
-                        let w1 = e.combine(t.order + 1, qd);
                         for a in 0..3 {
-                            dsig[j][a] += t.sign * v1[a];
-                            vel[a] += t.sign * v1[a] * sd;
-                            quad[a] += t.sign * (2.0 * w1[a] * sd + v2[a] * sd * sd);
+                            dsig[j][a] += t.sign * te.dv[k][a];
+                            vel[a] += t.sign * te.dv[k][a] * sd;
+                            quad[a] += t.sign * 2.0 * te.dvd[k][a] * sd;
+                        }
+                        for l in 0..2 {
+                            let Some(f2) = te.free[l] else { continue };
+                            let sd2 = self.free[f2].expect("live free variable").velocity;
+                            for a in 0..3 {
+                                quad[a] += t.sign * te.d2v[k][l][a] * sd * sd2;
+                            }
                         }
                     }
                     local += 1;
@@ -763,15 +838,15 @@ impl World {
                         // (L M⁻¹ Lᵀ)_rr ≈ Σ |coef|² Σ_i w_i² / M_ii, and the unconstrained
                         // acceleration of the row, both estimated with diag M.
                         let td = &rows.terms[g.terms[kk]];
-                        let mass = &self.curves[td.body].mass;
+                        let body = &self.bodies[td.body];
                         let f = &self.ws.forces[td.body];
                         let mut wm = 0.0;
                         let mut acc = [0.0; 3];
                         for i in 0..td.len {
-                            let m = mass.get(td.first + i, td.first + i);
+                            let m = body.mass_diag(td.idx[i]);
                             wm += td.w[i] * td.w[i] / m;
                             for x in 0..3 {
-                                acc[x] += td.w[i] * f[td.first + i][x] / m;
+                                acc[x] += td.w[i] * f[td.idx[i]][x] / m;
                             }
                         }
                         s_row += dot3(v, v) * wm;
@@ -809,14 +884,12 @@ impl World {
         }
         let mut owner = vec![usize::MAX; self.free.len()];
         for (k, &id) in ids.iter().enumerate() {
-            for t in &self.constraints[id].as_ref().expect("live").terms {
-                if let Param::Free(f) = t.param {
-                    if owner[f] == usize::MAX {
-                        owner[f] = k;
-                    } else {
-                        let (a, b) = (root(&mut parent, k), root(&mut parent, owner[f]));
-                        parent[a] = b;
-                    }
+            for f in self.constraints[id].as_ref().expect("live").free_vars() {
+                if owner[f] == usize::MAX {
+                    owner[f] = k;
+                } else {
+                    let (a, b) = (root(&mut parent, k), root(&mut parent, owner[f]));
+                    parent[a] = b;
                 }
             }
         }

@@ -15,7 +15,7 @@ pub fn build(world: &World, of: usize, curvature: Option<[f64; 3]>) -> Result<Bu
     };
     Ok(Built {
         kind: Kind::CurvatureSliding { of },
-        terms: vec![Term { body, order: 2, param: Param::Free(free), sign: 1.0 }],
+        terms: vec![Term::curve(body, 2, Param::Free(free), 1.0)],
         dirs: xyz(),
         target,
         new_free: vec![],

@@ -16,10 +16,7 @@ pub fn build(world: &World, body: usize, s1: f64, s2: f64, on_exit: OnExit) -> R
     }
     Ok(Built {
         kind: Kind::DoubleSliding,
-        terms: vec![
-            Term { body, order: 0, param: Param::NewFree(0), sign: 1.0 },
-            Term { body, order: 0, param: Param::NewFree(1), sign: -1.0 },
-        ],
+        terms: vec![Term::curve(body, 0, Param::NewFree(0), 1.0), Term::curve(body, 0, Param::NewFree(1), -1.0)],
         dirs: xyz(),
         target: [0.0; 3],
         new_free: vec![FreeVar::new(body, s1, on_exit), FreeVar::new(body, s2, on_exit)],

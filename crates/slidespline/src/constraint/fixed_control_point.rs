@@ -20,7 +20,7 @@ pub fn build(world: &World, body: usize, index: usize, target: Option<[f64; 3]>,
     };
     Ok(Built {
         kind: Kind::FixedControlPoint { index },
-        terms: vec![Term { body, order: 0, param: Param::Control(index), sign: 1.0 }],
+        terms: vec![Term::curve(body, 0, Param::Control(index), 1.0)],
         dirs,
         target,
         new_free: vec![],

@@ -1,5 +1,6 @@
 //! Fixed point (paper §3.2): `g = P(s0) − A`, on all axes or on some of them
 //! (the paper's one- and two-coordinate forms). Weights `b_i(s0)`, no free variable.
+//! On a surface: `g = P(u0, v0) − A`, weights `b_i(u0) b_j(v0)`.
 
 use super::{axes_rows, Built, Kind, Param, Term};
 use crate::error::{self, Result};
@@ -16,7 +17,26 @@ pub fn build(world: &World, body: usize, s: f64, target: Option<[f64; 3]>, axes:
     };
     Ok(Built {
         kind: Kind::FixedPoint { s },
-        terms: vec![Term { body, order: 0, param: Param::Fixed(s), sign: 1.0 }],
+        terms: vec![Term::curve(body, 0, Param::Fixed(s), 1.0)],
+        dirs,
+        target,
+        new_free: vec![],
+    })
+}
+
+/// Hold the point `P(u, v)` of surface `body` at `target` (default: where it is now) on `axes`.
+pub fn build_surface(world: &World, body: usize, uv: [f64; 2], target: Option<[f64; 3]>, axes: &str) -> Result<Built> {
+    error::unit("uv[0]", uv[0])?;
+    error::unit("uv[1]", uv[1])?;
+    let dirs = axes_rows(axes)?;
+    let surface = world.surface(body)?;
+    let target = match target {
+        Some(t) => error::finite3("target", t)?,
+        None => surface.eval(uv[0], uv[1], 0, 0),
+    };
+    Ok(Built {
+        kind: Kind::SurfaceFixedPoint { uv },
+        terms: vec![Term::surface(body, [0, 0], [Param::Fixed(uv[0]), Param::Fixed(uv[1])], 1.0)],
         dirs,
         target,
         new_free: vec![],

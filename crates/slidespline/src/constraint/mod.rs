@@ -18,11 +18,16 @@
 //! | double sliding (§6)     | `P(s1(t)) − P(s2(t))`      | s1, s2   | [`double_sliding`] |
 //! | tangent sliding (§6)    | `P'(s(t)) − T` or `P' ∥ T` | shares s | [`tangent_sliding`] |
 //! | curvature sliding (§6)  | `P''(s(t)) − C`            | shares s | [`curvature_sliding`] |
+//! | surface fixed point     | `P(u0, v0) − A`            | —        | [`fixed_point`] |
+//! | surface sliding (§7)    | `P(u(t), v(t)) − A`        | u, v     | [`sliding_point`] |
+//! | link (two bodies)       | `P_a(·) − P_b(·)`          | any side | [`link`] |
+//! | suture                  | `P_curve(s(t)) − P_surf(u0, v0)` | s  | [`link`] |
 
 pub mod curvature_sliding;
 pub mod double_sliding;
 pub mod fixed_control_point;
 pub mod fixed_point;
+pub mod link;
 pub mod running_knot;
 pub mod sliding_point;
 pub mod tangent_sliding;
@@ -42,17 +47,29 @@ pub enum Param {
     Control(usize),
 }
 
-/// One term `sign · ∂^order P_body(param)`.
+/// One term `sign · ∂^order P_body(param)`: a curve at `s = param[0]`, or a surface at
+/// `(u, v) = (param[0], param[1])` with derivative orders `(order[0], order[1])`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Term {
     /// Body id.
     pub body: usize,
-    /// Derivative order: 0 point, 1 tangent, 2 curvature.
-    pub order: usize,
-    /// Where it is evaluated.
-    pub param: Param,
+    /// Derivative orders: 0 point, 1 tangent, 2 curvature (per direction for surfaces).
+    pub order: [usize; 2],
+    /// Where it is evaluated (`param[1]` is unused on curves).
+    pub param: [Param; 2],
     /// `+1` or `−1`.
     pub sign: f64,
+}
+
+impl Term {
+    /// A term on a curve.
+    pub fn curve(body: usize, order: usize, param: Param, sign: f64) -> Self {
+        Term { body, order: [order, 0], param: [param, Param::Fixed(0.0)], sign }
+    }
+    /// A term on a surface.
+    pub fn surface(body: usize, order: [usize; 2], param: [Param; 2], sign: f64) -> Self {
+        Term { body, order, param, sign }
+    }
 }
 
 /// What happens when a free parameter reaches an end of `[0, 1]`.
@@ -122,6 +139,18 @@ pub enum Kind {
     },
     /// See [`sliding_point`].
     SlidingPoint,
+    /// A fixed point of a surface, see [`fixed_point`].
+    SurfaceFixedPoint {
+        /// The parameters held.
+        uv: [f64; 2],
+    },
+    /// A sliding point on a surface, see [`sliding_point`].
+    SurfaceSlidingPoint,
+    /// See [`link`].
+    Link {
+        /// Which sides slide (their parameters are free).
+        free: [bool; 2],
+    },
     /// See [`running_knot`].
     RunningKnot {
         /// The fixed parameter `s0` the loop closes on.
@@ -137,6 +166,9 @@ pub enum Kind {
         direction_only: bool,
         /// The tangent `T` as given.
         tangent: [f64; 3],
+        /// Align with the normal of this surface at these parameters, re-read every step
+        /// (a suture: the thread leaves the tissue along its normal, as the tissue moves).
+        normal_of: Option<(usize, [f64; 2])>,
     },
     /// See [`curvature_sliding`].
     CurvatureSliding {
@@ -152,6 +184,9 @@ impl Kind {
             Kind::FixedPoint { .. } => "FixedPoint",
             Kind::FixedControlPoint { .. } => "FixedControlPoint",
             Kind::SlidingPoint => "SlidingPoint",
+            Kind::SurfaceFixedPoint { .. } => "FixedPoint",
+            Kind::SurfaceSlidingPoint => "SlidingPoint",
+            Kind::Link { .. } => "Link",
             Kind::RunningKnot { .. } => "RunningKnot",
             Kind::DoubleSliding => "DoubleSliding",
             Kind::TangentSliding { .. } => "TangentSliding",
@@ -197,9 +232,11 @@ impl Constraint {
     pub fn free_vars(&self) -> Vec<usize> {
         let mut out = Vec::new();
         for t in &self.terms {
-            if let Param::Free(id) = t.param {
-                if !out.contains(&id) {
-                    out.push(id);
+            for p in t.param {
+                if let Param::Free(id) = p {
+                    if !out.contains(&id) {
+                        out.push(id);
+                    }
                 }
             }
         }
@@ -210,7 +247,10 @@ impl Constraint {
     pub fn set_target(&mut self, target: [f64; 3]) -> Result<()> {
         crate::error::finite3("target", target)?;
         match &mut self.kind {
-            Kind::TangentSliding { direction_only: true, tangent, .. } => {
+            Kind::TangentSliding { normal_of: Some(_), .. } => {
+                return Err(Error::arg("target", "this tangent follows the surface normal; it has no target"));
+            }
+            Kind::TangentSliding { direction_only: true, tangent, normal_of: None, .. } => {
                 self.dirs = tangent_sliding::perpendiculars(target)?.to_vec();
                 *tangent = target;
             }
@@ -218,7 +258,7 @@ impl Constraint {
                 *tangent = target;
                 self.target = target;
             }
-            Kind::DoubleSliding | Kind::RunningKnot { .. } => {
+            Kind::DoubleSliding | Kind::RunningKnot { .. } | Kind::Link { .. } => {
                 return Err(Error::arg("target", format!("a {} has no target", self.kind.name())));
             }
             _ => self.target = target,
@@ -230,7 +270,7 @@ impl Constraint {
     pub fn user_target(&self) -> Option<[f64; 3]> {
         match &self.kind {
             Kind::TangentSliding { tangent, .. } => Some(*tangent),
-            Kind::DoubleSliding | Kind::RunningKnot { .. } => None,
+            Kind::DoubleSliding | Kind::RunningKnot { .. } | Kind::Link { .. } => None,
             _ => Some(self.target),
         }
     }

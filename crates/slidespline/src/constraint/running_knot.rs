@@ -17,10 +17,7 @@ pub fn build(world: &World, body: usize, s: f64, anchor: f64, on_exit: OnExit) -
     }
     Ok(Built {
         kind: Kind::RunningKnot { anchor },
-        terms: vec![
-            Term { body, order: 0, param: Param::NewFree(0), sign: 1.0 },
-            Term { body, order: 0, param: Param::Fixed(anchor), sign: -1.0 },
-        ],
+        terms: vec![Term::curve(body, 0, Param::NewFree(0), 1.0), Term::curve(body, 0, Param::Fixed(anchor), -1.0)],
         dirs: xyz(),
         target: [0.0; 3],
         new_free: vec![FreeVar::new(body, s, on_exit)],

@@ -37,10 +37,29 @@ pub fn build(world: &World, of: usize, tangent: Option<[f64; 3]>, direction_only
     };
     let (dirs, target) = if direction_only { (perpendiculars(tangent)?.to_vec(), [0.0; 3]) } else { (xyz(), tangent) };
     Ok(Built {
-        kind: Kind::TangentSliding { of, direction_only, tangent },
-        terms: vec![Term { body, order: 1, param: Param::Free(free), sign: 1.0 }],
+        kind: Kind::TangentSliding { of, direction_only, tangent, normal_of: None },
+        terms: vec![Term::curve(body, 1, Param::Free(free), 1.0)],
         dirs,
         target,
+        new_free: vec![],
+    })
+}
+
+/// Hold the tangent at the free parameter of `of` along the normal of `surface` at `uv`
+/// (direction only; the two rows follow the surface as it moves).
+pub fn build_along_normal(world: &World, of: usize, surface: usize, uv: [f64; 2]) -> Result<Built> {
+    let (body, free) = world.shared_free_var(of, "suture")?;
+    error::unit("uv[0]", uv[0])?;
+    error::unit("uv[1]", uv[1])?;
+    let n = world
+        .surface(surface)?
+        .normal(uv[0], uv[1])
+        .ok_or_else(|| Error::arg("uv", format!("the surface normal is degenerate at {uv:?}")))?;
+    Ok(Built {
+        kind: Kind::TangentSliding { of, direction_only: true, tangent: n, normal_of: Some((surface, uv)) },
+        terms: vec![Term::curve(body, 1, Param::Free(free), 1.0)],
+        dirs: perpendiculars(n)?.to_vec(),
+        target: [0.0; 3],
         new_free: vec![],
     })
 }

@@ -5,7 +5,7 @@
 //! the spans their parameters are in) does not change.
 
 use super::{Rows, Solution};
-use crate::curve::Curve;
+use crate::body::Body;
 use crate::linalg::{SparseLdlt, UpperCsc};
 
 /// Cached pattern and factorisation.
@@ -14,7 +14,7 @@ pub struct KktWs {
     key: Vec<usize>,
     /// Forces with damping, per body.
     damped: Vec<Vec<[f64; 3]>>,
-    tmp: Vec<[f64; 3]>,
+    tmp: crate::body::Scratch,
     /// Values of the mass blocks in pattern order (constraint entries zero).
     base: Vec<f64>,
     /// Positions in `val` of the constraint entries, in assembly order.
@@ -26,7 +26,7 @@ pub struct KktWs {
     pub analyses: usize,
 }
 
-fn pattern_key(curves: &[Curve], rows: &Rows) -> Vec<usize> {
+fn pattern_key(curves: &[Body], rows: &Rows) -> Vec<usize> {
     let mut key = vec![curves.len()];
     key.extend(curves.iter().map(|c| c.len()));
     for g in &rows.groups {
@@ -34,7 +34,7 @@ fn pattern_key(curves: &[Curve], rows: &Rows) -> Vec<usize> {
         key.push(g.nrows);
         for &t in &g.terms {
             let td = &rows.terms[t];
-            key.extend([td.body, td.first, td.len]);
+            key.extend([td.body, td.idx[0], td.len]);
         }
     }
     key
@@ -50,7 +50,7 @@ fn constraint_entries(rows: &Rows, offsets: &[usize], n_dof: usize, mut f: impl 
                 let td = &rows.terms[t];
                 for i in 0..td.len {
                     for a in 0..3 {
-                        let dof = 3 * (offsets[td.body] + td.first + i) + a;
+                        let dof = 3 * (offsets[td.body] + td.idx[i]) + a;
                         f(dof, col, g.c[r * w3 + 3 * k + a] * td.w[i]);
                     }
                 }
@@ -63,7 +63,7 @@ fn constraint_entries(rows: &Rows, offsets: &[usize], n_dof: usize, mut f: impl 
 }
 
 /// Solve (*) for `A` and `λ`.
-pub fn solve(curves: &[Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut KktWs) {
+pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut KktWs) {
     let mut offsets = Vec::with_capacity(curves.len());
     let mut n_dof = 0;
     for c in curves {
@@ -78,7 +78,7 @@ pub fn solve(curves: &[Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut 
     if ws.ldlt.is_none() || key != ws.key {
         let mut trip = Vec::new();
         for (b, c) in curves.iter().enumerate() {
-            for (i, j, v) in c.mass.upper_triplets() {
+            for (i, j, v) in c.mass_upper_triplets() {
                 for a in 0..3 {
                     trip.push((3 * (offsets[b] + i) + a, 3 * (offsets[b] + j) + a, v));
                 }

@@ -28,8 +28,6 @@
 pub mod kkt;
 pub mod schur;
 
-use crate::basis::MAX_SUPPORT;
-
 /// Relative regularisation `δ / s̄` of every constraint row.
 pub const DELTA_REL: f64 = 1e-8;
 /// A row is in conflict when `|δ λ|` exceeds this fraction of `|E| + |C A| + |C diag(M)⁻¹ B|`.
@@ -79,18 +77,7 @@ pub enum LinearSolver {
 /// Rows up to which [`LinearSolver::Auto`] takes the Schur complement (see bench/RESULTS.md).
 pub const SCHUR_MAX_ROWS: usize = 48;
 
-/// The weights `w_i` of one term on the control points `first .. first + len` of `body`.
-#[derive(Clone, Copy, Debug)]
-pub struct TermData {
-    /// Body id.
-    pub body: usize,
-    /// First control point.
-    pub first: usize,
-    /// Number of weights.
-    pub len: usize,
-    /// Weights.
-    pub w: [f64; MAX_SUPPORT],
-}
+pub use crate::body::TermData;
 
 /// How `σ̈` is recovered from the solution of (*).
 #[derive(Clone, Debug)]
@@ -366,7 +353,7 @@ pub fn apply_row(coef: &[f64], terms: &[usize], all: &[TermData], x: &[Vec<[f64;
         let xb = &x[td.body];
         let mut v = [0.0; 3];
         for i in 0..td.len {
-            let p = &xb[td.first + i];
+            let p = &xb[td.idx[i]];
             v[0] += td.w[i] * p[0];
             v[1] += td.w[i] * p[1];
             v[2] += td.w[i] * p[2];

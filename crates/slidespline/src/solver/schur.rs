@@ -7,7 +7,7 @@
 //! Cholesky factorisation — the right choice while `c` is small.
 
 use super::{Rows, Solution};
-use crate::curve::Curve;
+use crate::body::Body;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::{factor, solve};
 use faer::{Conj, MatMut, MatRef, Par};
@@ -30,7 +30,7 @@ pub struct SchurWs {
 }
 
 /// Solve (*) for `A` (into `sol.acc`) and `λ` (into `sol.lambda`).
-pub fn solve(curves: &[Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut SchurWs) {
+pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut SchurWs) {
     let nb = curves.len();
     // 1. Weight columns next to the forces, per body; one multi-column banded solve per body.
     ws.cols.resize_with(nb, Vec::new);
@@ -54,20 +54,23 @@ pub fn solve(curves: &[Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut 
             if td.body == b {
                 let col = ws.col_of[t];
                 for i in 0..td.len {
-                    buf[(td.first + i) * k + col] = td.w[i];
+                    buf[td.idx[i] * k + col] = td.w[i];
                 }
             }
         }
-        curve.mass_llt.solve_rows_in_place(buf, k);
+        curve.mass_solve_rows(buf, k);
     }
     ws.width.clone_from(&count);
     // A_t = M⁻¹ B − γ q̇ (the damping force −γ M q̇ accelerates by exactly −γ q̇).
     sol.acc.resize_with(nb, Vec::new);
     for (b, curve) in curves.iter().enumerate() {
-        let (k, g) = (count[b], curve.params.damping);
+        let (k, g) = (count[b], curve.damping());
         sol.acc[b].clear();
         sol.acc[b].extend(
-            ws.cols[b].chunks_exact(k).zip(&curve.qd).map(|(r, v)| [r[0] - g * v[0], r[1] - g * v[1], r[2] - g * v[2]]),
+            ws.cols[b]
+                .chunks_exact(k)
+                .zip(curve.qd())
+                .map(|(r, v)| [r[0] - g * v[0], r[1] - g * v[1], r[2] - g * v[2]]),
         );
     }
     let c = rows.nrows;
@@ -91,7 +94,7 @@ pub fn solve(curves: &[Curve], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut 
         }
         let (k, col) = (ws.width[tt.body], ws.col_of[u]);
         let buf = &ws.cols[tt.body];
-        (0..tt.len).map(|i| tt.w[i] * buf[(tt.first + i) * k + col]).sum()
+        (0..tt.len).map(|i| tt.w[i] * buf[tt.idx[i] * k + col]).sum()
     };
     ws.s.clear();
     ws.s.resize(c * c, 0.0);

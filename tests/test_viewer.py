@@ -1,0 +1,270 @@
+"""The browser viewer, driven through a real (headless) Chromium with Playwright.
+
+Needs Debian's chromium at /usr/bin/chromium (``apt-get install -y chromium``) and the Python
+``playwright`` package; the browser bundled by ``playwright install`` is never used.  Each test
+talks to a viewer served in this process on a free loopback port and checks the server's state.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+from slidespline.scene import load_scene
+from slidespline.viewer import ViewerError, run_viewer
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+# viser's "Software WebGL rendering detected" notice (SwiftShader) must not be in screenshots
+HIDE_NOTICES = ".mantine-Notifications-root { display: none !important; }"
+VIEWPORT = {"width": 1100, "height": 700}
+PANEL_LEFT = 760  # the control panel floats right of this x: compare the 3-D view left of it
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(predicate, timeout=10.0, what="condition"):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+# --------------------------------------------------------------------------------------------
+# fixtures: one viewer and one browser page for the module
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    v = run_viewer(None, port=free_port(), block=False, verbose=False, fps=10)
+    yield v
+    v.stop()
+
+
+@pytest.fixture(scope="module")
+def page(viewer, tmp_path_factory):
+    if not os.path.exists(CHROMIUM):
+        pytest.fail(
+            f"{CHROMIUM} not found: install Debian's chromium (apt-get install -y chromium);"
+            " the viewer tests need a real browser",
+            pytrace=False,
+        )
+    from playwright.sync_api import sync_playwright
+
+    profile = tmp_path_factory.mktemp("chromium-profile")
+    with sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            str(profile),
+            executable_path=CHROMIUM,
+            headless=True,
+            args=CHROMIUM_ARGS,
+            viewport=VIEWPORT,
+        )
+        pg = ctx.new_page()
+        pg.set_default_timeout(15000)
+        pg.goto(f"http://127.0.0.1:{viewer.server.get_port()}")
+        pg.get_by_role("button", name="Pause").wait_for()
+        pg.add_style_tag(content=HIDE_NOTICES)
+        yield pg
+        ctx.close()
+
+
+def pick(page, label: str, option: str) -> None:
+    """Choose ``option`` in the viser dropdown labelled ``label``."""
+    # no_wait_after: the Select's click schedules no real navigation, but Playwright may wait
+    page.get_by_label(label, exact=True).click(no_wait_after=True)
+    page.get_by_role("option", name=option, exact=True).click(no_wait_after=True)
+
+
+def text_input(page, label: str):
+    """The text box right of ``label`` (viser's text inputs have no id for the label)."""
+    row = page.locator("div").filter(has=page.get_by_text(label, exact=True))
+    return row.filter(has=page.locator("input")).last.locator("input")
+
+
+def open_scene(viewer, page, name: str) -> None:
+    pick(page, "Scene", name)
+    wait_for(lambda: viewer.read(lambda sc: sc.name) == name, what=f"scene {name}")
+
+
+def view_pixels(page) -> np.ndarray:
+    from PIL import Image
+
+    png = page.screenshot(clip={"x": 0, "y": 0, "width": PANEL_LEFT, "height": VIEWPORT["height"]})
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+
+
+# --------------------------------------------------------------------------------------------
+# tests
+
+
+def test_page_renders_the_scene(viewer, page):
+    open_scene(viewer, page, "shoelace")
+    page.get_by_label("Grid", exact=True).uncheck()  # compare the scene, not the grid
+    viewer.server.scene.set_global_visibility(False)
+    time.sleep(1.0)
+    background = view_pixels(page)
+    viewer.server.scene.set_global_visibility(True)
+    time.sleep(1.0)
+    shown = view_pixels(page)
+    page.get_by_label("Grid", exact=True).check()
+    changed = np.count_nonzero(np.abs(shown - background).sum(axis=2) > 60)
+    assert changed > 1500, f"only {changed} pixels differ from the background-only frame"
+
+
+def test_pause_stops_and_play_resumes_time(viewer, page):
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: viewer.state.paused, what="pause")
+    time.sleep(0.2)
+    t0 = viewer.time
+    time.sleep(0.8)
+    assert viewer.time == t0, "simulated time advanced while paused"
+    page.get_by_role("button", name="Play").click()
+    wait_for(lambda: viewer.time > t0 + 0.3, what="time to advance after Play")
+
+
+def test_scene_picker_switches_scene(viewer, page):
+    open_scene(viewer, page, "hanging-knot")
+    assert viewer.read(lambda sc: sc.name) == "hanging-knot"
+    open_scene(viewer, page, "direct-edit")
+    names = viewer.read(lambda sc: [c["name"] for c in sc.spec["constraints"]])
+    assert names == ["left", "right", "edit"]
+
+
+def test_editing_a_sliding_target_moves_the_curve(viewer, page):
+    open_scene(viewer, page, "direct-edit")
+    page.get_by_label("Play scene script", exact=True).uncheck()  # take over from the script
+    wait_for(lambda: not viewer.state.script_on, what="script off")
+    pick(page, "Target of", "edit")
+    before = viewer.read(lambda sc: sc.bodies["curve"].control_points)
+    first = page.get_by_label("Target", exact=True)
+    xyz = first.locator("xpath=ancestor::div[count(.//input)=3][1]").locator("input")
+    xyz.nth(2).fill("0.25")
+    wait_for(
+        lambda: viewer.read(lambda sc: sc.objects["edit"].target[2]) == pytest.approx(0.25),
+        what="the target to reach the server",
+    )
+    time.sleep(1.5)
+    after, s, residual = viewer.read(
+        lambda sc: (sc.bodies["curve"].control_points, sc.objects["edit"].s, sc.world.max_residual)
+    )
+    assert np.abs(after - before)[:, 2].max() > 0.1, "the curve did not follow its target"
+    point = viewer.read(lambda sc: sc.bodies["curve"].evaluate(s))
+    assert point[2] == pytest.approx(0.25, abs=1e-3)
+    assert residual < 1e-3
+
+
+def test_click_on_the_curve_adds_a_sliding_point(viewer, page):
+    open_scene(viewer, page, "direct-edit")
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_role("button", name="Reset").click()  # straight curve again, at t = 0
+    wait_for(lambda: viewer.time == 0.0, what="reset")
+    pick(page, "Click on curve", "Add sliding point")
+    wait_for(lambda: viewer._gui["click"].value == "Add sliding point", what="the click mode")
+    page.keyboard.press("Escape")
+    time.sleep(0.5)
+    # direct-edit is seen along +y, centred on the straight curve: the horizontal line through
+    # the view centre is on it (the centre itself holds the 'edit' point's gizmo)
+    page.mouse.click(VIEWPORT["width"] / 2 - 100, VIEWPORT["height"] / 2)
+    wait_for(
+        lambda: "slide1" in viewer.read(lambda sc: sc.objects),
+        what=f"a new sliding point (last click: {viewer.last_click})",
+    )
+    s, target, p = viewer.read(
+        lambda sc: (
+            sc.objects["slide1"].s,
+            sc.objects["slide1"].target,
+            sc.bodies["curve"].evaluate(sc.objects["slide1"].s),
+        )
+    )
+    assert 0.1 < s < 0.48
+    assert np.allclose(target, p, atol=1e-9)
+    pick(page, "Click on curve", "Grab (probe)")
+    page.get_by_role("button", name="Play").click()
+
+
+def test_save_writes_a_scene_that_loads_back(viewer, page, tmp_path):
+    open_scene(viewer, page, "shoelace")
+    time.sleep(0.5)
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: viewer.state.paused, what="pause")
+    out = tmp_path / "saved.toml"
+    box = text_input(page, "Save as")
+    box.fill(str(out))
+    wait_for(
+        lambda: viewer._gui["save_path"].value == str(out), what="the path to reach the server"
+    )
+    page.get_by_role("button", name="Save TOML").click()
+    wait_for(out.exists, what="the saved file")
+    back = load_scene(out)
+    cp, t = viewer.read(lambda sc: (sc.bodies["lace"].control_points, sc.time))
+    assert back.name == "shoelace"
+    assert back.time == pytest.approx(t)
+    assert np.allclose(back.bodies["lace"].control_points, cp)
+    page.get_by_role("button", name="Play").click()
+
+
+def test_refuses_non_loopback_unless_asked():
+    with pytest.raises(ViewerError, match="not a loopback address"):
+        run_viewer(None, host="0.0.0.0", port=free_port(), block=False, verbose=False)
+
+
+def _viewer_process(*args):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    cmd = [sys.executable, "-m", "slidespline.viewer", *args]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+
+
+def test_command_line_port_taken_and_explicit_host():
+    # a port in use: clear message, exit status 2
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        proc = _viewer_process("--port", str(port))
+        out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2
+    assert f"port {port}" in err and "already in use" in err
+    # --host 0.0.0.0 given explicitly: served, with a warning; the URL is printed
+    port = free_port()
+    proc = _viewer_process("direct-edit", "--host", "0.0.0.0", "--port", str(port))
+    try:
+        killer = threading.Timer(40.0, proc.kill)  # never hang the suite on a silent server
+        killer.start()
+        lines = []
+        while not any("slidespline viewer on" in x for x in lines):
+            lines.append(proc.stdout.readline())
+            if not lines[-1]:
+                break
+        killer.cancel()
+        line = next((x for x in lines if "slidespline viewer on" in x), "")
+        assert f":{port}" in line and "direct-edit" in line, lines
+    finally:
+        proc.terminate()
+        out, err = proc.communicate(timeout=30)
+    assert "warning" in err
+
+
+def test_default_binds_loopback_only(viewer):
+    assert viewer.server.get_host() == "127.0.0.1"
