@@ -54,6 +54,38 @@ def line_world(n: int, sliding: int, linear: str = "auto") -> ss.World:
     return world
 
 
+def patch_world(n: int, sliding: int, linear: str = "auto") -> ss.World:
+    """An n × n bicubic patch, one fixed corner and `sliding` sliding points (paper fig. 5)."""
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    world.linear_solver = linear
+    u, v = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n), indexing="ij")
+    grid = np.stack([u, v, np.zeros_like(u)], axis=-1)
+    patch = world.add_surface(ss.bspline_surface(grid), mass=0.2, stretch=0.05, damping=2.0)
+    world.add(ss.FixedPoint(patch, uv=(0.0, 0.0)))
+    for k in range(sliding):
+        a = 0.3 + 0.4 * k / max(sliding - 1, 1)
+        world.add(ss.SlidingPoint(patch, uv=(a, 1.0 - a)))
+    return world
+
+
+def suture_world() -> tuple[ss.World, ss.FixedPoint]:
+    """A thread through a hole of a 6 × 6 tissue, its tangent along the normal, pulled up."""
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0))
+    u, v = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 6), indexing="ij")
+    tissue = world.add_surface(
+        ss.bspline_surface(np.stack([u, v, 0 * u], axis=-1)), mass=0.3, stretch=5.0, damping=5.0
+    )
+    for uv in [(0, 0), (1, 0), (0, 1), (1, 1)]:
+        world.add(ss.FixedPoint(tissue, uv=uv))
+    hole = tissue.evaluate((0.5, 0.5))
+    pts = np.array([hole + np.array([0.6, 0.0, 0.8]) * (0.5 - i / 11) for i in range(12)])
+    springs = ss.Springs(stretch=500.0, bend=5.0, samples=2)
+    thread = world.add_curve(ss.bspline(pts), mass=0.1, bend=1e-5, damping=2.0, springs=springs)
+    suture = world.add(ss.Suture(thread, tissue, uv=(0.5, 0.5), s=0.5))
+    world.add(ss.SutureNormal(suture))
+    return world, world.add(ss.FixedPoint(thread, s=0.0))
+
+
 def time_steps(
     world: ss.World, steps: int, repeats: int, drag: ss.FixedPoint | None = None
 ) -> float:
@@ -139,6 +171,32 @@ def main() -> None:
     print(
         f"\nFitted exponent in sliding points: **{fit_exponent(counts, ts):.2f}** (target ≤ 1.15)"
     )
+
+    print("\n| surface case | per step | paper (P4 2.4 GHz) | ratio | target |")
+    print("|---|---|---|---|---|")
+    for label, sliding, paper, target in [
+        ("7 × 7 patch, 3 sliding + 1 fixed", 3, 20e-3, 20e-6),
+        ("7 × 7 patch, 1 sliding + 1 fixed", 1, 14e-3, 14e-6),
+    ]:
+        t = time_steps(patch_world(7, sliding), 2000, reps)
+        print(
+            f"| {label} | {fmt(t)} | {paper * 1e3:.0f} ms | {paper / t:,.0f}× | ≤ {fmt(target)} |"
+        )
+    world, top = suture_world()
+    t = time_steps(world, 2000, reps, drag=top)
+    print(f"| suture: 6 × 6 tissue + 12-point thread, normal-aligned | {fmt(t)} | — | — | — |")
+
+    sides = [8, 16, 32, 64] if args.quick else [8, 16, 32, 64, 128, 256]
+    print("\n| patch n × n, 1 fixed + 3 sliding | control points | per step |")
+    print("|---|---|---|")
+    ts = []
+    for n in sides:
+        steps = max(10, min(1000, 2_000_000 // (n * n * 20)))
+        t = time_steps(patch_world(n, 3), steps, reps)
+        ts.append(t)
+        print(f"| {n} × {n} | {n * n:,} | {fmt(t)} |")
+    slope = fit_exponent([n * n for n in sides], ts)
+    print(f"\nFitted exponent in control points: **{slope:.2f}** (target ≤ 1.15)")
 
 
 if __name__ == "__main__":

@@ -382,6 +382,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("record", metavar="FILE.npz")
     s.add_argument("--png", metavar="FILE", help="output picture (default: FILE.png)")
     s.set_defaults(func=cmd_plot)
+
+    from .viewer import add_view_parser  # the browser viewer (viser), docs/viewer.md
+
+    add_view_parser(sub)
     return p
 
 
