@@ -423,7 +423,11 @@ class World:
     # dynamics
     def step(self, n: int = 1) -> None:
         """Run ``n`` steps in native code. On a non-finite state the world is rolled back to
-        before the failing step and RuntimeError is raised."""
+        before the failing step and RuntimeError is raised.
+
+        The GIL is released while the engine steps, so other Python threads keep running;
+        they must not touch this world until ``step`` returns (guard it with a lock, as the
+        viewer does), or the engine refuses with RuntimeError "Already mutably borrowed"."""
         self._core.step(_index("n", n))
         if self._core.conflicts:
             if not self._warned_conflict:
@@ -1153,6 +1157,16 @@ class Probe:
         self._stiffness = _number("stiffness", stiffness)
         self._world: World | None = None
         self._id: int | None = None
+
+    @property
+    def world(self) -> World | None:
+        """The world the probe is in, or None."""
+        return self._world
+
+    @property
+    def uv(self) -> tuple[float, float] | None:
+        """The surface parameters held (None on a curve)."""
+        return tuple(self._info()["uv"]) if isinstance(self.curve, Surface) else None
 
     def _check_world(self, world: World) -> None:
         if self.curve._world is not world:
