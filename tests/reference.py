@@ -416,3 +416,140 @@ def straight_points(n: int, start=(0.0, 0.0, 0.0), end=(1.0, 0.0, 0.0), degree: 
     a, b = np.asarray(start, float), np.asarray(end, float)
     x = SplineBasis(n, degree).greville()
     return a + x[:, None] * (b - a)
+
+
+# ----------------------------------------------------------------------------------------------
+# surfaces (DESIGN.md section 3, paper section 7)
+#
+# Tensor-product clamped B-spline surface P(u, v) = sum_ij q_ij b_i(u) b_j(v), control grid
+# (nu, nv, 3) indexed [i, j] and flattened row-major (index i * nv + j), so that every
+# tensor-product matrix is np.kron(A_u, A_v):
+#
+# * mass M = m (G0_u kron G0_v), G0 = int b b (Gauss-Legendre per span, SplineBasis.gram);
+# * membrane 1/2 stretch int int |P_u|^2 + |P_v|^2:  K_m = G1_u kron G0_v + G0_u kron G1_v;
+# * thin plate 1/2 bend int int |P_uu|^2 + 2 |P_uv|^2 + |P_vv|^2:
+#   K_p = G2_u kron G0_v + 2 G1_u kron G1_v + G0_u kron G2_v;
+# * gravity f_ij = m g int b_i du int b_j dv.
+
+
+@dataclass
+class SurfaceModel:
+    """Dense (nu nv x nu nv) mass, stiffness and gravity of a clamped B-spline surface."""
+
+    nu: int
+    nv: int
+    mass: float
+    stretch: float = 0.0
+    bend: float = 0.0
+    gravity: tuple = (0.0, 0.0, -9.81)
+    degree: tuple = (3, 3)
+
+    def __post_init__(self):
+        self.bu = SplineBasis(self.nu, self.degree[0])
+        self.bv = SplineBasis(self.nv, self.degree[1])
+        gu = [self.bu.gram(d) for d in range(3)]
+        gv = [self.bv.gram(d) for d in range(3)]
+        self.M = self.mass * np.kron(gu[0], gv[0])
+        k_membrane = np.kron(gu[1], gv[0]) + np.kron(gu[0], gv[1])
+        k_plate = np.kron(gu[2], gv[0]) + 2.0 * np.kron(gu[1], gv[1]) + np.kron(gu[0], gv[2])
+        self.K = self.stretch * k_membrane + self.bend * k_plate
+        integral = np.kron(self.bu.integral(), self.bv.integral())
+        self.f = self.mass * np.outer(integral, np.asarray(self.gravity, float))
+
+    @property
+    def n(self) -> int:
+        return self.nu * self.nv
+
+    def row(self, uv, du: int = 0, dv: int = 0) -> np.ndarray:
+        """Weights w_ij = b_i^(du)(u) b_j^(dv)(v), flattened: P^(du,dv)(u, v) = w @ q."""
+        u, v = float(uv[0]), float(uv[1])
+        return np.kron(self.bu.values(u, du), self.bv.values(v, dv))
+
+    def evaluate(self, q, uv, du: int = 0, dv: int = 0) -> np.ndarray:
+        return self.row(uv, du, dv) @ np.asarray(q, float).reshape(self.n, 3)
+
+    def energy(self, q) -> float:
+        """Potential energy: elastic (membrane + plate) + gravity; q is (nu, nv, 3) or (n, 3)."""
+        q = np.asarray(q, float).reshape(self.n, 3)
+        return 0.5 * float(np.einsum("ia,ij,ja->", q, self.K, q)) - float(np.sum(self.f * q))
+
+
+def surface_symplectic_euler(
+    model: SurfaceModel, q0, v0, h: float, nsteps: int, damping: float = 0.0
+):
+    """Unconstrained dense symplectic Euler: v += h (M^-1 (f - K q) - damping v); q += h v
+    (damping force -damping M qdot, explicit, as the engine's semi-implicit Euler)."""
+    shape = np.shape(q0)
+    q = np.array(q0, float).reshape(model.n, 3)
+    v = np.array(v0, float).reshape(model.n, 3)
+    minv_k = np.linalg.solve(model.M, model.K)
+    minv_f = np.linalg.solve(model.M, model.f)
+    for _ in range(nsteps):
+        v += h * (minv_f - minv_k @ q - damping * v)
+        q += h * v
+    return q.reshape(shape), v.reshape(shape)
+
+
+@dataclass
+class SurfaceStatic:
+    """Static problem on one surface: fixed=[(uv, target)], sliding=[(uv_guess, target)]."""
+
+    model: SurfaceModel
+    fixed: list = field(default_factory=list)
+    sliding: list = field(default_factory=list)
+
+    def solve(self, free_uv) -> KKTSolution:
+        """Exact constrained minimiser for given (u, v) of the sliding points (KKT solve)."""
+        free_uv = np.asarray(free_uv, float).reshape(-1, 2)
+        rows = [self.model.row(uv) for uv, _ in self.fixed]
+        rows += [self.model.row(uv) for uv in free_uv]
+        rhs = [np.asarray(t, float) for _, t in self.fixed]
+        rhs += [np.asarray(t, float) for _, t in self.sliding]
+        C, t = np.array(rows), np.array(rhs)
+        n, c = self.model.n, len(rows)
+        kkt = np.zeros((n + c, n + c))
+        kkt[:n, :n] = self.model.K
+        kkt[:n, n:] = C.T
+        kkt[n:, :n] = C
+        b = np.vstack([self.model.f, t])
+        x = np.linalg.solve(kkt, b)
+        res = float(np.abs(kkt @ x - b).max() / max(1.0, np.abs(b).max()))
+        q = x[:n]
+        return KKTSolution(q, x[n:], C, t, self.model.energy(q), res)
+
+    def energy(self, free_uv) -> float:
+        if np.any(np.asarray(free_uv) < 0.0) or np.any(np.asarray(free_uv) > 1.0):
+            return np.inf
+        return self.solve(free_uv).energy
+
+    def gradient(self, free_uv) -> np.ndarray:
+        """dE*/du_k = nu_k . P_u, dE*/dv_k = nu_k . P_v (envelope theorem, as for curves)."""
+        free_uv = np.asarray(free_uv, float).reshape(-1, 2)
+        sol = self.solve(free_uv)
+        q = sol.q
+        first = len(self.fixed)
+        grad = np.empty_like(free_uv)
+        for k, uv in enumerate(free_uv):
+            lam = sol.multipliers[first + k]
+            grad[k, 0] = lam @ self.model.evaluate(q, uv, 1, 0)
+            grad[k, 1] = lam @ self.model.evaluate(q, uv, 0, 1)
+        return grad.ravel()
+
+
+def surface_static_equilibrium(problem: SurfaceStatic):
+    """(q (nu, nv, 3), free uv (k, 2), |grad E*| at the optimum): L-BFGS-B on E*(u, v) with
+    the analytic gradient, then Newton-type root polishing of the gradient (hybr)."""
+    guesses = np.array([uv for uv, _ in problem.sliding], float).ravel()
+    res = optimize.minimize(
+        problem.energy,
+        guesses,
+        jac=problem.gradient,
+        method="L-BFGS-B",
+        bounds=[(1e-6, 1.0 - 1e-6)] * len(guesses),
+        options={"ftol": 1e-15, "gtol": 1e-13, "maxiter": 2000},
+    )
+    root = optimize.root(problem.gradient, res.x, method="hybr", options={"xtol": 1e-15})
+    x = root.x if root.success else res.x
+    grad = float(np.abs(problem.gradient(x)).max())
+    q = problem.solve(x).q.reshape(problem.model.nu, problem.model.nv, 3)
+    return q, x.reshape(-1, 2), grad

@@ -94,7 +94,7 @@ def test_argparse_errors_exit_2(capsys):
         main(["run", "shoelace", "--duration", "1", "--steps", "3"])
     assert ei.value.code == 2
     with pytest.raises(SystemExit) as ei:
-        main(["view", "shoelace"])
+        main(["no-such-command", "shoelace"])
     assert ei.value.code == 2
 
 

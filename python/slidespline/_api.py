@@ -1096,6 +1096,8 @@ class Suture(Link):
         if not isinstance(tissue, Surface):
             raise TypeError(f"tissue: expected a Surface, got {type(tissue).__name__}")
         hole = _at("uv", tissue, uv)
+        if not all(0.0 <= x <= 1.0 for x in hole):
+            raise ValueError(f"uv: must be in [0, 1]², got {hole}")
         if s is None:
             # start at the thread point closest to the hole (a convenience of the handle)
             p = tissue.evaluate(hole)

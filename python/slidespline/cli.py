@@ -92,8 +92,6 @@ def cmd_scenes(args) -> int:
 
 
 def cmd_info(args) -> int:
-    from .scene import FREE_PARAMS
-
     sc = _load(args.scene)
     spec = sc.spec
     w = spec["world"]
@@ -116,6 +114,20 @@ def cmd_info(args) -> int:
     print(f"bodies      {len(spec['bodies'])}")
     for b in spec["bodies"]:
         c = sc.bodies[b["name"]]
+        if "grid" in b:  # a surface
+            nu, nv = c.shape
+            dofs += 3 * nu * nv
+            deg = f" degree {tuple(b['degree'])}" if "degree" in b else ""
+            cloth = ""
+            if "cloth" in b:
+                cl = b["cloth"]
+                cloth = f", cloth {cl['stretch']:g}/{cl['shear']:g}/{cl['bend']:g} x{cl['samples']}"
+            print(
+                f"  {b['name']:<14} {b['kind']}{deg}, {nu}x{nv} control points "
+                f"({3 * nu * nv} DOFs), mass {b['mass']:g} kg, stretch {b['stretch']:g}, "
+                f"bend {b['bend']:g}, damping {b['damping']:g}{cloth}"
+            )
+            continue
         n = int(c.n)
         dofs += 3 * n
         deg = f" degree {b['degree']}" if b["kind"] == "bspline" else ""
@@ -133,11 +145,19 @@ def cmd_info(args) -> int:
     print(f"constraints {len(spec['constraints'])}")
     for c in spec["constraints"]:
         h = sc.objects[c["name"]]
-        free = FREE_PARAMS.get(c["type"], ())
-        nfree += len(free)
+        prefix = c["name"] + "."
+        fvals = {
+            k[len(prefix) :]: v for k, v in sc.free_parameters().items() if k.startswith(prefix)
+        }
+        nfree += len(fvals)
         nact += bool(h.active)
-        where = c.get("body") or f"on {c['sliding']}"
-        fv = ", ".join(f"{a} = {float(getattr(h, a)):.4f}" for a in free)
+        where = (
+            c.get("body")
+            or c.get("thread")
+            or (f"{c['a']}-{c['b']}" if "a" in c else None)
+            or f"on {c.get('sliding') or c.get('suture')}"
+        )
+        fv = ", ".join(f"{a} = {v:.4f}" for a, v in fvals.items())
         extra = f"  free: {fv}" if fv else ""
         state = "active" if h.active else "inactive"
         print(f"  {c['name']:<14} {c['type']:<17} {where:<10} {state}{extra}")
@@ -145,7 +165,9 @@ def cmd_info(args) -> int:
         print(f"probes      {len(spec['probes'])}")
         for p in spec["probes"]:
             print(
-                f"  {p['name']:<14} on {p['body']} at s = {p['s']:g}, stiffness {p['stiffness']:g}"
+                f"  {p['name']:<14} on {p['body']} at "
+                + (f"uv = {tuple(p['uv'])}" if "uv" in p else f"s = {p['s']:g}")
+                + f", stiffness {p['stiffness']:g}"
             )
     print(f"total       {dofs} DOFs, {nfree} free variables, {nact} active constraints")
     scr = spec["script"]

@@ -1,9 +1,10 @@
 """Headless pictures of scenes (matplotlib, Agg), in the paper's visual language.
 
 The curve is a solid line, the control polygon thin and grey with control points as red crosses,
-fixed points are green spheres, sliding points white spheres with a dark edge, eyelets and rings
-are drawn from the scene's ``[[scenery]]``.  Axes have equal scaling; 3-D scenes are projected
-on the plane given by ``[view]`` (or the best axis-aligned plane).
+a surface a lit, shaded mesh with its iso-parameter wireframe (optionally its control net),
+fixed points are green spheres, sliding points white spheres with a dark edge, eyelets, rings
+and stakes are drawn from the scene's ``[[scenery]]``.  Axes have equal scaling; 3-D scenes are
+projected on the plane given by ``[view]`` (or the best axis-aligned plane).
 
 Drawing works from *frames*: plain dictionaries of NumPy arrays captured from a scene with
 :func:`capture`, so pictures of a run can be made after it has finished.  No physics here.
@@ -37,6 +38,10 @@ SCENERY_COLOR = "0.45"
 PROBE_COLOR = "#e76f51"
 TANGENT_COLOR = "#f4a261"
 BODY_COLORS = (CURVE_COLOR, "#6a4c93", "#2a6f97", "#8d5524", "#3a5a40")
+SURFACE_COLORS = ("#8ab6d6", "#e9b8a5", "#b7d3a8", "#d8c3e6")
+WIRE_COLOR = "#33414f"
+LINK_COLOR = "#444444"
+STAKE_COLOR = "#9c6b3c"
 
 
 def _mpl():
@@ -73,8 +78,14 @@ def capture(scene) -> dict:
         "probes": [],
         "scenery": [],
     }
+    frame["surfaces"] = []
+    n_surf = 0
     for i, b in enumerate(scene.spec["bodies"]):
         curve = scene.bodies[b["name"]]
+        if b["kind"].endswith("_surface"):
+            frame["surfaces"].append(_capture_surface(scene, b, curve, n_surf))
+            n_surf += 1
+            continue
         frame["curves"].append(
             {
                 "name": b["name"],
@@ -99,6 +110,28 @@ def capture(scene) -> dict:
             pos = cp[c["index"]]
         elif t == "SlidingPoint":
             pos = _vec(h.target)
+        elif t == "Link":
+            style = "link"
+            pos = _link_point(scene.bodies[c["a"]], c["at_a"], h, c["slide_a"])
+        elif t == "Suture":
+            tissue = scene.bodies[c["tissue"]]
+            pos = np.asarray(tissue.evaluate(np.asarray(c["uv"], dtype=float)), dtype=float)
+            where[c["name"]] = pos
+            frame["markers"].append(
+                {"name": c["name"], "kind": t, "style": "hole", "pos": pos, "active": active}
+            )
+            continue
+        elif t == "SutureNormal":
+            owner = next(o for o in scene.spec["constraints"] if o["name"] == c["suture"])
+            tissue = scene.bodies[owner["tissue"]]
+            uv = np.asarray(owner["uv"], dtype=float)
+            base = np.asarray(tissue.evaluate(uv), dtype=float)
+            nrm = np.asarray(tissue.normal(uv), dtype=float)
+            thread = scene.bodies[owner["thread"]]
+            o = scene.objects[c["suture"]]
+            d = np.asarray(thread.derivative(float(o.s)), dtype=float).reshape(3)
+            frame["arrows"].append({"pos": base, "dir": nrm, "actual": d, "active": active})
+            continue
         elif t == "RunningKnot":
             pos = _point(scene.bodies[c["body"]], h.s)
         elif t == "DoubleSliding":
@@ -128,12 +161,51 @@ def capture(scene) -> dict:
         )
     for item in scene.spec["scenery"]:
         it = dict(item)
+        if it["type"] == "stake":
+            it["tip"] = np.asarray(it["base"], dtype=float) + [0.0, 0.0, it["height"]]
         if "attach" in it:
             it["center"] = where.get(it["attach"], it.get("center"))
             if it["center"] is None:
                 continue
         frame["scenery"].append(it)
     return frame
+
+
+def _capture_surface(scene, b, surface, k) -> dict:
+    """Mesh samples (for shading), iso-parameter lines and the control net of a surface."""
+    m = int(scene.view.get("surface_samples", 25))
+    lines = int(scene.view.get("surface_lines", 9))
+    g = np.linspace(0.0, 1.0, m)
+    U, V = np.meshgrid(g, g, indexing="ij")
+    uv = np.stack([U.ravel(), V.ravel()], axis=1)
+    mesh = np.asarray(surface.evaluate(uv), dtype=float).reshape(m, m, 3)
+    normals = np.asarray(surface.normal(uv), dtype=float).reshape(m, m, 3)
+    fine = np.linspace(0.0, 1.0, 4 * m)
+    iso = []
+    for c in np.linspace(0.0, 1.0, lines):
+        for uvl in (
+            np.stack([np.full_like(fine, c), fine], 1),
+            np.stack([fine, np.full_like(fine, c)], 1),
+        ):
+            iso.append(np.asarray(surface.evaluate(uvl), dtype=float))
+    return {
+        "name": b["name"],
+        "mesh": mesh,
+        "normals": normals,
+        "lines": iso,
+        "control": np.asarray(surface.control_points, dtype=float).copy(),
+        "color": b.get("color", SURFACE_COLORS[k % len(SURFACE_COLORS)]),
+    }
+
+
+def _link_point(body, at, handle, slides) -> np.ndarray:
+    """Where a Link holds its body ``a`` now (its free parameters if that side slides)."""
+    at = np.asarray(at, dtype=float)
+    if slides:
+        at = np.asarray(list(handle.free_parameters)[: at.size], dtype=float).reshape(at.shape)
+    if at.ndim == 0:
+        return _point(body, float(at))
+    return np.asarray(body.evaluate(at), dtype=float).reshape(3)
 
 
 # --------------------------------------------------------------------------------------------
@@ -186,6 +258,8 @@ def _frame_points(frame) -> np.ndarray:
     pts = []
     for c in frame["curves"]:
         pts += [c["samples"], c["control"]]
+    for sf in frame.get("surfaces", []):
+        pts.append(sf["mesh"].reshape(-1, 3))
     for m in frame["markers"]:
         pts.append(m["pos"][None])
     for p in frame["probes"]:
@@ -215,6 +289,9 @@ def _scenery_points(it) -> np.ndarray:
         return np.stack([c - it["radius"], c + it["radius"]])
     if t == "segment":
         return np.array([it["start"], it["end"]], dtype=float)
+    if t == "stake":
+        base = np.asarray(it["base"], dtype=float)
+        return np.stack([base, base + [0.0, 0.0, it["height"]]])
     return np.asarray(it["points"], dtype=float)
 
 
@@ -283,11 +360,17 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
                 )
             )
             continue
+        if t == "stake":
+            _draw_stake(ax, it, proj, span)
+            continue
         pts = proj(_scenery_points(it))
         if t == "polyline" and it.get("closed"):
             pts = np.vstack([pts, pts[:1]])
         lw = it.get("width", 2.6 if t == "ring" else 3.0)
         ax.plot(pts[:, 0], pts[:, 1], color=color, lw=lw, solid_capstyle="round", zorder=1)
+
+    for sf in frame.get("surfaces", []):
+        _draw_surface(ax, sf, proj, view)
 
     for c in frame["curves"]:
         ctl = proj(c["control"])
@@ -362,10 +445,79 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
             continue
         if m["style"] == "fixed":
             _sphere(ax, xy, FIXED_FACE, FIXED_EDGE, 9, 8)
+        elif m["style"] == "link":
+            ax.plot(*xy, marker="o", ms=3.5, mfc=LINK_COLOR, mec="none", ls="none", zorder=7)
+        elif m["style"] == "hole":
+            _sphere(ax, xy, SLIDE_FACE, SLIDE_EDGE, 6.5, 8)
         else:
             _sphere(ax, xy, SLIDE_FACE, SLIDE_EDGE, 8, 8)
     if title:
         ax.set_title(title, fontsize=11)
+
+
+def _draw_surface(ax, sf, proj: Projection, view: dict):
+    """A surface as a lit mesh (painter's order along the view direction) plus its
+    iso-parameter wireframe; the control net (grey, red crosses) on request."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.colors import to_rgb
+
+    mesh, nrm = sf["mesh"], sf["normals"]
+    quads = np.stack([mesh[:-1, :-1], mesh[1:, :-1], mesh[1:, 1:], mesh[:-1, 1:]], axis=2)
+    qn = (nrm[:-1, :-1] + nrm[1:, :-1] + nrm[1:, 1:] + nrm[:-1, 1:]).reshape(-1, 3)
+    qn /= np.maximum(np.linalg.norm(qn, axis=1, keepdims=True), 1e-12)
+    quads = quads.reshape(-1, 4, 3)
+    depth = quads.mean(axis=1) @ proj.normal
+    order = np.argsort(depth)
+    light = proj.normal + 0.6 * proj.up - 0.3 * proj.right
+    light /= np.linalg.norm(light)
+    shade = 0.45 + 0.55 * np.abs(qn @ light)  # two-sided: both faces of a sheet are lit
+    base = np.array(to_rgb(sf["color"]))
+    faces = np.clip(base[None] * shade[:, None], 0, 1)
+    poly = PolyCollection(
+        proj(quads[order]),
+        facecolors=faces[order],
+        edgecolors=faces[order],
+        linewidths=0.3,
+        alpha=0.92,
+        zorder=1.5,
+    )
+    ax.add_collection(poly)
+    for line in sf["lines"]:
+        xy = proj(line)
+        ax.plot(xy[:, 0], xy[:, 1], color=WIRE_COLOR, lw=0.55, alpha=0.75, zorder=1.6)
+    ctl = proj(sf["control"])
+    if view.get("show_polygon", False):
+        net = [ctl[k] for k in range(ctl.shape[0])] + [ctl[:, k] for k in range(ctl.shape[1])]
+        for row in net:
+            ax.plot(row[:, 0], row[:, 1], color=POLYGON_COLOR, lw=0.5, ls=(0, (3, 2)), zorder=2)
+    if view.get("show_control_points", True):
+        ax.plot(
+            ctl[..., 0].ravel(),
+            ctl[..., 1].ravel(),
+            ls="none",
+            marker="x",
+            ms=4,
+            mew=1.0,
+            color=CROSS_COLOR,
+            zorder=4,
+        )
+
+
+def _draw_stake(ax, it, proj: Projection, span):
+    """A vertical stake: a wooden cylinder silhouette with a darker tip."""
+    import matplotlib.patches as mpatches
+
+    base = np.asarray(it["base"], dtype=float)
+    tip = base + [0.0, 0.0, it["height"]]
+    a, b = proj(base), proj(tip)
+    r = it.get("radius", 0.012 * span)
+    d = b - a
+    nd = np.linalg.norm(d)
+    side = np.array([-d[1], d[0]]) / nd if nd > 1e-12 else np.array([1.0, 0.0])
+    color = it.get("color", STAKE_COLOR)
+    body = np.array([a + r * side, b + r * side, b - r * side, a - r * side])
+    ax.add_patch(mpatches.Polygon(body, closed=True, fc=color, ec="0.25", lw=0.8, zorder=1.2))
+    ax.add_patch(mpatches.Circle(b, r, fc=color, ec="0.25", lw=0.8, zorder=1.25))
 
 
 def _title(frame, view) -> str:

@@ -44,6 +44,8 @@ __all__ = [
 SCENES_DIR = Path(__file__).resolve().parent / "scenes"
 
 CURVE_KINDS = ("bspline", "uniform_bspline", "catmull_rom")
+SURFACE_KINDS = ("bspline_surface", "uniform_bspline_surface", "catmull_rom_surface")
+BODY_KINDS = CURVE_KINDS + SURFACE_KINDS
 SOLVERS = ("epsilon", "exact")
 ON_EXIT = ("release", "clamp")
 CONSTRAINT_TYPES = (
@@ -54,11 +56,21 @@ CONSTRAINT_TYPES = (
     "DoubleSliding",
     "TangentSliding",
     "CurvatureSliding",
+    "Link",
+    "Suture",
+    "SutureNormal",
 )
+# constraints that work on curves only (a surface point is given by uv, see FixedPoint)
+CURVE_ONLY = ("FixedControlPoint", "RunningKnot", "DoubleSliding")
 # constraints that own a free parameter that tangent/curvature constraints can share
 SLIDING_OWNERS = ("SlidingPoint", "RunningKnot")
 # free parameters per constraint type (saved as the current state)
-FREE_PARAMS = {"SlidingPoint": ("s",), "RunningKnot": ("s",), "DoubleSliding": ("s1", "s2")}
+FREE_PARAMS = {
+    "SlidingPoint": ("s",),
+    "RunningKnot": ("s",),
+    "DoubleSliding": ("s1", "s2"),
+    "Suture": ("s",),
+}
 # properties a script path may drive, per object type
 PATH_PROPERTIES = {
     "FixedPoint": ("target",),
@@ -68,7 +80,7 @@ PATH_PROPERTIES = {
     "CurvatureSliding": ("curvature",),
     "Probe": ("target",),
 }
-SCENERY_TYPES = ("ring", "sphere", "segment", "polyline")
+SCENERY_TYPES = ("ring", "sphere", "segment", "polyline", "stake")
 AXES_CHOICES = ("x", "y", "z", "xy", "xz", "yz", "xyz")
 
 
@@ -234,20 +246,28 @@ _WORLD_KEYS = {
 }
 _BODY_KEYS = {
     "name": "a name",
-    "kind": "one of " + ", ".join(CURVE_KINDS),
-    "points": "an array of [x, y, z] control points",
-    "generator": "a table (type = line | circle | polyline | helix)",
-    "degree": "an integer >= 1",
-    "knots": "an array of numbers",
+    "kind": "one of " + ", ".join(BODY_KINDS),
+    "points": "an array of [x, y, z] control points (curves)",
+    "grid": "an array of nu rows of nv [x, y, z] control points (surfaces)",
+    "generator": "a table (type = line | circle | polyline | helix | plane)",
+    "degree": "an integer >= 1 (surfaces: or a pair [du, dv])",
+    "knots": "an array of numbers (surfaces: a pair [knots_u, knots_v])",
     "mass": "a number > 0 (kg)",
     "stretch": "a number >= 0",
     "bend": "a number >= 0",
     "damping": "a number >= 0",
-    "springs": "a table with stretch, bend, samples",
+    "springs": "a table with stretch, bend, samples (curves)",
+    "cloth": "a table with stretch, shear, bend, samples (surfaces)",
     "state": "a table with control_points, velocities",
     "color": "a matplotlib colour string",
 }
 _SPRINGS_KEYS = {"stretch": "a number >= 0", "bend": "a number >= 0", "samples": "an integer >= 1"}
+_CLOTH_KEYS = {
+    "stretch": "a number >= 0",
+    "shear": "a number >= 0",
+    "bend": "a number >= 0",
+    "samples": "an integer >= 1",
+}
 _STATE_KEYS = {
     "control_points": "an array of [x, y, z] points",
     "velocities": "an array of [x, y, z] vectors",
@@ -288,16 +308,32 @@ _GENERATORS = {
         ("n", "radius", "turns"),
     ),
 }
+# surface generators (kind = *_surface)
+_SURFACE_GENERATORS = {
+    "plane": (
+        {
+            "type": "",
+            "center": "[x, y, z]",
+            "size": "[size_u, size_v] (m)",
+            "n": "[nu, nv] control points",
+            "u": "[x, y, z] direction of the u edges",
+            "v": "[x, y, z] direction of the v edges",
+            "sag": "a number (depth of a bulge along -(u x v) at the centre)",
+        },
+        ("n", "size"),
+    ),
+}
 _COMMON_CONSTRAINT_KEYS = {"type": "a constraint type", "name": "a name", "active": "true/false"}
 _CONSTRAINT_KEYS = {
     "FixedPoint": (
         {
             "body": "a body name",
             "s": "a curve parameter in [0, 1]",
+            "uv": "surface parameters [u, v] in [0, 1]",
             "target": "[x, y, z]",
             "axes": "one of " + ", ".join(AXES_CHOICES),
         },
-        ("body", "s"),
+        ("body",),
     ),
     "FixedControlPoint": (
         {
@@ -313,6 +349,7 @@ _CONSTRAINT_KEYS = {
             "body": "a body name",
             "target": "[x, y, z]",
             "s": "a curve parameter in [0, 1]",
+            "uv": "initial surface parameters [u, v] in [0, 1]",
             "on_exit": "'release' or 'clamp'",
         },
         ("body",),
@@ -347,11 +384,35 @@ _CONSTRAINT_KEYS = {
         {"sliding": "the name of a SlidingPoint or RunningKnot", "curvature": "[x, y, z]"},
         ("sliding", "curvature"),
     ),
+    "Link": (
+        {
+            "a": "a body name",
+            "b": "a body name",
+            "at_a": "s on a curve, [u, v] on a surface",
+            "at_b": "s on a curve, [u, v] on a surface",
+            "slide_a": "true/false",
+            "slide_b": "true/false",
+            "on_exit": "'release' or 'clamp'",
+        },
+        ("a", "b", "at_a", "at_b"),
+    ),
+    "Suture": (
+        {
+            "thread": "the name of a curve body",
+            "tissue": "the name of a surface body",
+            "uv": "the hole's material parameters [u, v] on the tissue",
+            "s": "the thread parameter at the hole (default: closest)",
+            "on_exit": "'release' or 'clamp'",
+        },
+        ("thread", "tissue", "uv"),
+    ),
+    "SutureNormal": ({"suture": "the name of a Suture"}, ("suture",)),
 }
 _PROBE_KEYS = {
     "name": "a name",
     "body": "a body name",
     "s": "a curve parameter in [0, 1]",
+    "uv": "surface parameters [u, v] in [0, 1]",
     "target": "[x, y, z]",
     "stiffness": "a number >= 0",
     "active": "true/false",
@@ -419,6 +480,17 @@ _SCENERY_KEYS = {
         },
         ("points",),
     ),
+    "stake": (
+        {
+            "type": "",
+            "name": "a name",
+            "base": "[x, y, z] foot of the stake",
+            "height": "a number > 0 (m, along +z)",
+            "radius": "a number > 0 (m)",
+            "color": "a colour",
+        },
+        ("base", "height"),
+    ),
 }
 _VIEW_KEYS = {
     "plane": "one of xy, xz, yz, yx, zx, zy or 'auto'",
@@ -430,6 +502,8 @@ _VIEW_KEYS = {
     "dpi": "an integer",
     "fps": "frames per simulated second for animations",
     "samples": "curve samples per body",
+    "surface_samples": "mesh samples per direction of a surface (shading)",
+    "surface_lines": "iso-parameter lines per direction of a surface",
     "show_polygon": "true/false",
     "show_control_points": "true/false",
     "show_inactive": "true/false",
@@ -490,6 +564,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
         if c["name"] in names:
             ck.fail(f"constraints[{i}].name", f"duplicate name {c['name']!r}")
         names[c["name"]] = c["type"]
+    by_name = {c["name"]: c for c in constraints}
     for i, c in enumerate(constraints):
         if c["type"] in ("TangentSliding", "CurvatureSliding"):
             ref = c["sliding"]
@@ -500,16 +575,30 @@ def _validate(data: dict, ck: _Checker) -> dict:
                     f"expected the name of a SlidingPoint or RunningKnot constraint, "
                     f"{ref!r} is {what}",
                 )
+            if _is_surface(body_n, by_name[ref].get("body")):
+                ck.fail(
+                    f"constraints[{i}].sliding",
+                    f"{ref!r} slides on the surface {by_name[ref]['body']!r}; tangent and "
+                    "curvature constraints need a sliding point on a curve",
+                )
+        if c["type"] == "SutureNormal":
+            ref = c["suture"]
+            if names.get(ref) != "Suture":
+                what = f"a {names[ref]}" if ref in names else "not defined"
+                ck.fail(
+                    f"constraints[{i}].suture",
+                    f"expected the name of a Suture constraint, {ref!r} is {what}",
+                )
     spec["constraints"] = constraints
 
     # [[probes]]
     probes = []
     for i, p in enumerate(ck.array_of_tables(data.get("probes", []), "probes")):
         path = f"probes[{i}]"
-        ck.table(p, path, _PROBE_KEYS, ("body", "s"))
+        ck.table(p, path, _PROBE_KEYS, ("body",))
         pr = {"name": ck.name(p["name"], path + ".name") if "name" in p else f"probe{i}"}
         pr["body"] = _body_ref(p["body"], path + ".body", ck, body_n)
-        pr["s"] = ck.param(p["s"], path + ".s")
+        pr.update(_where(p, path, ck, body_n, pr["body"], required=True))
         if "target" in p:
             pr["target"] = ck.vector(p["target"], path + ".target")
         pr["stiffness"] = ck.number(p.get("stiffness", 100.0), path + ".stiffness", ge=0.0)
@@ -592,11 +681,11 @@ def _validate(data: dict, ck: _Checker) -> dict:
         out: dict = {"type": t}
         for k, v in item.items():
             kp = _join(path, k)
-            if k in ("center", "start", "end"):
+            if k in ("center", "start", "end", "base"):
                 out[k] = ck.vector(v, kp)
             elif k == "normal":
                 out[k] = ck.vector(v, kp, nonzero=True)
-            elif k == "radius":
+            elif k in ("radius", "height"):
                 out[k] = ck.number(v, kp, gt=0.0)
             elif k == "width":
                 out[k] = ck.number(v, kp, gt=0.0)
@@ -637,7 +726,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
             view[k] = sz
         elif k == "dpi":
             view[k] = ck.integer(val, kp, ge=10)
-        elif k == "samples":
+        elif k in ("samples", "surface_samples", "surface_lines"):
             view[k] = ck.integer(val, kp, ge=2)
         elif k == "fps":
             view[k] = ck.number(val, kp, gt=0.0)
@@ -668,6 +757,44 @@ def _known(names: dict) -> str:
     return " (known: " + ", ".join(sorted(names)) + ")"
 
 
+def _is_surface(body_n: dict, name) -> bool:
+    """Whether the body ``name`` is a surface (body_n holds (nu, nv) for surfaces)."""
+    return isinstance(body_n.get(name), tuple)
+
+
+def _uv_pair(v, path, ck: _Checker) -> list:
+    uv = ck.vector(v, path, size=2)
+    for k, x in enumerate(uv):
+        if not 0.0 <= x <= 1.0:
+            ck.fail(_join(path, k), f"expected a surface parameter in [0, 1], got {x!r}")
+    return uv
+
+
+def _where(c, path, ck: _Checker, body_n: dict, body: str, *, required: bool) -> dict:
+    """The point of a body a constraint or probe holds: ``s`` on a curve, ``uv`` on a surface."""
+    if _is_surface(body_n, body):
+        if "s" in c:
+            ck.fail(path + ".s", f"{body!r} is a surface: give its point as uv = [u, v], not s")
+        if "uv" in c:
+            return {"uv": _uv_pair(c["uv"], path + ".uv", ck)}
+        if required:
+            ck.fail(path + ".uv", f"missing required key ({body!r} is a surface: uv = [u, v])")
+        return {}
+    if "uv" in c:
+        ck.fail(path + ".uv", f"{body!r} is a curve: give its point as s, not uv")
+    if "s" in c:
+        return {"s": ck.param(c["s"], path + ".s")}
+    if required:
+        ck.fail(path + ".s", f"missing required key ({body!r} is a curve: s in [0, 1])")
+    return {}
+
+
+def _at(v, path, ck: _Checker, body_n: dict, body: str):
+    if _is_surface(body_n, body):
+        return _uv_pair(v, path, ck)
+    return ck.param(v, path)
+
+
 def _body_ref(v, path, ck: _Checker, body_n: dict) -> str:
     name = ck.name(v, path)
     if name not in body_n:
@@ -682,7 +809,16 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
     out: dict = {"name": ck.name(b["name"], path + ".name")}
     if out["name"] in body_n:
         ck.fail(path + ".name", f"duplicate body name {out['name']!r}")
-    kind = out["kind"] = ck.string(b["kind"], path + ".kind", CURVE_KINDS)
+    kind = out["kind"] = ck.string(b["kind"], path + ".kind", BODY_KINDS)
+    if kind in SURFACE_KINDS:
+        return _validate_surface(b, path, ck, body_n, out)
+    for k in ("grid", "cloth"):
+        if k in b:
+            ck.fail(
+                _join(path, k),
+                f"not allowed for the curve kind {kind!r} (surfaces only: kind = "
+                "'bspline_surface', ...)",
+            )
     if ("points" in b) == ("generator" in b):
         ck.fail(
             path + ".points" if "points" not in b else path + ".generator",
@@ -761,6 +897,159 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
         out["state"] = state
     body_n[out["name"]] = n
     return out
+
+
+def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
+    kind = out["kind"]
+    for k in ("points", "springs"):
+        if k in b:
+            alt = "grid" if k == "points" else "cloth"
+            ck.fail(_join(path, k), f"not allowed for the surface kind {kind!r} (use {alt})")
+    if ("grid" in b) == ("generator" in b):
+        ck.fail(
+            path + ".grid" if "grid" not in b else path + ".generator",
+            "give exactly one of grid or generator",
+        )
+    if "grid" in b:
+        grid = _grid(b["grid"], path + ".grid", ck)
+    else:
+        grid = _generate_surface(b["generator"], path + ".generator", ck)
+    nu, nv = len(grid), len(grid[0])
+    where = path + (".grid" if "grid" in b else ".generator.n")
+    if kind == "bspline_surface":
+        d = b.get("degree", 3)
+        if isinstance(d, list):
+            if len(d) != 2:
+                ck.fail(path + ".degree", f"expected an integer or [du, dv], got {_describe(d)}")
+            deg = [ck.integer(x, f"{path}.degree[{k}]", ge=1) for k, x in enumerate(d)]
+        else:
+            deg = [ck.integer(d, path + ".degree", ge=1)] * 2
+        for k, (n, dk) in enumerate(zip((nu, nv), deg)):
+            if n < dk + 1:
+                ck.fail(
+                    where,
+                    f"a degree-{dk} direction needs at least {dk + 1} control points, got "
+                    f"{n} in the {'uv'[k]} direction",
+                )
+        out["degree"] = deg
+        if "knots" in b:
+            kn = b["knots"]
+            if not isinstance(kn, list) or len(kn) != 2:
+                ck.fail(
+                    path + ".knots",
+                    f"expected a pair [knots_u, knots_v] of arrays, got {_describe(kn)}",
+                )
+            pair = []
+            for k, (n, dk) in enumerate(zip((nu, nv), deg)):
+                kp = f"{path}.knots[{k}]"
+                vals = ck.numbers(kn[k], kp)
+                if len(vals) != n + dk + 1:
+                    ck.fail(
+                        kp,
+                        f"expected {n + dk + 1} knots (n + degree + 1 with n = {n}, "
+                        f"degree = {dk}), got {len(vals)}",
+                    )
+                for j in range(1, len(vals)):
+                    if vals[j] < vals[j - 1]:
+                        ck.fail(
+                            f"{kp}[{j}]",
+                            f"expected non-decreasing knots, got {vals[j]!r} after {vals[j - 1]!r}",
+                        )
+                if not vals[n] > vals[dk]:
+                    ck.fail(kp, "expected a non-empty domain (knots[degree] < knots[n])")
+                pair.append(vals)
+            out["knots"] = pair
+    else:
+        for k in ("degree", "knots"):
+            if k in b:
+                if k == "degree" and b[k] in (3, [3, 3]) and not isinstance(b[k], bool):
+                    continue
+                ck.fail(
+                    _join(path, k),
+                    f"not allowed for kind {kind!r} (it is a uniform bicubic surface); "
+                    "remove it or use kind = 'bspline_surface'",
+                )
+        if nu < 4 or nv < 4:
+            ck.fail(where, f"a {kind} needs at least 4 x 4 control points, got {nu} x {nv}")
+    out["grid"] = grid
+    out["mass"] = ck.number(b["mass"], path + ".mass", gt=0.0)
+    for k in ("stretch", "bend", "damping"):
+        out[k] = ck.number(b.get(k, 0.0), _join(path, k), ge=0.0)
+    if "cloth" in b:
+        cl = ck.table(b["cloth"], path + ".cloth", _CLOTH_KEYS)
+        out["cloth"] = {
+            k: ck.number(cl.get(k, 0.0), f"{path}.cloth.{k}", ge=0.0)
+            for k in ("stretch", "shear", "bend")
+        }
+        out["cloth"]["samples"] = ck.integer(cl.get("samples", 2), path + ".cloth.samples", ge=1)
+    if "color" in b:
+        out["color"] = ck.string(b["color"], path + ".color")
+    if "state" in b:
+        st = ck.table(b["state"], path + ".state", _STATE_KEYS)
+        state = {}
+        for k in _STATE_KEYS:
+            if k in st:
+                arr = _grid(st[k], f"{path}.state.{k}", ck)
+                if (len(arr), len(arr[0])) != (nu, nv):
+                    ck.fail(
+                        f"{path}.state.{k}",
+                        f"expected {nu} x {nv} rows of points (the control grid), got "
+                        f"{len(arr)} x {len(arr[0])}",
+                    )
+                state[k] = arr
+        out["state"] = state
+    body_n[out["name"]] = (nu, nv)
+    return out
+
+
+def _grid(v, path, ck: _Checker) -> list:
+    """An array of nu rows of nv [x, y, z] points (all rows the same length)."""
+    if not isinstance(v, list) or not v or not all(isinstance(r, list) for r in v):
+        ck.fail(path, f"expected an array of rows of [x, y, z] points, got {_describe(v)}")
+    rows = [ck.points(r, _join(path, i)) for i, r in enumerate(v)]
+    for i, r in enumerate(rows):
+        if len(r) != len(rows[0]):
+            ck.fail(
+                _join(path, i),
+                f"expected {len(rows[0])} points (the length of row 0), got {len(r)}",
+            )
+    return rows
+
+
+def _generate_surface(g, path, ck: _Checker) -> list:
+    if not isinstance(g, dict):
+        ck.fail(path, f"expected a table with a type, got {_describe(g)}")
+    if "type" not in g:
+        ck.fail(
+            path + ".type", "missing required key (one of " + ", ".join(_SURFACE_GENERATORS) + ")"
+        )
+    t = ck.string(g["type"], path + ".type", tuple(_SURFACE_GENERATORS))
+    keys, req = _SURFACE_GENERATORS[t]
+    ck.table(g, path, keys, req)
+    n = g["n"]
+    if not isinstance(n, list) or len(n) != 2:
+        ck.fail(path + ".n", f"expected [nu, nv] (two integers), got {_describe(n)}")
+    nu, nv = (ck.integer(x, f"{path}.n[{k}]", ge=2) for k, x in enumerate(n))
+    size = ck.vector(g["size"], path + ".size", size=2)
+    for k, x in enumerate(size):
+        if not x > 0:
+            ck.fail(f"{path}.size[{k}]", f"expected a size > 0, got {x!r}")
+    c = np.array(ck.vector(g["center"], path + ".center") if "center" in g else [0.0, 0.0, 0.0])
+    u = np.array(ck.vector(g["u"], path + ".u", nonzero=True) if "u" in g else [1.0, 0.0, 0.0])
+    v = np.array(ck.vector(g["v"], path + ".v", nonzero=True) if "v" in g else [0.0, 1.0, 0.0])
+    u = u / np.linalg.norm(u)
+    v = v - u * (u @ v)
+    if np.linalg.norm(v) < 1e-9:
+        ck.fail(path + ".v", "expected a direction not parallel to u")
+    v = v / np.linalg.norm(v)
+    sag = ck.number(g.get("sag", 0.0), path + ".sag")
+    a = np.linspace(-0.5, 0.5, nu)
+    b = np.linspace(-0.5, 0.5, nv)
+    A, B = np.meshgrid(a, b, indexing="ij")
+    depth = sag * (1.0 - (2.0 * A) ** 2) * (1.0 - (2.0 * B) ** 2)
+    nrm = np.cross(u, v)
+    pts = c + (A * size[0])[..., None] * u + (B * size[1])[..., None] * v - depth[..., None] * nrm
+    return pts.tolist()
 
 
 def _generate(g, path, ck: _Checker) -> list:
@@ -842,8 +1131,32 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
     out["active"] = ck.boolean(c.get("active", True), path + ".active")
     if "body" in keys:
         out["body"] = _body_ref(c["body"], path + ".body", ck, body_n)
+        if t in CURVE_ONLY and _is_surface(body_n, out["body"]):
+            ck.fail(
+                path + ".body",
+                f"a {t} works on curves only, {out['body']!r} is a surface",
+            )
+    if t in ("FixedPoint", "SlidingPoint"):
+        out.update(_where(c, path, ck, body_n, out["body"], required=t == "FixedPoint"))
+    if t == "Link":
+        for side in ("a", "b"):
+            out[side] = _body_ref(c[side], _join(path, side), ck, body_n)
+            out["at_" + side] = _at(c["at_" + side], f"{path}.at_{side}", ck, body_n, out[side])
+            out["slide_" + side] = ck.boolean(c.get("slide_" + side, False), f"{path}.slide_{side}")
+        if out["a"] == out["b"]:
+            ck.fail(path + ".b", f"expected a body other than a ({out['a']!r})")
+    if t == "Suture":
+        out["thread"] = _body_ref(c["thread"], path + ".thread", ck, body_n)
+        if _is_surface(body_n, out["thread"]):
+            ck.fail(path + ".thread", f"expected a curve body, {out['thread']!r} is a surface")
+        out["tissue"] = _body_ref(c["tissue"], path + ".tissue", ck, body_n)
+        if not _is_surface(body_n, out["tissue"]):
+            ck.fail(path + ".tissue", f"expected a surface body, {out['tissue']!r} is a curve")
+        out["uv"] = _uv_pair(c["uv"], path + ".uv", ck)
+    if t == "SutureNormal":
+        out["suture"] = ck.name(c["suture"], path + ".suture")
     for k in ("s", "s1", "s2", "anchor"):
-        if k in c:
+        if k in c and k not in out:
             out[k] = ck.param(c[k], _join(path, k))
     if "target" in c:
         out["target"] = ck.vector(c["target"], path + ".target")
@@ -861,10 +1174,11 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
                 f"{out['body']!r} has {n} control points), got {idx}",
             )
         out["index"] = idx
-    if t == "SlidingPoint" and "target" not in c and "s" not in c:
+    if t == "SlidingPoint" and "target" not in c and "s" not in c and "uv" not in c:
+        what = "uv" if _is_surface(body_n, out["body"]) else "s"
         ck.fail(
             path + ".target",
-            "missing required key (a SlidingPoint needs a target, an initial s, or both)",
+            f"missing required key (a SlidingPoint needs a target, an initial {what}, or both)",
         )
     if t == "RunningKnot" and out["s"] == out["anchor"]:
         ck.fail(path + ".s", f"expected the free s to differ from anchor ({out['anchor']!r})")
@@ -970,6 +1284,9 @@ def _build(spec: dict, source: str):
     curves = {}
     for i, b in enumerate(spec["bodies"]):
         path = f"bodies[{i}]"
+        if b["kind"] in SURFACE_KINDS:
+            curves[b["name"]] = _build_surface(world, b, path, call)
+            continue
         pts = np.asarray(b["points"], dtype=float)
         if b["kind"] == "bspline":
             shape = call(path, ss.bspline, pts, degree=b["degree"], knots=b.get("knots"))
@@ -1007,8 +1324,9 @@ def _build(spec: dict, source: str):
         curves[b["name"]] = curve
 
     handles: dict = {}
-    order = [i for i, c in enumerate(spec["constraints"]) if "sliding" not in c]
-    order += [i for i, c in enumerate(spec["constraints"]) if "sliding" in c]
+    dependent = ("sliding", "suture")
+    order = [i for i, c in enumerate(spec["constraints"]) if not any(k in c for k in dependent)]
+    order += [i for i, c in enumerate(spec["constraints"]) if any(k in c for k in dependent)]
     for i in order:
         c = spec["constraints"][i]
         path = f"constraints[{i}]"
@@ -1019,13 +1337,40 @@ def _build(spec: dict, source: str):
                 opt["target"] = np.asarray(c["target"], dtype=float)
             if "axes" in c:
                 opt["axes"] = c["axes"]
-            first = c["s"] if t == "FixedPoint" else c["index"]
-            obj = call(path, getattr(ss, t), curves[c["body"]], first, **opt)
+            if "uv" in c:
+                obj = call(path, ss.FixedPoint, curves[c["body"]], uv=tuple(c["uv"]), **opt)
+            else:
+                first = c["s"] if t == "FixedPoint" else c["index"]
+                obj = call(path, getattr(ss, t), curves[c["body"]], first, **opt)
+        elif t == "Link":
+            obj = call(
+                path,
+                ss.Link,
+                curves[c["a"]],
+                curves[c["b"]],
+                _at_value(c["at_a"]),
+                _at_value(c["at_b"]),
+                slide_a=c["slide_a"],
+                slide_b=c["slide_b"],
+                **({"on_exit": c["on_exit"]} if "on_exit" in c else {}),
+            )
+        elif t == "Suture":
+            if "s" in c:
+                opt["s"] = c["s"]
+            if "on_exit" in c:
+                opt["on_exit"] = c["on_exit"]
+            obj = call(
+                path, ss.Suture, curves[c["thread"]], curves[c["tissue"]], tuple(c["uv"]), **opt
+            )
+        elif t == "SutureNormal":
+            obj = call(path, ss.SutureNormal, handles[c["suture"]])
         elif t == "SlidingPoint":
             if "target" in c:
                 opt["target"] = np.asarray(c["target"], dtype=float)
             if "s" in c:
                 opt["s"] = c["s"]
+            if "uv" in c:
+                opt["uv"] = tuple(c["uv"])
             if "on_exit" in c:
                 opt["on_exit"] = c["on_exit"]
             obj = call(path, ss.SlidingPoint, curves[c["body"]], **opt)
@@ -1055,7 +1400,11 @@ def _build(spec: dict, source: str):
         opt = {"stiffness": p["stiffness"]}
         if "target" in p:
             opt["target"] = np.asarray(p["target"], dtype=float)
-        obj = call(path, world.add, call(path, ss.Probe, curves[p["body"]], p["s"], **opt))
+        if "uv" in p:
+            opt["uv"] = tuple(p["uv"])
+        else:
+            opt["s"] = p["s"]
+        obj = call(path, world.add, call(path, ss.Probe, curves[p["body"]], **opt))
         if not p["active"]:
             call(path + ".active", setattr, obj, "active", False)
         handles[p["name"]] = obj
@@ -1071,6 +1420,49 @@ def _build(spec: dict, source: str):
         except (ValueError, TypeError) as e:
             ck.fail("world.time", f"rejected by the engine: {e}")
     return world, curves, handles, offset
+
+
+def _at_value(at):
+    return tuple(at) if isinstance(at, list) else at
+
+
+def _build_surface(world, b, path, call):
+    ss = _api()
+    grid = np.asarray(b["grid"], dtype=float)
+    if b["kind"] == "bspline_surface":
+        knots = tuple(b["knots"]) if "knots" in b else None
+        shape = call(path, ss.bspline_surface, grid, degree=tuple(b["degree"]), knots=knots)
+    elif b["kind"] == "uniform_bspline_surface":
+        shape = call(path, ss.uniform_bspline_surface, grid)
+    else:
+        shape = call(path, ss.catmull_rom_surface, grid)
+    cloth = None
+    if "cloth" in b:
+        cl = b["cloth"]
+        cloth = call(
+            path + ".cloth",
+            ss.Cloth,
+            stretch=cl["stretch"],
+            shear=cl["shear"],
+            bend=cl["bend"],
+            samples=cl["samples"],
+        )
+    surface = call(
+        path,
+        world.add_surface,
+        shape,
+        mass=b["mass"],
+        stretch=b["stretch"],
+        bend=b["bend"],
+        damping=b["damping"],
+        cloth=cloth,
+    )
+    st = b.get("state", {})
+    for k in ("control_points", "velocities"):
+        if k in st:
+            arr = np.asarray(st[k], dtype=float)
+            call(f"{path}.state.{k}", setattr, surface, k, arr)
+    return surface
 
 
 # --------------------------------------------------------------------------------------------
@@ -1138,6 +1530,15 @@ class Scene:
     def constraints(self) -> dict:
         """Constraint name -> handle, in file order."""
         return {c["name"]: self.objects[c["name"]] for c in self.spec["constraints"]}
+
+    @property
+    def surfaces(self) -> dict:
+        """Surface body name -> handle, in file order (they are in ``bodies`` too)."""
+        return {
+            b["name"]: self.bodies[b["name"]]
+            for b in self.spec["bodies"]
+            if b["kind"] in SURFACE_KINDS
+        }
 
     @property
     def probes(self) -> dict:
@@ -1232,9 +1633,29 @@ class Scene:
         """``"name.s"`` -> current value, for every constraint that owns free parameters."""
         out = {}
         for c in self.spec["constraints"]:
+            h = self.objects[c["name"]]
+            if c["type"] == "SlidingPoint" and "body" in c and c["body"] in self.surfaces:
+                uv = h.uv
+                if uv is not None:
+                    out[f"{c['name']}.u"], out[f"{c['name']}.v"] = float(uv[0]), float(uv[1])
+                continue
+            if c["type"] == "Link":
+                for name, val in zip(self._link_free_names(c), h.free_parameters):
+                    out[f"{c['name']}.{name}"] = float(val)
+                continue
             for attr in FREE_PARAMS.get(c["type"], ()):
-                out[f"{c['name']}.{attr}"] = float(getattr(self.objects[c["name"]], attr))
+                out[f"{c['name']}.{attr}"] = float(getattr(h, attr))
         return out
+
+    def _link_free_names(self, c) -> list:
+        names = []
+        for side in ("a", "b"):
+            if c["slide_" + side]:
+                if c[side] in self.surfaces:
+                    names += ["u_" + side, "v_" + side]
+                else:
+                    names.append("s_" + side)
+        return names
 
     def current_spec(self) -> dict:
         """The scene spec with every state field replaced by the current state."""
@@ -1250,6 +1671,7 @@ class Scene:
         spec["world"]["gravity"] = _floats(world.gravity)
         for b in spec["bodies"]:
             curve = self.bodies[b["name"]]
+            # surfaces: (nu, nv, 3) nested lists, the same layout as their grid
             b["state"] = {
                 "control_points": _floats(curve.control_points),
                 "velocities": _floats(curve.velocities),
@@ -1259,8 +1681,20 @@ class Scene:
         for c in spec["constraints"]:
             h = self.objects[c["name"]]
             c["active"] = bool(h.active)
-            for attr in FREE_PARAMS.get(c["type"], ()):
-                c[attr] = float(getattr(h, attr))
+            if c["type"] == "SlidingPoint" and c["body"] in self.surfaces:
+                if h.uv is not None:
+                    c["uv"] = [float(x) for x in h.uv]
+            elif c["type"] == "Link":
+                free = list(h.free_parameters)
+                for side in ("a", "b"):
+                    if c["slide_" + side]:
+                        if c[side] in self.surfaces:
+                            c["at_" + side] = [float(free.pop(0)), float(free.pop(0))]
+                        else:
+                            c["at_" + side] = float(free.pop(0))
+            else:
+                for attr in FREE_PARAMS.get(c["type"], ()):
+                    c[attr] = float(getattr(h, attr))
             if c["type"] in ("FixedPoint", "FixedControlPoint", "SlidingPoint"):
                 c["target"] = _floats(h.target)
             for prop in ("tangent", "curvature"):
@@ -1384,16 +1818,28 @@ _BODY_ORDER = (
     "bend",
     "damping",
     "springs",
+    "cloth",
     "color",
     "points",
+    "grid",
     "state",
 )
 _CONSTRAINT_ORDER = (
     "type",
     "name",
     "body",
+    "a",
+    "b",
+    "at_a",
+    "at_b",
+    "slide_a",
+    "slide_b",
+    "thread",
+    "tissue",
     "sliding",
+    "suture",
     "index",
+    "uv",
     "s",
     "s1",
     "s2",

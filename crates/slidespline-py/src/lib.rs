@@ -317,7 +317,13 @@ impl World {
                         return Err(PyValueError::new_err(format!("kind: unknown surface kind {kind:?} along {which}")))
                     }
                 }
-                .map_err(|e| PyValueError::new_err(format!("{e} (along {which})")))
+                .map_err(|e| match e {
+                    // The 1-D basis names its control points "points"; on a surface they are the grid.
+                    Error::InvalidArgument { arg, msg } if arg == "points" => {
+                        PyValueError::new_err(format!("grid: {msg} (along {which})"))
+                    }
+                    e => PyValueError::new_err(format!("{e} (along {which})")),
+                })
             };
         let bu = make(&kinds.0, nu, degree.0, &knots.0, "u")?;
         let bv = make(&kinds.1, nv, degree.1, &knots.1, "v")?;

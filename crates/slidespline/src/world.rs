@@ -504,8 +504,12 @@ impl World {
     /// `[s, 0]` on a curve and `[u, v]` on a surface.
     pub fn add_probe(&mut self, body: usize, at: [f64; 2], target: Option<[f64; 3]>, stiffness: f64) -> Result<usize> {
         let b = self.body(body)?;
-        error::unit("s", at[0])?;
-        error::unit("s", at[1])?;
+        if matches!(b, Body::Surface(_)) {
+            error::unit("uv[0]", at[0])?;
+            error::unit("uv[1]", at[1])?;
+        } else {
+            error::unit("s", at[0])?;
+        }
         error::non_negative("stiffness", stiffness)?;
         let probe = Probe { body, at, target: [0.0; 3], stiffness, enabled: true };
         let target = match target {
@@ -647,7 +651,10 @@ impl World {
         let use_schur = match self.linear {
             LinearSolver::Schur => true,
             LinearSolver::Kkt => false,
-            LinearSolver::Auto => ws.rows.nrows <= solver::SCHUR_MAX_ROWS,
+            LinearSolver::Auto => {
+                let points = self.bodies.iter().map(Body::len).sum();
+                solver::prefer_schur(ws.rows.terms.len(), points, ws.rows.nrows)
+            }
         };
         if use_schur {
             solver::schur::solve(&self.bodies, &ws.forces, &ws.rows, &mut ws.sol, &mut ws.schur);

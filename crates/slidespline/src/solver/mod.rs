@@ -74,8 +74,17 @@ pub enum LinearSolver {
     Kkt,
 }
 
-/// Rows up to which [`LinearSolver::Auto`] takes the Schur complement (see bench/RESULTS.md).
-pub const SCHUR_MAX_ROWS: usize = 48;
+/// Which factorisation [`LinearSolver::Auto`] takes, by a cost model fitted to measurements
+/// (2-core Xeon, bench/RESULTS.md): the Schur path costs about `8 ns · T n + 0.028 ns · c³`
+/// (`T` terms, `n` control points, `c` rows: one banded solve per term, a dense Cholesky),
+/// the sparse KKT path about `0.7 µs · (3n + c)` (factorisation and, when parameters cross
+/// spans, a new symbolic analysis). On a 10 000-point rope the switch comes near 500 rows.
+pub fn prefer_schur(terms: usize, points: usize, rows: usize) -> bool {
+    let c = rows as f64;
+    let schur = 8e-9 * (terms * points) as f64 + 2.8e-11 * c * c * c;
+    let kkt = 7e-7 * (3 * points + rows) as f64;
+    schur <= kkt
+}
 
 pub use crate::body::TermData;
 
