@@ -467,20 +467,53 @@ class World:
         )
 
 
-class Curve:
-    """A curve of a world. Control points and velocities are ``(n, 3)`` arrays."""
+class _Body:
+    """What curves and surfaces share: their world, id and physical parameters."""
+
+    _set_params_call = ""  # name of the engine call that sets stretch, bend and damping
 
     def __init__(self, world: World, ident: int) -> None:
         self._world = world
         self._id = ident
 
-    def _info(self) -> dict[str, Any]:
-        return self._world._core.curve_info(self._id)
+    def _info(self) -> dict[str, Any]:  # pragma: no cover - every body overrides
+        raise NotImplementedError
 
     @property
     def world(self) -> World:
-        """The world the curve is in."""
+        """The world the body is in."""
         return self._world
+
+    def _set_params(self, **kw: float) -> None:
+        info = self._info()
+        vals = {k: _number(k, kw.get(k, info[k])) for k in ("stretch", "bend", "damping")}
+        set_params = getattr(self._world._core, self._set_params_call)
+        set_params(self._id, vals["stretch"], vals["bend"], vals["damping"])
+
+    stretch = property(
+        lambda self: self._info()["stretch"],
+        lambda self, v: self._set_params(stretch=v),
+        doc="Weight of the first-derivative energy (½∫|P'|², membrane on surfaces).",
+    )
+    bend = property(
+        lambda self: self._info()["bend"],
+        lambda self, v: self._set_params(bend=v),
+        doc="Weight of the second-derivative energy (½∫|P''|², thin plate on surfaces).",
+    )
+    damping = property(
+        lambda self: self._info()["damping"],
+        lambda self, v: self._set_params(damping=v),
+        doc="γ of −γ M q̇.",
+    )
+
+
+class Curve(_Body):
+    """A curve of a world. Control points and velocities are ``(n, 3)`` arrays."""
+
+    _set_params_call = "set_curve_params"
+
+    def _info(self) -> dict[str, Any]:
+        return self._world._core.curve_info(self._id)
 
     @property
     def control_points(self) -> np.ndarray:
@@ -520,27 +553,6 @@ class Curve:
         s = self._info()["springs"]
         return None if s is None else Springs(*s)
 
-    def _set_params(self, **kw: float) -> None:
-        info = self._info()
-        vals = {k: _number(k, kw.get(k, info[k])) for k in ("stretch", "bend", "damping")}
-        self._world._core.set_curve_params(self._id, vals["stretch"], vals["bend"], vals["damping"])
-
-    stretch = property(
-        lambda self: self._info()["stretch"],
-        lambda self, v: self._set_params(stretch=v),
-        doc="Weight of ½∫|P'|².",
-    )
-    bend = property(
-        lambda self: self._info()["bend"],
-        lambda self, v: self._set_params(bend=v),
-        doc="Weight of ½∫|P''|².",
-    )
-    damping = property(
-        lambda self: self._info()["damping"],
-        lambda self, v: self._set_params(damping=v),
-        doc="γ of −γ M q̇.",
-    )
-
     def evaluate(self, s: float | ArrayLike) -> np.ndarray:
         """Points ``P(s)``: ``(k, 3)`` for an array of ``k`` parameters, ``(3,)`` for a scalar."""
         return self.derivative(s, 0)
@@ -560,20 +572,13 @@ class Curve:
         return f"Curve(#{self._id}, {self.kind}, n={self.n})"
 
 
-class Surface:
+class Surface(_Body):
     """A spline surface of a world. Control points and velocities are ``(nu, nv, 3)`` arrays."""
 
-    def __init__(self, world: World, ident: int) -> None:
-        self._world = world
-        self._id = ident
+    _set_params_call = "set_surface_params"
 
     def _info(self) -> dict[str, Any]:
         return self._world._core.surface_info(self._id)
-
-    @property
-    def world(self) -> World:
-        """The world the surface is in."""
-        return self._world
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -607,29 +612,6 @@ class Surface:
     kind = property(lambda self: tuple(self._info()["kind"]), doc="Kind per direction.")
     degree = property(lambda self: tuple(self._info()["degree"]), doc="Degrees (du, dv).")
     mass = property(lambda self: self._info()["mass"], doc="Total mass (kg).")
-
-    def _set_params(self, **kw: float) -> None:
-        info = self._info()
-        vals = {k: _number(k, kw.get(k, info[k])) for k in ("stretch", "bend", "damping")}
-        self._world._core.set_surface_params(
-            self._id, vals["stretch"], vals["bend"], vals["damping"]
-        )
-
-    stretch = property(
-        lambda self: self._info()["stretch"],
-        lambda self, v: self._set_params(stretch=v),
-        doc="Membrane weight.",
-    )
-    bend = property(
-        lambda self: self._info()["bend"],
-        lambda self, v: self._set_params(bend=v),
-        doc="Thin-plate weight.",
-    )
-    damping = property(
-        lambda self: self._info()["damping"],
-        lambda self, v: self._set_params(damping=v),
-        doc="γ of −γ M q̇.",
-    )
 
     def evaluate(self, uv: ArrayLike, du: int = 0, dv: int = 0) -> np.ndarray:
         """``∂^(du+dv) P / ∂u^du ∂v^dv`` at parameters ``uv``: ``(k, 2)`` → ``(k, 3)``,

@@ -26,23 +26,6 @@ pub struct KktWs {
     pub analyses: usize,
 }
 
-/// A term on consecutive control points enters the pattern through an aligned window of
-/// `WINDOW` points that contains it, so that a parameter sliding across a few spans keeps
-/// the pattern (and the symbolic analysis). Measured on a 10 000-point rope with 100 sliding
-/// points: the pattern changed at 28 of 30 steps without windows (bench/RESULTS.md).
-const WINDOW: usize = 8;
-
-/// The control points `[start, end)` a term occupies in the pattern.
-fn window(td: &crate::body::TermData, n: usize) -> (usize, usize) {
-    let (first, last) = (td.idx[0], td.idx[td.len - 1]);
-    if last + 1 - first != td.len {
-        return (first, last + 1); // not consecutive (a surface term): its own entries only
-    }
-    let start = first / WINDOW * WINDOW;
-    let end = ((last + 1).div_ceil(WINDOW) * WINDOW).min(n);
-    (start, end)
-}
-
 fn pattern_key(curves: &[Body], rows: &Rows) -> Vec<usize> {
     let mut key = vec![curves.len()];
     key.extend(curves.iter().map(|c| c.len()));
@@ -51,44 +34,24 @@ fn pattern_key(curves: &[Body], rows: &Rows) -> Vec<usize> {
         key.push(g.nrows);
         for &t in &g.terms {
             let td = &rows.terms[t];
-            let (a, b) = window(td, curves[td.body].len());
-            key.extend([td.body, a, b]);
+            key.extend([td.body, td.idx[0], td.len]);
         }
     }
     key
 }
 
 /// Visit the constraint entries `(row of A, column in the λ block, value)` in a fixed order.
-fn constraint_entries(
-    curves: &[Body],
-    rows: &Rows,
-    offsets: &[usize],
-    n_dof: usize,
-    mut f: impl FnMut(usize, usize, f64),
-) {
+fn constraint_entries(rows: &Rows, offsets: &[usize], n_dof: usize, mut f: impl FnMut(usize, usize, f64)) {
     for g in &rows.groups {
         let w3 = 3 * g.terms.len();
         for r in 0..g.nrows {
             let col = n_dof + g.row0 + r;
             for (k, &t) in g.terms.iter().enumerate() {
                 let td = &rows.terms[t];
-                let (start, end) = window(td, curves[td.body].len());
-                let consecutive = td.idx[td.len - 1] + 1 - td.idx[0] == td.len;
-                if !consecutive || end - start == td.len {
-                    for i in 0..td.len {
-                        for a in 0..3 {
-                            let dof = 3 * (offsets[td.body] + td.idx[i]) + a;
-                            f(dof, col, g.c[r * w3 + 3 * k + a] * td.w[i]);
-                        }
-                    }
-                } else {
-                    // Consecutive weights inside their window; zeros around them.
-                    for j in start..end {
-                        let w = if j >= td.idx[0] && j < td.idx[0] + td.len { td.w[j - td.idx[0]] } else { 0.0 };
-                        for a in 0..3 {
-                            let dof = 3 * (offsets[td.body] + j) + a;
-                            f(dof, col, g.c[r * w3 + 3 * k + a] * w);
-                        }
+                for i in 0..td.len {
+                    for a in 0..3 {
+                        let dof = 3 * (offsets[td.body] + td.idx[i]) + a;
+                        f(dof, col, g.c[r * w3 + 3 * k + a] * td.w[i]);
                     }
                 }
             }
@@ -122,7 +85,7 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
             }
         }
         let mass_len = trip.len();
-        constraint_entries(curves, rows, &offsets, n_dof, |i, j, _| trip.push((i, j, 0.0)));
+        constraint_entries(rows, &offsets, n_dof, |i, j, _| trip.push((i, j, 0.0)));
         let csc = UpperCsc::from_triplets(size, &trip);
         ws.base = vec![0.0; csc.val.len()];
         for &(i, j, v) in &trip[..mass_len] {
@@ -138,7 +101,7 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
     ws.val.extend_from_slice(&ws.base);
     let mut k = 0;
     let (val, pos) = (&mut ws.val, &ws.pos);
-    constraint_entries(curves, rows, &offsets, n_dof, |_, _, v| {
+    constraint_entries(rows, &offsets, n_dof, |_, _, v| {
         val[pos[k]] += v;
         k += 1;
     });
