@@ -89,3 +89,17 @@ def test_every_scene_draws(tmp_path, name):
     p = render.render_png(sc, tmp_path / f"{name}.png")
     with Image.open(p) as img:
         _not_blank(img)
+
+
+def test_png_of_a_surface_scene(tmp_path):
+    sc = load_scene("suture-tissue")
+    sc.advance(0.3)
+    sc.spec["view"]["size"] = [6.0, 4.0]
+    sc.spec["view"]["dpi"] = 100
+    p = render.render_png(sc, tmp_path / "s.png")
+    with Image.open(p) as img:
+        assert img.format == "PNG" and img.size == (600, 400)
+        a = _not_blank(img)
+    # the tissue's shaded mesh (a pinkish colour) covers a good part of the picture
+    pink = (a[..., 0] > 150) & (a[..., 1] > 100) & (a[..., 2] > 80) & (a[..., 0] - a[..., 2] > 25)
+    assert pink.mean() > 0.1

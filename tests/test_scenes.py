@@ -470,3 +470,225 @@ def test_docs_example_is_valid():
         "FixedControlPoint",
         "SlidingPoint",
     ]
+
+
+# --------------------------------------------------------------------------------------------
+# surfaces
+
+SURFACE = """
+[world]
+gravity = [0.0, 0.0, 0.0]
+
+[[bodies]]
+name = "sheet"
+kind = "bspline_surface"
+degree = [3, 3]
+mass = 0.5
+bend = 0.05
+damping = 3.0
+cloth = { stretch = 200.0, shear = 40.0, bend = 0.5, samples = 2 }
+generator = { type = "plane", size = [1.0, 1.0], n = [5, 5] }
+
+[[constraints]]
+type = "FixedPoint"
+name = "corner"
+body = "sheet"
+uv = [0.0, 0.0]
+
+[[constraints]]
+type = "SlidingPoint"
+name = "pin"
+body = "sheet"
+uv = [0.5, 0.5]
+
+[[probes]]
+name = "pull"
+body = "sheet"
+uv = [1.0, 1.0]
+target = [0.5, 0.5, 0.2]
+stiffness = 5.0
+
+[script]
+duration = 0.05
+
+[[script.paths]]
+object = "pin"
+times = [0.0, 0.05]
+points = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.05]]
+
+[[scenery]]
+type = "stake"
+base = [0.0, 0.0, -0.5]
+height = 0.5
+"""
+
+SURFACE_MALFORMED = [
+    ('kind = "bspline_surface"', 'kind = "surface"', "bodies[0].kind", "bspline_surface"),
+    ("n = [5, 5]", "n = [5]", "bodies[0].generator.n", "[nu, nv]"),
+    ("n = [5, 5]", "n = [3, 5]", "bodies[0].generator.n", "at least 4"),
+    ("degree = [3, 3]", "degree = [3, 3, 3]", "bodies[0].degree", "[du, dv]"),
+    ("samples = 2 }", "samples = 2, twist = 1 }", "bodies[0].cloth.twist", "unknown key"),
+    ("uv = [0.0, 0.0]", "s = 0.0", "constraints[0].s", "surface"),
+    ("uv = [0.0, 0.0]", "uv = [0.0, 1.5]", "constraints[0].uv[1]", "[0, 1]"),
+    ("uv = [1.0, 1.0]", "uv = [1.0]", "probes[0].uv", "2 numbers"),
+    ("height = 0.5", "height = -0.5", "scenery[0].height", "> 0"),
+    ("size = [1.0, 1.0], ", "", "bodies[0].generator.size", "missing required key"),
+]
+
+
+@pytest.mark.parametrize("old,new,keypath,words", SURFACE_MALFORMED)
+def test_malformed_surface_scene_messages(tmp_path, old, new, keypath, words):
+    p = write(tmp_path, edit(SURFACE, old, new))
+    with pytest.raises(SceneError) as e:
+        load_scene(p)
+    msg = str(e.value)
+    assert msg.startswith(f"{p}: {keypath}:"), msg
+    assert words in msg, msg
+
+
+def test_malformed_surface_references(tmp_path):
+    cases = [
+        (
+            SURFACE + '\n[[constraints]]\ntype = "RunningKnot"\nbody = "sheet"\ns = 0.2\n'
+            "anchor = 0.5\n",
+            "constraints[2].body",
+            "curves only",
+        ),
+        (
+            SURFACE + '\n[[constraints]]\ntype = "Suture"\nthread = "sheet"\ntissue = "sheet"\n'
+            "uv = [0.5, 0.5]\n",
+            "constraints[2].thread",
+            "is a surface",
+        ),
+        (
+            SURFACE + '\n[[constraints]]\ntype = "SutureNormal"\nsuture = "pin"\n',
+            "constraints[2].suture",
+            "a SlidingPoint",
+        ),
+        (
+            SURFACE.replace("generator = {", "grid = [[[0.0, 0.0, 0.0]]]\ngenerator = {"),
+            "bodies[0].generator",
+            "exactly one of grid or generator",
+        ),
+    ]
+    for text, keypath, words in cases:
+        p = write(tmp_path, text)
+        with pytest.raises(SceneError) as e:
+            load_scene(p)
+        assert f"{p}: {keypath}:" in str(e.value) and words in str(e.value), str(e.value)
+
+
+def test_surface_scene_script_and_round_trip(tmp_path):
+    sc = scn.scene_from_text(textwrap.dedent(SURFACE))
+    assert list(sc.surfaces) == ["sheet"]
+    sc.run()
+    assert np.allclose(sc.objects["pin"].target, [0.0, 0.0, 0.05])
+    p = save_scene(sc, tmp_path / "saved.toml")
+    sc2 = load_scene(p)
+    a, b = sc.bodies["sheet"], sc2.bodies["sheet"]
+    assert a.control_points.shape == (5, 5, 3)
+    np.testing.assert_allclose(b.control_points, a.control_points, atol=1e-12)
+    np.testing.assert_allclose(b.velocities, a.velocities, atol=1e-12)
+    f1, f2 = sc.free_parameters(), sc2.free_parameters()
+    assert set(f1) == {"pin.u", "pin.v"}
+    assert f1 == pytest.approx(f2, abs=1e-12)
+    assert sc2.time == pytest.approx(sc.time)
+
+
+def test_suture_tissue_round_trip(tmp_path):
+    sc = load_scene("suture-tissue", duration=0.5)
+    sc.run()
+    sc2 = load_scene(save_scene(sc, tmp_path / "s.toml"))
+    for name in ("tissue", "thread"):
+        np.testing.assert_allclose(
+            sc2.bodies[name].control_points, sc.bodies[name].control_points, atol=1e-12
+        )
+    assert sc2.free_parameters() == pytest.approx(sc.free_parameters(), abs=1e-12)
+
+
+def _surface_finite(sc):
+    for h in sc.bodies.values():
+        assert np.all(np.isfinite(h.control_points))
+
+
+def test_patch_sliding_pins_slide():
+    sc = load_scene("patch-sliding")
+    start = sc.free_parameters()
+    sc.run()
+    _surface_finite(sc)
+    assert all(sc.objects[n].active for n in ("centre", "pin1", "pin2", "pin3"))
+    assert sc.world.max_residual < 1e-4
+    moved = max(abs(sc.free_parameters()[k] - start[k]) for k in start)
+    assert moved > 0.05  # the patch slid over its pins
+    for n in ("pin1", "pin2", "pin3"):
+        p = sc.bodies["patch"].evaluate(np.array(sc.objects[n].uv))
+        assert np.linalg.norm(p - sc.objects[n].target) < 1e-3
+
+
+def test_patch_one_slide_reparameterises():
+    sc = load_scene("patch-one-slide")
+    sc.run()
+    _surface_finite(sc)
+    h = sc.objects["edit"]
+    assert sc.world.max_residual < 1e-6
+    u, v = h.uv
+    assert u > 0.6 and v > 0.55  # the patch slid under the point instead of being dragged
+    p = sc.bodies["patch"].evaluate(np.array([u, v]))
+    np.testing.assert_allclose(p, [0.25, 0.15, 0.3], atol=1e-4)
+
+
+def test_tissue_slips_off_the_stake():
+    sc = load_scene("tissue-on-stake")
+    sc.advance(1.0)
+    assert sc.objects["tip"].active
+    u0 = sc.objects["tip"].uv
+    assert u0[0] < 0.45 and u0[1] < 0.45  # sliding toward the far corner
+    sc.run()
+    _surface_finite(sc)
+    assert not sc.objects["tip"].active  # released at the edge
+    assert sc.objects["corner"].residual < 1e-6
+
+
+def test_suture_tissue_thread_holds_and_tissue_moves():
+    sc = load_scene("suture-tissue")
+    z0 = sc.bodies["tissue"].control_points[..., 2].max()
+    sc.run()
+    _surface_finite(sc)
+    for n in ("hole1", "hole2", "hole3"):
+        h = sc.objects[n]
+        assert h.active and 0.0 < h.s < 1.0  # the thread is still through every hole
+        assert h.residual < 5e-3
+    s = [sc.objects[n].s for n in ("hole1", "hole2", "hole3")]
+    assert s[0] < s[1] < s[2]
+    assert sc.bodies["tissue"].control_points[..., 2].max() > z0 + 0.03  # pulled up
+
+
+def test_two_patches_seam_stays_closed():
+    sc = load_scene("two-patches")
+    sc.run()
+    _surface_finite(sc)
+    left, right = sc.bodies["left"], sc.bodies["right"]
+    v = np.linspace(0.0, 1.0, 5)
+    a = left.evaluate(np.stack([np.ones(5), v], 1))
+    b = right.evaluate(np.stack([np.zeros(5), v], 1))
+    assert np.max(np.linalg.norm(a - b, axis=1)) < 1e-6
+    assert right.control_points[..., 2].min() < -0.3  # it swung down
+
+
+def test_docs_surface_example_is_valid():
+    """The annotated surface example in docs/scenes.md builds and steps."""
+    from pathlib import Path
+
+    doc = Path(__file__).resolve().parents[1] / "docs" / "scenes.md"
+    blocks = re.findall(r"```toml\n(.*?)```", doc.read_text(), re.S)
+    block = next(b for b in blocks if "bspline_surface" in b)
+    sc = scn.scene_from_text(block, "docs/scenes.md")
+    assert [c["type"] for c in sc.spec["constraints"]] == [
+        "FixedPoint",
+        "SlidingPoint",
+        "Suture",
+        "SutureNormal",
+        "Link",
+    ]
+    sc.advance(steps=20)
+    assert set(sc.free_parameters()) == {"pin.u", "pin.v", "hole.s", "glue.u_b", "glue.v_b"}
