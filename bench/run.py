@@ -41,17 +41,19 @@ def shoelace(n: int = 40, eyelets: int = 6, linear: str = "auto") -> tuple[ss.Wo
     return world, end
 
 
-def line_world(n: int, sliding: int, linear: str = "auto") -> ss.World:
-    """A straight rope of n control points with fixed ends and `sliding` sliding points."""
-    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+def line_world(n: int, sliding: int, linear: str = "auto") -> tuple[ss.World, ss.FixedPoint]:
+    """A straight rope of n control points through `sliding` rings, one end fixed, the other
+    dragged along the rope (no gravity: with no stiffness to hold it, a rope under gravity
+    would fall through every ring and the rows would leave the system)."""
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0))
     world.linear_solver = linear
     pts = np.linspace([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], n)
     rope = world.add_curve(ss.bspline(pts), mass=1.0, damping=1.0)
     world.add(ss.FixedPoint(rope, s=0.0))
-    world.add(ss.FixedPoint(rope, s=1.0))
+    end = world.add(ss.FixedPoint(rope, s=1.0))
     for k in range(sliding):
-        world.add(ss.SlidingPoint(rope, s=(k + 0.5) / sliding * 0.98 + 0.01))
-    return world
+        world.add(ss.SlidingPoint(rope, s=(k + 0.5) / sliding * 0.98 + 0.01, on_exit="clamp"))
+    return world, end
 
 
 def patch_world(n: int, sliding: int, linear: str = "auto") -> ss.World:
@@ -155,7 +157,8 @@ def main() -> None:
     ts = []
     for n in sizes:
         steps = max(20, min(2000, 2_000_000 // n))
-        t = time_steps(line_world(n, 10), steps, reps)
+        world, end = line_world(n, 10)
+        t = time_steps(world, steps, reps, drag=end)
         ts.append(t)
         print(f"| {n:,} | {fmt(t)} | {steps} |")
     print(f"\nFitted exponent in n: **{fit_exponent(sizes, ts):.2f}** (target ≤ 1.15)")
@@ -165,7 +168,9 @@ def main() -> None:
     print("|---|---|---|")
     ts = []
     for c in counts:
-        t = time_steps(line_world(10000, c), 100, reps)
+        world, end = line_world(10000, c)
+        t = time_steps(world, 100, reps, drag=end)
+        assert sum(k.active for k in world.constraints) == c + 2, "rows left the system"
         ts.append(t)
         print(f"| {c:,} | {3 * c + 6:,} | {fmt(t)} |")
     print(
