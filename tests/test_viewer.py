@@ -154,7 +154,13 @@ def test_scene_picker_switches_scene(viewer, page):
 
 def test_editing_a_sliding_target_moves_the_curve(viewer, page):
     open_scene(viewer, page, "direct-edit")
+    # start from the straight curve: where the script has moved it to depends on the time
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_role("button", name="Reset").click()
+    wait_for(lambda: viewer.time == 0.0, what="reset")
     page.get_by_label("Play scene script", exact=True).uncheck()  # take over from the script
+    wait_for(lambda: not viewer.state.script_on, what="script off")
+    page.get_by_role("button", name="Play").click()
     wait_for(lambda: not viewer.state.script_on, what="script off")
     pick(page, "Target of", "edit")
     before = viewer.read(lambda sc: sc.bodies["curve"].control_points)
@@ -223,6 +229,28 @@ def test_save_writes_a_scene_that_loads_back(viewer, page, tmp_path):
     assert back.time == pytest.approx(t)
     assert np.allclose(back.bodies["lace"].control_points, cp)
     page.get_by_role("button", name="Play").click()
+
+
+def test_surface_scene_renders_and_runs(viewer, page):
+    # after the curve tests: opening a fresh scene changes what they start from
+    open_scene(viewer, page, "patch-one-slide")
+    page.get_by_role("button", name="Play").click()
+    wait_for(lambda: not viewer.state.paused, what="play")
+    assert viewer.read(lambda sc: sc.name) == "patch-one-slide"
+    assert "/surface/0" in viewer.state.nodes
+    page.get_by_label("Grid", exact=True).uncheck()
+    viewer.server.scene.set_global_visibility(False)
+    time.sleep(1.0)
+    background = view_pixels(page)
+    viewer.server.scene.set_global_visibility(True)
+    time.sleep(1.0)
+    shown = view_pixels(page)
+    page.get_by_label("Grid", exact=True).check()
+    changed = np.count_nonzero(np.abs(shown - background).sum(axis=2) > 60)
+    assert changed > 5000, f"only {changed} pixels differ from the background-only frame"
+    t0 = viewer.time
+    wait_for(lambda: viewer.time > t0 + 0.3, what="simulated time to advance")
+    assert viewer.state.error == ""
 
 
 def test_refuses_non_loopback_unless_asked():

@@ -46,6 +46,7 @@ INACTIVE_RGB = (110, 110, 110)
 PROBE_RGB = (255, 140, 30)
 POLYGON_RGB = (120, 160, 255)
 CURVE_RGB = ((230, 80, 60), (170, 120, 240), (70, 170, 230), (220, 160, 90), (120, 200, 120))
+SURFACE_RGB = ((233, 184, 165), (140, 190, 230), (200, 170, 230), (170, 215, 160))
 CLICK_MODES = ("Grab (probe)", "Add sliding point", "Off")
 
 
@@ -103,6 +104,38 @@ def _ray_distance(points: np.ndarray, origin, direction) -> np.ndarray:
     rel = np.asarray(points, dtype=float) - np.asarray(origin, dtype=float)
     t = np.maximum(rel @ d, 0.0)
     return np.linalg.norm(rel - t[:, None] * d, axis=1)
+
+
+def _grid_faces(m: int, n: int) -> np.ndarray:
+    """Triangles (two per cell) of an ``m x n`` vertex grid stored row-major."""
+    i, j = np.meshgrid(np.arange(m - 1), np.arange(n - 1), indexing="ij")
+    a = (i * n + j).ravel()
+    b, c, d = a + n, a + 1, a + n + 1
+    return np.concatenate([np.stack([a, b, c], 1), np.stack([c, b, d], 1)]).astype(np.uint32)
+
+
+def _net_segments(control: np.ndarray) -> np.ndarray:
+    """The control net of a ``(nu, nv, 3)`` grid as (N, 2, 3) line segments."""
+    q = np.asarray(control, dtype=np.float32)
+    rows = [_segments(q[i]) for i in range(q.shape[0])]
+    cols = [_segments(q[:, j]) for j in range(q.shape[1])]
+    return np.concatenate(rows + cols)
+
+
+def _cylinder(base, height: float, radius: float, k: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """A vertical (+z) closed cylinder as (vertices, faces), for stakes."""
+    t = np.linspace(0.0, 2.0 * np.pi, k, endpoint=False)
+    ring = np.stack([radius * np.cos(t), radius * np.sin(t), np.zeros(k)], 1)
+    b = np.asarray(base, dtype=float)
+    top = ring + [0.0, 0.0, height]
+    verts = np.vstack([b + ring, b + top, [b], [b + [0.0, 0.0, height]]])
+    i = np.arange(k)
+    j = (i + 1) % k
+    side = np.concatenate([np.stack([i, j, i + k], 1), np.stack([j, j + k, i + k], 1)])
+    caps = np.concatenate(
+        [np.stack([np.full(k, 2 * k), j, i], 1), np.stack([np.full(k, 2 * k + 1), i + k, j + k], 1)]
+    )
+    return verts.astype(np.float32), np.concatenate([side, caps]).astype(np.uint32)
 
 
 def _is_loopback(host: str) -> bool:
@@ -184,24 +217,36 @@ def remove_constraint(scene: Scene, name: str) -> list[str]:
 
 def scene_bounds(frame: dict) -> tuple[np.ndarray, float]:
     """Centre and size (largest extent) of what a captured frame shows."""
-    pts = [c["samples"] for c in frame["curves"]] + [c["control"] for c in frame["curves"]]
-    pts += [m["pos"][None] for m in frame["markers"]]
+    pts = _body_points(frame) + [m["pos"][None] for m in frame["markers"]]
     for it in frame["scenery"]:
-        for k in ("center", "start", "end"):
+        for k in ("center", "start", "end", "base", "tip"):
             if k in it:
-                pts.append(np.asarray(it[k], dtype=float)[None])
+                pts.append(np.asarray(it[k], dtype=float).reshape(1, 3))
         if "points" in it:
             pts.append(np.asarray(it["points"], dtype=float))
-    allp = np.concatenate(pts)
+    allp = np.concatenate(pts) if pts else np.zeros((1, 3))
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     return 0.5 * (lo + hi), float(max(np.max(hi - lo), 1e-3))
+
+
+def _body_points(frame: dict) -> list[np.ndarray]:
+    """Curve samples and control points, surface meshes and control nets, as (k, 3) arrays."""
+    pts = [c["samples"] for c in frame["curves"]] + [c["control"] for c in frame["curves"]]
+    for sf in frame.get("surfaces", []):
+        pts += [sf["mesh"].reshape(-1, 3), sf["control"].reshape(-1, 3)]
+    return pts
+
+
+def _curves(scene: Scene) -> dict:
+    """The scene's curve bodies (surfaces are not picked by clicks)."""
+    return {name: b for name, b in scene.bodies.items() if isinstance(b, ss.Curve)}
 
 
 def closest_curve_point(scene: Scene, origin, direction) -> tuple[str, float, float]:
     """(body name, s, distance) of the curve point nearest to a click ray."""
     s = np.linspace(0.0, 1.0, CURVE_SAMPLES * 2)
     best = ("", 0.0, math.inf)
-    for name, curve in scene.bodies.items():
+    for name, curve in _curves(scene).items():
         d = _ray_distance(np.asarray(curve.evaluate(s)).reshape(-1, 3), origin, direction)
         i = int(np.argmin(d))
         if d[i] < best[2]:
@@ -216,7 +261,7 @@ def closest_curve_point(scene: Scene, origin, direction) -> tuple[str, float, fl
 def closest_control_point(scene: Scene, origin, direction) -> tuple[str, int, float]:
     """(body name, index, distance) of the control point nearest to a click ray."""
     best = ("", 0, math.inf)
-    for name, curve in scene.bodies.items():
+    for name, curve in _curves(scene).items():
         d = _ray_distance(np.asarray(curve.control_points), origin, direction)
         i = int(np.argmin(d))
         if d[i] < best[2]:
@@ -435,10 +480,16 @@ class Viewer:
         with st.lock:
             frame = self._snapshot()
             center, self.size = scene_bounds(frame)
+            curves = [b for b in self.scene.spec["bodies"] if not _is_surface(b)]
+            surfaces = [b for b in self.scene.spec["bodies"] if _is_surface(b)]
             self._curve_colors = [
                 _bright(_rgb(b.get("color"), None), CURVE_RGB[i % len(CURVE_RGB)])
-                for i, b in enumerate(self.scene.spec["bodies"])
-            ]
+                for i, b in enumerate(curves)
+            ] or [CURVE_RGB[0]]
+            self._surface_colors = [
+                _bright(_rgb(b.get("color"), None), SURFACE_RGB[i % len(SURFACE_RGB)])
+                for i, b in enumerate(surfaces)
+            ] or [SURFACE_RGB[0]]
             for h in list(st.nodes.values()) + list(st.gizmos.values()):
                 h.remove()
             st.nodes.clear()
@@ -472,7 +523,12 @@ class Viewer:
             elif it["type"] == "segment":
                 pts = _segments(np.array([it["start"], it["end"]]))
                 nodes[name] = sc.add_line_segments(name, pts, color, thickness=w * 0.7)
-            else:
+            elif it["type"] == "stake":
+                verts, faces = _cylinder(it["base"], it["height"], it.get("radius", 0.01))
+                nodes[name] = sc.add_mesh_simple(
+                    name, verts, faces, color=color, cast_shadow=False, receive_shadow=False
+                )
+            elif "points" in it:
                 pts = _segments(np.array(it["points"]), closed=it.get("closed", False))
                 nodes[name] = sc.add_line_segments(name, pts, color, thickness=w * 0.5)
         cell = 10.0 ** math.floor(math.log10(self.size / 4))
@@ -539,7 +595,7 @@ class Viewer:
 
     def _set_camera(self, frame: dict, center: np.ndarray) -> None:
         """Look at the scene along the normal of its [view] plane."""
-        pts = np.concatenate([c["samples"] for c in frame["curves"]])
+        pts = np.concatenate(_body_points(frame) or [np.zeros((1, 3))])
         proj = Projection.for_scene(self.scene.view, self.scene.world.gravity, pts)
         position = center + proj.normal * self.size * 1.15
         cam = self.server.initial_camera
@@ -558,6 +614,13 @@ class Viewer:
                 self._lines(f"/curve/{i}", _segments(c["samples"]), color, 0.008)
                 self._lines(f"/polygon/{i}", _segments(c["control"]), POLYGON_RGB, 0.002, show_poly)
                 self._points(f"/cpoints/{i}", c["control"], POLYGON_RGB, 0.012, show_poly)
+            for i, sf in enumerate(frame.get("surfaces", [])):
+                color = self._surface_colors[i % len(self._surface_colors)]
+                self._mesh(f"/surface/{i}", sf["mesh"], color)
+                net = _net_segments(sf["control"])
+                self._lines(f"/net/{i}", net, POLYGON_RGB, 0.002, show_poly)
+                cp = sf["control"].reshape(-1, 3)
+                self._points(f"/netpoints/{i}", cp, POLYGON_RGB, 0.012, show_poly)
             self._draw_markers(frame)
             self._draw_probe(frame)
             self._move_attached(frame)
@@ -577,6 +640,27 @@ class Viewer:
         h.points = segments
         if h.visible != visible:
             h.visible = visible
+
+    def _mesh(self, name, grid, color) -> None:
+        """A shaded surface mesh from an ``(m, n, 3)`` grid of points: created once, then only
+        its vertices are updated."""
+        m, n = grid.shape[:2]
+        verts = np.ascontiguousarray(grid.reshape(-1, 3), dtype=np.float32)
+        h = self.state.nodes.get(name)
+        if h is None or len(h.vertices) != len(verts):
+            if h is not None:
+                h.remove()
+            self.state.nodes[name] = self.server.scene.add_mesh_simple(
+                name,
+                verts,
+                _grid_faces(m, n),
+                color=color,
+                side="double",
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            return
+        h.vertices = verts
 
     def _points(self, name, points, color, size, visible=True) -> None:
         """A point cloud ``name`` (control points), updated in place like :meth:`_lines`."""
@@ -770,6 +854,16 @@ class Viewer:
         # no image-based lighting: its start-up filtering stalls software (SwiftShader) WebGL
         # for seconds, and the unlit lines and small spheres do not need it
         self.server.scene.configure_environment_map(hdri=None)
+        # cheap lights instead, enough to shade the surfaces (no shadows: acne on thin sheets)
+        self.server.scene.configure_default_lights(enabled=True, cast_shadow=False)
+        s = math.sqrt(0.5)
+        self.server.scene.add_light_hemisphere(
+            "/lights/hemisphere",
+            sky_color=(255, 255, 255),
+            ground_color=(90, 90, 110),
+            intensity=0.7,
+            wxyz=(s, s, 0.0, 0.0),  # three.js' +y sky toward +z
+        )
         gui.configure_theme(dark_mode=True, control_width="medium", show_share_button=False)
         gui.set_panel_label("slidespline")
         self._gui_run(gui)
@@ -1029,7 +1123,7 @@ class Viewer:
         st = self.state
         with st.lock:
             sc, w = self.scene, self.scene.world
-            dofs = 3 * sum(c.n for c in sc.bodies.values())
+            dofs = sum(np.asarray(b.control_points).size for b in sc.bodies.values())
             active = sum(bool(h.active) for h in w.constraints)
             text = (
                 f"| | |\n|---|---|\n"
@@ -1087,8 +1181,15 @@ class Viewer:
         return cb
 
 
+def _is_surface(body_spec: dict) -> bool:
+    return str(body_spec.get("kind", "")).endswith("_surface")
+
+
 def frame_min_z(frame: dict) -> float:
-    return float(min(np.min(c["samples"][:, 2]) for c in frame["curves"]))
+    """Lowest z of what a frame shows (curves, surfaces, markers, scenery), for the grid."""
+    pts = _body_points(frame) + [m["pos"][None] for m in frame["markers"]]
+    pts += [np.asarray(it["base"], dtype=float)[None] for it in frame["scenery"] if "base" in it]
+    return float(min(np.min(np.asarray(p)[..., 2]) for p in pts)) if pts else 0.0
 
 
 # --------------------------------------------------------------------------------------------
