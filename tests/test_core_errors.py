@@ -354,3 +354,21 @@ def test_restore_rejects_foreign_or_corrupt_snapshot(scene, unchanged):
     world.step(5)
     world.restore(snap)
     np.testing.assert_equal(world.snapshot(), snap)
+
+
+def test_clock_setter_rejects_bad_times_and_keeps_the_state():
+    """world.time is assignable (a loaded scene sets its clock) but only to a finite t >= 0;
+    a refused value changes nothing, an accepted one changes only the clock."""
+    world = ss.World()
+    curve = world.add_curve(ss.bspline(ref.straight_points(6)), mass=1.0)
+    world.step(3)
+    before = curve.control_points
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="^time"):
+            world.time = bad
+    with pytest.raises(TypeError, match="^time"):
+        world.time = "soon"
+    assert world.time == pytest.approx(3 * world.timestep)
+    world.time = 12.5
+    assert world.time == 12.5
+    np.testing.assert_array_equal(curve.control_points, before)

@@ -270,8 +270,12 @@ class World:
 
     @property
     def time(self) -> float:
-        """Simulated time (s)."""
+        """Simulated time (s); assignable (the clock only, e.g. when a saved scene is loaded)."""
         return self._core.time
+
+    @time.setter
+    def time(self, value: float) -> None:
+        self._core.time = _number("time", value)
 
     @property
     def curves(self) -> list[Curve]:

@@ -155,6 +155,10 @@ impl World {
     fn time(&self) -> f64 {
         self.inner.time()
     }
+    #[setter]
+    fn set_time(&mut self, t: f64) -> PyResult<()> {
+        self.inner.set_time(t).map_err(py_err)
+    }
     #[getter]
     fn conflicts(&self) -> Vec<usize> {
         self.inner.conflicts().to_vec()

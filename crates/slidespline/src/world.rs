@@ -171,6 +171,11 @@ impl World {
     pub fn time(&self) -> f64 {
         self.time
     }
+    /// Set the clock (e.g. when a saved scene is loaded); nothing in the dynamics depends on it.
+    pub fn set_time(&mut self, t: f64) -> Result<()> {
+        self.time = error::non_negative("time", t)?;
+        Ok(())
+    }
     /// Number of rows analysed by the sparse KKT path so far (pattern changes).
     pub fn kkt_analyses(&self) -> usize {
         self.ws.kkt.analyses
