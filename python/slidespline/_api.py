@@ -8,6 +8,7 @@ when it refuses.
 from __future__ import annotations
 
 import warnings
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Union
@@ -471,7 +472,7 @@ class World:
         )
 
 
-class _Body:
+class _Body(ABC):
     """What curves and surfaces share: their world, id and physical parameters."""
 
     _set_params_call = ""  # name of the engine call that sets stretch, bend and damping
@@ -480,8 +481,9 @@ class _Body:
         self._world = world
         self._id = ident
 
-    def _info(self) -> dict[str, Any]:  # pragma: no cover - every body overrides
-        raise NotImplementedError
+    @abstractmethod
+    def _info(self) -> dict[str, Any]:
+        """The engine's description of the body (kind, degree, parameters, ...)."""
 
     @property
     def world(self) -> World:
@@ -643,7 +645,7 @@ class Surface(_Body):
 # ---- constraints --------------------------------------------------------------------------------
 
 
-class Constraint:
+class Constraint(ABC):
     """Base of all constraints: create one unbound, then ``world.add(c)``."""
 
     _target_name = "target"
@@ -660,8 +662,9 @@ class Constraint:
             if body._world is not world:
                 raise ValueError(f"{type(self).__name__}: its curve belongs to another world")
 
-    def _attach(self, core: Any) -> int:  # pragma: no cover - every kind overrides
-        raise NotImplementedError
+    @abstractmethod
+    def _attach(self, core: Any) -> int:
+        """Create the constraint in the engine ``core``; returns its id."""
 
     def _detach(self, info: dict[str, Any]) -> None:
         self._frozen = {**info, "active": False}
