@@ -89,6 +89,14 @@ def _opt_number(name: str, value: Any) -> float | None:
     return None if value is None else _number(name, value)
 
 
+def _spring_fields(name: str, springs: Any, stiffnesses: tuple[str, ...]) -> tuple | None:
+    """``(stiffness..., samples)`` of a Springs or Cloth description, each field checked."""
+    if springs is None:
+        return None
+    values = tuple(_number(f"{name}.{k}", getattr(springs, k)) for k in stiffnesses)
+    return (*values, _index(f"{name}.samples", springs.samples))
+
+
 def _index(name: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{name}: expected an integer, got {type(value).__name__}")
@@ -327,13 +335,7 @@ class World:
             )
         if springs is not None and not isinstance(springs, Springs):
             raise TypeError(f"springs: expected ss.Springs, got {type(springs).__name__}")
-        sp = None
-        if springs is not None:
-            sp = (
-                _number("springs.stretch", springs.stretch),
-                _number("springs.bend", springs.bend),
-                _index("springs.samples", springs.samples),
-            )
+        sp = _spring_fields("springs", springs, ("stretch", "bend"))
         cid = self._core.add_curve(
             shape.kind,
             shape.points,
@@ -368,14 +370,7 @@ class World:
             )
         if cloth is not None and not isinstance(cloth, Cloth):
             raise TypeError(f"cloth: expected ss.Cloth, got {type(cloth).__name__}")
-        cl = None
-        if cloth is not None:
-            cl = (
-                _number("cloth.stretch", cloth.stretch),
-                _number("cloth.shear", cloth.shear),
-                _number("cloth.bend", cloth.bend),
-                _index("cloth.samples", cloth.samples),
-            )
+        cl = _spring_fields("cloth", cloth, ("stretch", "shear", "bend"))
         nu, nv, _ = shape.grid.shape
         sid = self._core.add_surface(
             shape.kinds,
