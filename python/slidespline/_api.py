@@ -240,6 +240,7 @@ class World:
         self._constraints: dict[int, Constraint] = {}
         self._probes: dict[int, Probe] = {}
         self._warned_conflict = False
+        self._tau_given = tau is not None  # False: tau follows 2 * timestep
 
     # settings
     timestep = property(
@@ -276,6 +277,12 @@ class World:
     @tau.setter
     def tau(self, value: float | None) -> None:
         self._core.set_tau(_opt_number("tau", value))
+        self._tau_given = value is not None
+
+    @property
+    def tau_follows_timestep(self) -> bool:
+        """True while ``tau`` is the engine default ``2 * timestep`` (never assigned)."""
+        return not self._tau_given
 
     @property
     def time(self) -> float:
@@ -290,6 +297,11 @@ class World:
     def curves(self) -> list[Curve]:
         """The curves, in the order they were added."""
         return list(self._curves)
+
+    @property
+    def bodies(self) -> list[Curve | Surface]:
+        """Curves and surfaces together, in the order they were added."""
+        return sorted(self._curves + self._surfaces, key=lambda b: b._id)
 
     @property
     def constraints(self) -> list[Constraint]:
@@ -347,7 +359,7 @@ class World:
             _number("damping", damping),
             sp,
         )
-        curve = Curve(self, cid)
+        curve = Curve(self, cid, shape.points)
         self._curves.append(curve)
         return curve
 
@@ -385,7 +397,7 @@ class World:
             _number("damping", damping),
             cl,
         )
-        surface = Surface(self, sid)
+        surface = Surface(self, sid, shape.grid)
         self._surfaces.append(surface)
         return surface
 
@@ -472,9 +484,16 @@ class _Body(ABC):
 
     _set_params_call = ""  # name of the engine call that sets stretch, bend and damping
 
-    def __init__(self, world: World, ident: int) -> None:
+    def __init__(self, world: World, ident: int, initial: np.ndarray) -> None:
         self._world = world
         self._id = ident
+        self._initial_points = np.array(initial, dtype=np.float64)
+
+    @property
+    def initial_control_points(self) -> np.ndarray:
+        """The control points the body was created with: the rest shape of its springs or
+        cloth (a copy)."""
+        return self._initial_points.copy()
 
     @abstractmethod
     def _info(self) -> dict[str, Any]:
@@ -744,6 +763,19 @@ class _Sliding(Constraint):
             frozen = getattr(self, "_frozen", None)
             return list(frozen["s"]) if frozen else list(self._initial)
         return list(self._info()["s"])
+
+    @property
+    def free_parameters(self) -> list[float]:
+        """Current values of the free parameters this constraint owns (s, or u, v, ...)."""
+        return self._free()
+
+    @property
+    def free_velocities(self) -> list[float]:
+        """Their rates ``ṡ`` (zeros while unbound)."""
+        if self._world is None:
+            frozen = getattr(self, "_frozen", None)
+            return list(frozen["s_velocity"]) if frozen else [0.0] * len(self._initial)
+        return list(self._info()["s_velocity"])
 
 
 def _curve(name: str, curve: Any) -> Curve:
@@ -1055,11 +1087,6 @@ class Link(_Sliding):
             self.slide[1],
             self._on_exit,
         )
-
-    @property
-    def free_parameters(self) -> list[float]:
-        """Current values of the sliding sides' parameters."""
-        return self._free()
 
 
 class Suture(Link):

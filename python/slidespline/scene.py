@@ -47,6 +47,7 @@ CURVE_KINDS = ("bspline", "uniform_bspline", "catmull_rom")
 SURFACE_KINDS = ("bspline_surface", "uniform_bspline_surface", "catmull_rom_surface")
 BODY_KINDS = CURVE_KINDS + SURFACE_KINDS
 SOLVERS = ("epsilon", "exact")
+LINEAR_SOLVERS = ("auto", "schur", "kkt")
 ON_EXIT = ("release", "clamp")
 CONSTRAINT_TYPES = (
     "FixedPoint",
@@ -240,6 +241,7 @@ _WORLD_KEYS = {
     "timestep": "a number > 0 (seconds)",
     "gravity": "an array of 3 numbers",
     "solver": "'epsilon' or 'exact'",
+    "linear_solver": "'auto', 'schur' or 'kkt'",
     "epsilon": "a number > 0",
     "tau": "a number > 0 (seconds)",
     "time": "a number >= 0 (seconds)",
@@ -537,6 +539,10 @@ def _validate(data: dict, ck: _Checker) -> dict:
         world["gravity"] = ck.vector(w["gravity"], "world.gravity")
     if "solver" in w:
         world["solver"] = ck.string(w["solver"], "world.solver", SOLVERS)
+    if "linear_solver" in w:
+        world["linear_solver"] = ck.string(
+            w["linear_solver"], "world.linear_solver", LINEAR_SOLVERS
+        )
     if "epsilon" in w:
         world["epsilon"] = ck.number(w["epsilon"], "world.epsilon", gt=0.0)
     if "tau" in w:
@@ -1280,6 +1286,8 @@ def _build(spec: dict, source: str):
     w = spec["world"]
     kw = {k: w[k] for k in ("timestep", "solver", "epsilon", "tau") if k in w}
     world = call("world", ss.World, gravity=tuple(w["gravity"]), **kw)
+    if "linear_solver" in w:
+        call("world.linear_solver", setattr, world, "linear_solver", w["linear_solver"])
 
     curves = {}
     for i, b in enumerate(spec["bodies"]):
@@ -1324,9 +1332,16 @@ def _build(spec: dict, source: str):
         curves[b["name"]] = curve
 
     handles: dict = {}
-    dependent = ("sliding", "suture")
-    order = [i for i, c in enumerate(spec["constraints"]) if not any(k in c for k in dependent)]
-    order += [i for i, c in enumerate(spec["constraints"]) if any(k in c for k in dependent)]
+    # file order, except that a constraint sharing another's free parameter (sliding, suture)
+    # comes right after it: a saved world is rebuilt in its original order
+    cons = spec["constraints"]
+    pos = {c["name"]: i for i, c in enumerate(cons)}
+
+    def place(i):
+        ref = cons[i].get("sliding") or cons[i].get("suture")
+        return (pos[ref] + 0.5, i) if ref is not None and pos[ref] > i else (i, 0)
+
+    order = sorted(range(len(cons)), key=place)
     for i in order:
         c = spec["constraints"][i]
         path = f"constraints[{i}]"
@@ -1660,51 +1675,18 @@ class Scene:
     def current_spec(self) -> dict:
         """The scene spec with every state field replaced by the current state."""
         spec = copy.deepcopy(self.spec)
-        world = self.world
+        names = {id(h): n for n, h in {**self.bodies, **self.objects}.items()}
+        live = world_spec(self.world, names)
+        spec["world"] = live["world"]
         spec["world"]["time"] = self.time
-        for k in ("timestep", "solver", "epsilon", "tau"):
-            val = getattr(world, k, None)
-            if k == "tau" and "tau" not in spec["world"]:
-                continue  # keep the engine's default (it follows the timestep)
-            if val is not None:
-                spec["world"][k] = val if isinstance(val, str) else float(val)
-        spec["world"]["gravity"] = _floats(world.gravity)
+        live_bodies = {b["name"]: b for b in live["bodies"]}
         for b in spec["bodies"]:
-            curve = self.bodies[b["name"]]
-            # surfaces: (nu, nv, 3) nested lists, the same layout as their grid
-            b["state"] = {
-                "control_points": _floats(curve.control_points),
-                "velocities": _floats(curve.velocities),
-            }
-            for k in ("mass", "stretch", "bend", "damping"):
-                b[k] = float(getattr(curve, k))
-        for c in spec["constraints"]:
-            h = self.objects[c["name"]]
-            c["active"] = bool(h.active)
-            if c["type"] == "SlidingPoint" and c["body"] in self.surfaces:
-                if h.uv is not None:
-                    c["uv"] = [float(x) for x in h.uv]
-            elif c["type"] == "Link":
-                free = list(h.free_parameters)
-                for side in ("a", "b"):
-                    if c["slide_" + side]:
-                        if c[side] in self.surfaces:
-                            c["at_" + side] = [float(free.pop(0)), float(free.pop(0))]
-                        else:
-                            c["at_" + side] = float(free.pop(0))
-            else:
-                for attr in FREE_PARAMS.get(c["type"], ()):
-                    c[attr] = float(getattr(h, attr))
-            if c["type"] in ("FixedPoint", "FixedControlPoint", "SlidingPoint"):
-                c["target"] = _floats(h.target)
-            for prop in ("tangent", "curvature"):
-                if prop in c:
-                    c[prop] = _floats(get_property(h, prop))
-        for p in spec["probes"]:
-            h = self.objects[p["name"]]
-            p["active"] = bool(h.active)
-            p["target"] = _floats(h.target)
-            p["stiffness"] = float(h.stiffness)
+            lb = live_bodies[b["name"]]
+            for k in ("mass", "stretch", "bend", "damping", "state"):
+                b[k] = lb[k]
+        by_name = {c["name"]: c for c in live["constraints"] + live["probes"]}
+        spec["constraints"] = [by_name[c["name"]] for c in spec["constraints"]]
+        spec["probes"] = [by_name[p["name"]] for p in spec["probes"]]
         return spec
 
 
@@ -1862,121 +1844,156 @@ def _ordered(d: dict, order) -> dict:
     return out
 
 
-_KIND_TO_TYPE = {t.lower(): t for t in CONSTRAINT_TYPES}
-_KIND_TO_TYPE.update(
-    {
-        "fixed_point": "FixedPoint",
-        "fixed_control_point": "FixedControlPoint",
-        "sliding_point": "SlidingPoint",
-        "running_knot": "RunningKnot",
-        "double_sliding": "DoubleSliding",
-        "tangent_sliding": "TangentSliding",
-        "curvature_sliding": "CurvatureSliding",
+def _surface_kind(kinds) -> str:
+    if kinds[0] != kinds[1]:
+        raise SceneError(f"save_scene: a surface with kinds {kinds} has no scene-file kind")
+    return f"{kinds[0]}_surface"
+
+
+def _body_spec(body, name: str) -> dict:
+    """A scene-file body from a live curve or surface: its construction (the initial control
+    points, the rest shape of its springs) and its current state."""
+    state = {"control_points": _floats(body.control_points), "velocities": _floats(body.velocities)}
+    if isinstance(body, _api().Surface):
+        b = {"name": name, "kind": _surface_kind(body.kind)}
+        if b["kind"] == "bspline_surface":
+            b["degree"] = [int(d) for d in body.degree]
+            info = body._info()
+            b["knots"] = [_floats(k) for k in info["knots"]]
+        cloth = body._info()["cloth"]
+        if cloth is not None:
+            b["cloth"] = dict(zip(("stretch", "shear", "bend"), map(float, cloth[:3])))
+            b["cloth"]["samples"] = int(cloth[3])
+        b["grid"] = _floats(body.initial_control_points)
+    else:
+        b = {"name": name, "kind": str(body.kind)}
+        if b["kind"] == "bspline":
+            b["degree"] = int(body.degree)
+            b["knots"] = _floats(body.knots)
+        if body.springs is not None:
+            sp = body.springs
+            b["springs"] = {
+                "stretch": float(sp.stretch),
+                "bend": float(sp.bend),
+                "samples": int(sp.samples),
+            }
+        b["points"] = _floats(body.initial_control_points)
+    for k in ("mass", "stretch", "bend", "damping"):
+        b[k] = float(getattr(body, k))
+    b["state"] = state
+    return b
+
+
+def _where_spec(body, s, uv) -> dict:
+    if isinstance(body, _api().Surface):
+        return {"uv": [float(x) for x in uv]}
+    return {"s": float(s)}
+
+
+def _constraint_spec(h, name: str, name_of) -> dict:
+    """A scene-file constraint from a live handle: its construction with the free parameters
+    at their current values, its target and its active flag."""
+    ss = _api()
+    t = type(h).__name__
+    c: dict = {"type": t, "name": name}
+    if isinstance(h, ss.Suture):
+        c.update(thread=name_of(h.a), tissue=name_of(h.b), uv=[float(x) for x in h.uv])
+        c.update(s=float(h.s), on_exit=h.on_exit)
+    elif isinstance(h, ss.Link):
+        c.update(a=name_of(h.a), b=name_of(h.b))
+        free = list(h.free_parameters)
+        for side, body, at, slides in (
+            ("a", h.a, h.at_a, h.slide[0]),
+            ("b", h.b, h.at_b, h.slide[1]),
+        ):
+            surface = isinstance(body, ss.Surface)
+            if slides:
+                at = (free.pop(0), free.pop(0)) if surface else (free.pop(0), 0.0)
+            c["at_" + side] = [float(at[0]), float(at[1])] if surface else float(at[0])
+        c.update(slide_a=bool(h.slide[0]), slide_b=bool(h.slide[1]), on_exit=h.on_exit)
+    elif isinstance(h, ss.SutureNormal):
+        c["suture"] = name_of(h.suture)
+    elif isinstance(h, (ss.TangentSliding, ss.CurvatureSliding)):
+        c["sliding"] = name_of(h.sliding)
+        if isinstance(h, ss.TangentSliding):
+            c.update(tangent=_floats(h.tangent), direction_only=bool(h.direction_only))
+        else:
+            c["curvature"] = _floats(h.curvature)
+    else:
+        c["body"] = name_of(h.curve)
+        if isinstance(h, ss.FixedPoint):
+            c.update(_where_spec(h.curve, h.s, h.uv))
+        elif isinstance(h, ss.FixedControlPoint):
+            c["index"] = int(h.index)
+        elif isinstance(h, ss.SlidingPoint):
+            c.update(_where_spec(h.curve, h.s, h.uv))
+        elif isinstance(h, ss.RunningKnot):
+            c.update(s=float(h.s), anchor=float(h.anchor))
+        elif isinstance(h, ss.DoubleSliding):
+            c.update(s1=float(h.s1), s2=float(h.s2))
+        if isinstance(h, (ss.FixedPoint, ss.FixedControlPoint, ss.SlidingPoint)):
+            c["target"] = _floats(h.target)
+        if isinstance(h, (ss.FixedPoint, ss.FixedControlPoint)):
+            c["axes"] = str(h.axes)
+        else:
+            c["on_exit"] = h.on_exit
+    c["active"] = bool(h.active)
+    return c
+
+
+def _probe_spec(h, name: str, name_of) -> dict:
+    p = {"name": name, "body": name_of(h.curve)}
+    p.update(_where_spec(h.curve, h.s, h.uv))
+    p.update(target=_floats(h.target), stiffness=float(h.stiffness), active=bool(h.active))
+    return p
+
+
+def world_spec(world, names: dict | None = None) -> dict:
+    """The world's settings, bodies, constraints and probes as scene-file sections.
+
+    ``names`` maps ``id(handle)`` to a name; handles without one get ``curve0``, ``surface1``,
+    ``slidingpoint2``, ``probe0``, ... Bodies, constraints and probes are listed in the order
+    they were added (the engine's order, so that a reloaded world solves the same rows)."""
+    names = dict(names or {})
+    ss = _api()
+    if not isinstance(world, ss.World):
+        raise TypeError(f"save_scene() takes a Scene or a World, not {type(world).__name__}")
+
+    def name(h, default: str) -> str:
+        return names.setdefault(id(h), default)
+
+    def name_of(h) -> str:
+        if id(h) not in names:
+            raise SceneError(f"save_scene: {h!r} refers to an object that is not in this world")
+        return names[id(h)]
+
+    w = {
+        "timestep": float(world.timestep),
+        "gravity": _floats(world.gravity),
+        "solver": str(world.solver),
+        "linear_solver": str(world.linear_solver),
+        "epsilon": float(world.epsilon),
     }
-)
-
-
-def _same(a, b) -> bool:
-    if a is b:
-        return True
-    try:
-        return bool(a == b)
-    except Exception:
-        return False
+    if not world.tau_follows_timestep:
+        w["tau"] = float(world.tau)
+    w["time"] = float(world.time)
+    bodies = []
+    for i, b in enumerate(world.bodies):
+        kind = "surface" if isinstance(b, ss.Surface) else "curve"
+        bodies.append(_body_spec(b, name(b, f"{kind}{i}")))
+    constraints = [
+        _constraint_spec(h, name(h, f"{type(h).__name__.lower()}{i}"), name_of)
+        for i, h in enumerate(world.constraints)
+    ]
+    probes = [_probe_spec(h, name(h, f"probe{i}"), name_of) for i, h in enumerate(world.probes)]
+    return {"world": w, "bodies": bodies, "constraints": constraints, "probes": probes}
 
 
 def _spec_from_world(world) -> dict:
     """Describe a bare World (no Scene) as a spec; names are generated."""
-    if not hasattr(world, "curves") or not hasattr(world, "step"):
-        raise TypeError(f"save_scene() takes a Scene or a World, not {type(world).__name__}")
     spec: dict = {"scene": {"name": "world", "description": "saved from a World"}}
-    spec["world"] = {
-        "timestep": float(world.timestep),
-        "gravity": _floats(world.gravity),
-        "solver": str(world.solver),
-        "epsilon": float(world.epsilon),
-        "time": float(world.time),
-    }
-    if world.tau is not None:
-        spec["world"]["tau"] = float(world.tau)
-    curves = list(world.curves)
-    bodies = []
-    for i, c in enumerate(curves):
-        b = {"name": f"curve{i}", "kind": str(c.kind), "points": _floats(c.control_points)}
-        if c.kind == "bspline":
-            b["degree"] = int(c.degree)
-            if c.knots is not None:
-                b["knots"] = _floats(c.knots)
-        for k in ("mass", "stretch", "bend", "damping"):
-            b[k] = float(getattr(c, k))
-        b["state"] = {"velocities": _floats(c.velocities)}
-        bodies.append(b)
-    spec["bodies"] = bodies
-
-    def body_of(h):
-        for i, c in enumerate(curves):
-            if _same(h.curve, c):
-                return f"curve{i}"
-        raise ValueError("save_scene: a constraint refers to a curve not in world.curves")
-
-    constraints, probes, names = [], [], []
-    all_c = list(world.constraints) + list(getattr(world, "probes", []))
-    for i, h in enumerate(all_c):
-        kind = str(getattr(h, "kind", type(h).__name__))
-        t = _KIND_TO_TYPE.get(kind.lower().replace(" ", ""), _KIND_TO_TYPE.get(kind.lower()))
-        if t is None and kind.lower() == "probe":
-            t = "Probe"
-        if t is None:
-            raise ValueError(f"save_scene: unknown constraint kind {kind!r}")
-        name = f"{t.lower()}{i}"
-        names.append(name)
-        if t == "Probe":
-            probes.append(
-                {
-                    "name": name,
-                    "body": body_of(h),
-                    "s": float(h.s),
-                    "target": _floats(h.target),
-                    "stiffness": float(h.stiffness),
-                    "active": bool(h.active),
-                }
-            )
-            continue
-        c: dict = {"type": t, "name": name, "active": bool(h.active)}
-        if t in ("TangentSliding", "CurvatureSliding"):
-            owner = h.sliding
-            j = next((k for k, o in enumerate(all_c) if _same(o, owner)), None)
-            if j is None:
-                raise ValueError("save_scene: tangent/curvature constraint without its owner")
-            c["sliding"] = f"{_KIND_TO_TYPE[str(owner.kind).lower()].lower()}{j}"
-            if t == "TangentSliding":
-                c["tangent"] = _floats(get_property(h, "tangent"))
-                c["direction_only"] = bool(h.direction_only)
-            else:
-                c["curvature"] = _floats(get_property(h, "curvature"))
-        else:
-            c["body"] = body_of(h)
-            if t == "FixedPoint":
-                c["s"] = float(h.s)
-            if t == "FixedControlPoint":
-                c["index"] = int(h.index)
-            if t in ("FixedPoint", "FixedControlPoint", "SlidingPoint"):
-                c["target"] = _floats(h.target)
-            if t in ("FixedPoint", "FixedControlPoint"):
-                c["axes"] = str(h.axes)
-            if t == "SlidingPoint":
-                c["s"] = float(h.s)
-            if t == "RunningKnot":
-                c["s"] = float(h.s)
-                c["anchor"] = float(h.anchor)
-            if t == "DoubleSliding":
-                c["s1"], c["s2"] = float(h.s1), float(h.s2)
-            if t in ("SlidingPoint", "RunningKnot", "DoubleSliding"):
-                c["on_exit"] = str(h.on_exit)
-        constraints.append(c)
-    spec["constraints"] = constraints
-    spec["probes"] = probes
-    spec["script"] = {"duration": 1.0, "paths": [], "events": []}
+    spec.update(world_spec(world))
+    spec["script"] = {"duration": max(1.0, float(world.time) + 1.0), "paths": [], "events": []}
     spec["scenery"] = []
     spec["view"] = {}
     return spec
