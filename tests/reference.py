@@ -36,39 +36,17 @@ def clamped_knots(n: int, degree: int) -> np.ndarray:
     return np.concatenate([np.zeros(degree + 1), interior, np.ones(degree + 1)])
 
 
-class SplineBasis:
-    """All n basis functions of a clamped B-spline (and their derivatives) as one object."""
+class _PiecewiseBasis:
+    """Quadrature, Gram matrices and integrals shared by every basis kind.
 
-    def __init__(self, n: int, degree: int = 3, knots=None):
-        self.n = int(n)
-        self.degree = int(degree)
-        if knots is None:
-            t = clamped_knots(self.n, self.degree)
-        else:
-            t = np.asarray(knots, dtype=float)
-            if t.shape != (self.n + self.degree + 1,):
-                raise ValueError("knots must have length n + degree + 1")
-            t = (t - t[0]) / (t[-1] - t[0])  # rescale the domain to [0, 1]
-        self.knots = t
-        self._splines = [BSpline(t, np.eye(self.n), self.degree)]
-        for d in range(1, self.degree + 1):
-            self._splines.append(self._splines[0].derivative(d))
-        self._gram_cache: dict[int, np.ndarray] = {}
-        self._integral: np.ndarray | None = None
-
-    def values(self, s, deriv: int = 0) -> np.ndarray:
-        """Matrix B[k, i] = b_i^(deriv)(s_k); a scalar s gives a vector of length n."""
-        s_arr = np.asarray(s, dtype=float)
-        if np.any(s_arr < 0.0) or np.any(s_arr > 1.0):
-            raise ValueError("s outside [0, 1]")
-        if deriv > self.degree:
-            return np.zeros(s_arr.shape + (self.n,))
-        return np.asarray(self._splines[deriv](s_arr))
+    A subclass defines ``n``, ``degree``, ``breaks`` (the polynomial spans' boundaries on
+    [0, 1]) and ``values(s, deriv)``.
+    """
 
     def _quadrature(self, extra: int = 2):
-        """Gauss-Legendre nodes and weights on every non-empty knot span."""
+        """Gauss-Legendre nodes and weights on every non-empty span."""
         x, w = np.polynomial.legendre.leggauss(self.degree + extra)
-        spans = np.unique(self.knots)
+        spans = self.breaks
         nodes, weights = [], []
         for a, b in zip(spans[:-1], spans[1:]):
             nodes.append(0.5 * (b - a) * x + 0.5 * (a + b))
@@ -90,10 +68,116 @@ class SplineBasis:
             self._integral = w @ self.values(s)
         return self._integral
 
+
+class SplineBasis(_PiecewiseBasis):
+    """All n basis functions of a clamped B-spline (and their derivatives) as one object."""
+
+    def __init__(self, n: int, degree: int = 3, knots=None):
+        self.n = int(n)
+        self.degree = int(degree)
+        if knots is None:
+            t = clamped_knots(self.n, self.degree)
+        else:
+            t = np.asarray(knots, dtype=float)
+            if t.shape != (self.n + self.degree + 1,):
+                raise ValueError("knots must have length n + degree + 1")
+            t = (t - t[0]) / (t[-1] - t[0])  # rescale the domain to [0, 1]
+        self.knots = t
+        self.breaks = np.unique(t)
+        self._splines = [BSpline(t, np.eye(self.n), self.degree)]
+        for d in range(1, self.degree + 1):
+            self._splines.append(self._splines[0].derivative(d))
+        self._gram_cache: dict[int, np.ndarray] = {}
+        self._integral: np.ndarray | None = None
+
+    def values(self, s, deriv: int = 0) -> np.ndarray:
+        """Matrix B[k, i] = b_i^(deriv)(s_k); a scalar s gives a vector of length n."""
+        s_arr = np.asarray(s, dtype=float)
+        if np.any(s_arr < 0.0) or np.any(s_arr > 1.0):
+            raise ValueError("s outside [0, 1]")
+        if deriv > self.degree:
+            return np.zeros(s_arr.shape + (self.n,))
+        return np.asarray(self._splines[deriv](s_arr))
+
     def greville(self) -> np.ndarray:
         """Greville abscissae: sum_i greville_i b_i(s) = s (linear precision)."""
         p = self.degree
         return np.array([self.knots[i + 1 : i + p + 1].mean() for i in range(self.n)])
+
+
+# Uniform cubic kinds on n >= 4 control points: n - 3 segments of equal length in s; segment j
+# (s in [j, j+1] / (n - 3), local t = (n - 3) s - j in [0, 1]) blends q_j .. q_{j+3} with the
+# textbook basis matrices below (row m = coefficients of t^m of the four blending functions).
+#: Unclamped uniform cubic B-spline: (1-t)^3/6, (3t^3 - 6t^2 + 4)/6, (-3t^3 + 3t^2 + 3t + 1)/6,
+#: t^3/6 (Piegl & Tiller; Foley et al. eq. 11.34).
+UNIFORM_BSPLINE_MATRIX = (
+    np.array(
+        [[1.0, 4.0, 1.0, 0.0], [-3.0, 0.0, 3.0, 0.0], [3.0, -6.0, 3.0, 0.0], [-1.0, 3.0, -3.0, 1.0]]
+    )
+    / 6.0
+)
+#: Uniform Catmull-Rom (tension 1/2): P(t) = 1/2 [(-t^3 + 2t^2 - t) q_j + (3t^3 - 5t^2 + 2) q_j+1
+#: + (-3t^3 + 4t^2 + t) q_j+2 + (t^3 - t^2) q_j+3]; it interpolates q_1 .. q_{n-2}.
+CATMULL_ROM_MATRIX = (
+    np.array(
+        [
+            [0.0, 2.0, 0.0, 0.0],
+            [-1.0, 0.0, 1.0, 0.0],
+            [2.0, -5.0, 4.0, -1.0],
+            [-1.0, 3.0, -3.0, 1.0],
+        ]
+    )
+    / 2.0
+)
+
+
+class UniformCubicBasis(_PiecewiseBasis):
+    """The n basis functions of a uniform cubic kind ("uniform_bspline" or "catmull_rom")."""
+
+    def __init__(self, n: int, kind: str):
+        if n < 4:
+            raise ValueError(f"need n >= 4 control points, got {n}")
+        self.n, self.degree, self.kind = int(n), 3, kind
+        matrices = {"uniform_bspline": UNIFORM_BSPLINE_MATRIX, "catmull_rom": CATMULL_ROM_MATRIX}
+        self.matrix = matrices[kind]
+        self.segments = self.n - 3
+        self.breaks = np.linspace(0.0, 1.0, self.segments + 1)
+        self.knots = None
+        self._gram_cache: dict[int, np.ndarray] = {}
+        self._integral: np.ndarray | None = None
+
+    def values(self, s, deriv: int = 0) -> np.ndarray:
+        s_arr = np.asarray(s, dtype=float)
+        if np.any(s_arr < 0.0) or np.any(s_arr > 1.0):
+            raise ValueError("s outside [0, 1]")
+        flat = np.atleast_1d(s_arr).ravel()
+        seg = np.minimum((flat * self.segments).astype(int), self.segments - 1)
+        t = flat * self.segments - seg
+        # d^k/ds^k of t^m = m!/(m-k)! t^(m-k) (n-3)^k
+        powers = np.zeros((len(flat), 4))
+        for m in range(deriv, 4):
+            coef = np.prod(np.arange(m - deriv + 1, m + 1)) if deriv else 1.0
+            powers[:, m] = coef * t ** (m - deriv)
+        local = powers @ self.matrix * float(self.segments) ** deriv
+        out = np.zeros((len(flat), self.n))
+        for j in range(4):
+            out[np.arange(len(flat)), seg + j] = local[:, j]
+        return out.reshape(s_arr.shape + (self.n,))
+
+    def greville(self) -> np.ndarray:
+        """Abscissae x_i with sum_i x_i b_i(s) = s (both kinds reproduce linear functions):
+        x_i = (i - 1) / (n - 3) for the B-spline (centred weights 1/6, 4/6, 1/6) and for
+        Catmull-Rom (it interpolates x_i at s = (i - 1) / (n - 3))."""
+        return (np.arange(self.n) - 1.0) / self.segments
+
+
+def make_basis(n: int, kind: str = "bspline", degree: int = 3, knots=None):
+    """Basis of one of the engine's curve kinds, built from its textbook definition."""
+    if kind == "bspline":
+        return SplineBasis(n, degree, knots)
+    if degree != 3 or knots is not None:
+        raise ValueError(f"{kind} is cubic and uniform")
+    return UniformCubicBasis(n, kind)
 
 
 def evaluate(points, s, degree: int = 3, deriv: int = 0, knots=None) -> np.ndarray:
@@ -117,10 +201,11 @@ class CurveModel:
     gravity: tuple = (0.0, 0.0, -9.81)
     degree: int = 3
     knots: object = None
+    kind: str = "bspline"
     basis: SplineBasis = field(init=False)
 
     def __post_init__(self):
-        self.basis = SplineBasis(self.n, self.degree, self.knots)
+        self.basis = make_basis(self.n, self.kind, self.degree, self.knots)
         self.M = self.mass * self.basis.gram(0)
         self.K1 = self.basis.gram(1)
         self.K2 = self.basis.gram(2)
@@ -443,10 +528,12 @@ class SurfaceModel:
     bend: float = 0.0
     gravity: tuple = (0.0, 0.0, -9.81)
     degree: tuple = (3, 3)
+    kinds: tuple = ("bspline", "bspline")
+    knots: tuple = (None, None)
 
     def __post_init__(self):
-        self.bu = SplineBasis(self.nu, self.degree[0])
-        self.bv = SplineBasis(self.nv, self.degree[1])
+        self.bu = make_basis(self.nu, self.kinds[0], self.degree[0], self.knots[0])
+        self.bv = make_basis(self.nv, self.kinds[1], self.degree[1], self.knots[1])
         gu = [self.bu.gram(d) for d in range(3)]
         gv = [self.bv.gram(d) for d in range(3)]
         self.M = self.mass * np.kron(gu[0], gv[0])
@@ -553,3 +640,325 @@ def surface_static_equilibrium(problem: SurfaceStatic):
     grad = float(np.abs(problem.gradient(x)).max())
     q = problem.solve(x).q.reshape(problem.model.nu, problem.model.nv, 3)
     return q, x.reshape(-1, 2), grad
+
+
+# ----------------------------------------------------------------------------------------------
+# statics of every constraint kind (several bodies, constraints coupling the axes)
+#
+# The unknowns are all control points of all bodies, stacked body after body and flattened
+# row-major, x[offset_b + 3 i + a] = q^b_i[a], so a body's stiffness is np.kron(K_b, I_3). Every
+# constraint of slidespline is linear in x for given free parameters sigma:  C(sigma) x = r.
+# (paper eq. 7 and section 6: sliding point, running knot, double sliding, tangent and curvature
+# sliding; DESIGN.md: fixed points on some axes, fixed control points, links between bodies.)
+# For given sigma the minimiser of E(x) = 1/2 x^T K x - f^T x under C x = r is the KKT solve;
+# E*(sigma) is then minimised over sigma with dE*/dsigma_k = nu . (dC/dsigma_k x - dr/dsigma_k)
+# (envelope theorem, with K x - f + C^T nu = 0), which vanishes iff the constraint force does
+# no work along sigma (Ls^T lambda = 0 at rest, DESIGN.md section 2).
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+class StaticBody:
+    """One body of a :class:`StaticSystem`: a CurveModel or a SurfaceModel, at ``offset``."""
+
+    def __init__(self, model, offset: int):
+        self.model = model
+        self.offset = offset
+        self.surface = isinstance(model, SurfaceModel)
+
+    def weights(self, at, d=(0, 0)) -> np.ndarray:
+        """w with P^(d)(at) = sum_i w_i q_i (d = derivative order(s))."""
+        if self.surface:
+            return self.model.row(at, d[0], d[1])
+        return self.model.basis.values(float(at[0]), d[0])
+
+    def dims(self) -> int:
+        return 1 if not self.surface else 2
+
+
+class StaticSystem:
+    """Quadratic energy of several bodies (+ probes) under linear constraints C(sigma) x = r.
+
+    Constraint rows are built by the ``add_*`` methods; free parameters are numbered in the order
+    they are created (``add_free`` returns the index), their guesses in ``self.guess``.
+    """
+
+    def __init__(self, models):
+        self.bodies = []
+        off = 0
+        for m in models:
+            self.bodies.append(StaticBody(m, off))
+            off += 3 * m.n
+        self.size = off
+        self.K = np.zeros((off, off))
+        self.f = np.zeros(off)
+        for b in self.bodies:
+            sl = slice(b.offset, b.offset + 3 * b.model.n)
+            self.K[sl, sl] = np.kron(b.model.K, np.eye(3))
+            self.f[sl] = b.model.f.ravel()
+        self.constant = 0.0
+        self.guess: list[float] = []
+        self.bounds: list[tuple] = []
+        self._cons: list = []  # functions sigma -> (rows (r, N), rhs (r,), d rows, d rhs)
+
+    # -- building blocks ------------------------------------------------------------------
+    def add_free(self, guess: float, bounds=(0.0, 1.0)) -> int:
+        self.guess.append(float(guess))
+        self.bounds.append(bounds)
+        return len(self.guess) - 1
+
+    def _point_rows(self, body: int, w: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """Rows d . P = d . sum_i w_i q_i for every direction d in ``dirs`` (k, 3)."""
+        b = self.bodies[body]
+        rows = np.zeros((len(dirs), self.size))
+        block = np.einsum("i,ka->kia", w, dirs).reshape(len(dirs), -1)
+        rows[:, b.offset : b.offset + 3 * b.model.n] = block
+        return rows
+
+    def _param(self, sigma, p):
+        """A parameter: a number, or ("free", k) for sigma_k."""
+        return sigma[p[1]] if isinstance(p, tuple) else p
+
+    def add_point(self, terms, target=None, dirs=None):
+        """Rows dirs . (sum_k sign_k P^(d_k)_{body_k}(at_k) - target) = 0.
+
+        ``terms``: [(body, at, deriv, sign)], ``at`` a list of parameters (one on a curve, two
+        on a surface), each a number or ("free", index); ``deriv`` the derivative order(s).
+        """
+        dirs = np.eye(3) if dirs is None else np.atleast_2d(np.asarray(dirs, float))
+        target = np.zeros(3) if target is None else np.asarray(target, float)
+
+        def build(sigma):
+            rows = np.zeros((len(dirs), self.size))
+            drows = np.zeros((len(self.guess), len(dirs), self.size))
+            for body, at, deriv, sign in terms:
+                b = self.bodies[body]
+                d = (deriv, 0) if not b.surface else tuple(deriv)
+                vals = [self._param(sigma, p) for p in at]
+                rows += sign * self._point_rows(body, b.weights(vals, d), dirs)
+                for slot, p in enumerate(at):
+                    if isinstance(p, tuple):
+                        dd = list(d)
+                        dd[slot] += 1
+                        drows[p[1]] += sign * self._point_rows(body, b.weights(vals, dd), dirs)
+            return rows, dirs @ target, drows, np.zeros((len(self.guess), len(dirs)))
+
+        self._cons.append(build)
+
+    def add_fixed_control(self, body: int, index: int, target, axes: str = "xyz"):
+        b = self.bodies[body]
+        dirs = np.eye(3)[[_AXES[a] for a in axes]]
+        w = np.zeros(b.model.n)
+        w[index] = 1.0
+        rows = self._point_rows(body, w, dirs)
+        rhs = dirs @ np.asarray(target, float)
+
+        def build(sigma):
+            nf = len(self.guess)
+            return rows, rhs, np.zeros((nf,) + rows.shape), np.zeros((nf, len(rhs)))
+
+        self._cons.append(build)
+
+    def add_probe(self, body: int, at, target, stiffness: float):
+        """Probe energy 1/2 k |P(at) - target|^2 = 1/2 k (w.x)^2 - k target.(w.x) + const."""
+        b = self.bodies[body]
+        w = b.weights(list(at), (0, 0))
+        rows = self._point_rows(body, w, np.eye(3))
+        t = np.asarray(target, float)
+        self.K += stiffness * rows.T @ rows
+        self.f += stiffness * rows.T @ t
+        self.constant += 0.5 * stiffness * float(t @ t)
+
+    # -- solution -------------------------------------------------------------------------
+    def assemble(self, sigma):
+        parts = [c(np.asarray(sigma, float)) for c in self._cons]
+        C = np.vstack([p[0] for p in parts])
+        r = np.concatenate([p[1] for p in parts])
+        dC = np.concatenate([p[2] for p in parts], axis=1)
+        dr = np.concatenate([p[3] for p in parts], axis=1)
+        return C, r, dC, dr
+
+    def solve(self, sigma):
+        """(x, nu, relative KKT residual) of min E s.t. C(sigma) x = r."""
+        C, r, _, _ = self.assemble(sigma)
+        n, c = self.size, len(r)
+        kkt = np.zeros((n + c, n + c))
+        kkt[:n, :n] = self.K
+        kkt[:n, n:] = C.T
+        kkt[n:, :n] = C
+        b = np.concatenate([self.f, r])
+        sol = np.linalg.lstsq(kkt, b, rcond=None)[0] if c > n else np.linalg.solve(kkt, b)
+        res = float(np.abs(kkt @ sol - b).max() / max(1.0, np.abs(b).max()))
+        return sol[:n], sol[n:], res
+
+    def energy_of(self, x) -> float:
+        return 0.5 * float(x @ self.K @ x) - float(self.f @ x) + self.constant
+
+    def energy(self, sigma) -> float:
+        sigma = np.asarray(sigma, float)
+        if np.any(sigma < 0.0) or np.any(sigma > 1.0):
+            return np.inf
+        try:
+            x, _, res = self.solve(sigma)
+        except np.linalg.LinAlgError:
+            return np.inf
+        return self.energy_of(x) if res < 1e-8 else np.inf
+
+    def gradient(self, sigma) -> np.ndarray:
+        """dE*/dsigma_k = nu . (dC_k x - dr_k)."""
+        sigma = np.asarray(sigma, float)
+        x, nu, _ = self.solve(sigma)
+        _, _, dC, dr = self.assemble(sigma)
+        return np.array([nu @ (dC[k] @ x - dr[k]) for k in range(len(sigma))])
+
+    def minimise(self, guess=None, bounds=None, reach: float = 0.25):
+        """(sigma*, x*, |grad E*(sigma*)|): L-BFGS-B from the guesses within +-``reach`` of
+        them (and within each parameter's bounds: away from coincident constraints, where the
+        KKT matrix is singular and E* undefined), then the root of the analytic gradient
+        (hybr) to machine precision."""
+        g0 = np.asarray(self.guess if guess is None else guess, float)
+        if len(g0) == 0:
+            x, _, _ = self.solve(g0)
+            return g0, x, 0.0
+        bnds = bounds or [
+            (max(lo, g - reach, 1e-9), min(hi, g + reach, 1.0 - 1e-9))
+            for g, (lo, hi) in zip(g0, self.bounds)
+        ]
+        res = optimize.minimize(
+            self.energy,
+            g0,
+            jac=self.gradient,
+            method="L-BFGS-B",
+            bounds=bnds,
+            options={"ftol": 1e-15, "gtol": 1e-13, "maxiter": 3000},
+        )
+        sigma = res.x
+
+        def inside_gradient(sig):
+            if np.any(sig < 0.0) or np.any(sig > 1.0):
+                return np.full(len(sig), 1e10)  # keep the root search inside the domain
+            return self.gradient(sig)
+
+        root = optimize.root(inside_gradient, res.x, method="hybr", options={"xtol": 1e-15})
+        inside = all(lo <= r <= hi for r, (lo, hi) in zip(root.x, bnds))
+        if inside and np.abs(self.gradient(root.x)).max() < np.abs(self.gradient(res.x)).max():
+            sigma = root.x
+        x, _, _ = self.solve(sigma)
+        return np.asarray(sigma, float), x, float(np.abs(self.gradient(sigma)).max())
+
+    def hessian(self, sigma, step: float = 1e-6) -> np.ndarray:
+        """d^2 E*/dsigma^2 by central differences of the analytic gradient (to check that a
+        root of the gradient is a minimum)."""
+        sigma = np.asarray(sigma, float)
+        h = np.zeros((len(sigma), len(sigma)))
+        for k in range(len(sigma)):
+            e = np.zeros(len(sigma))
+            e[k] = step
+            h[:, k] = (self.gradient(sigma + e) - self.gradient(sigma - e)) / (2 * step)
+        return 0.5 * (h + h.T)
+
+    def points(self, x, body: int) -> np.ndarray:
+        """Control points of ``body`` in x, (n, 3) (or (nu, nv, 3) for a surface)."""
+        b = self.bodies[body]
+        q = x[b.offset : b.offset + 3 * b.model.n].reshape(b.model.n, 3)
+        return q.reshape(b.model.nu, b.model.nv, 3) if b.surface else q
+
+
+def perpendicular_pair(t) -> np.ndarray:
+    """Two unit vectors spanning the plane perpendicular to t (any such pair gives the same
+    constraint n_k . P'(s) = 0 as the engine's direction-only tangent)."""
+    t = np.asarray(t, float) / np.linalg.norm(t)
+    a = np.eye(3)[int(np.argmin(np.abs(t)))]
+    n1 = np.cross(t, a)
+    n1 /= np.linalg.norm(n1)
+    return np.array([n1, np.cross(t, n1)])
+
+
+# ----------------------------------------------------------------------------------------------
+# discrete forces (paper section 3.2 springs; DESIGN.md cloth springs; probes)
+
+
+def span_samples(basis, samples: int) -> np.ndarray:
+    """``samples`` equally spaced parameters per polynomial span (left ends included), then 1."""
+    br = basis.breaks
+    s = [a + (b - a) * k / samples for a, b in zip(br[:-1], br[1:]) for k in range(samples)]
+    return np.array(s + [1.0])
+
+
+def spring_energy(points, rest_points, pairs, stiffness) -> float:
+    """sum over springs (a, b) of 1/2 k (|p_b - p_a| - l0)^2, rest lengths l0 from rest_points."""
+    p, p0 = np.asarray(points, float), np.asarray(rest_points, float)
+    a, b = np.asarray(pairs, int).T
+    length = np.linalg.norm(p[b] - p[a], axis=1)
+    rest = np.linalg.norm(p0[b] - p0[a], axis=1)
+    return float(0.5 * np.sum(np.asarray(stiffness) * (length - rest) ** 2))
+
+
+class CurveSprings:
+    """The paper's discrete springs on a curve: samples P(s_k), stretch springs (k, k+1) and
+    bending springs (k, k+2), rest lengths from the initial shape ``q0``."""
+
+    def __init__(self, basis, q0, stretch: float, bend: float, samples: int):
+        self.W = basis.values(span_samples(basis, samples))  # (K, n)
+        k = len(self.W)
+        self.pairs = [(a, a + 1) for a in range(k - 1)] + [(a, a + 2) for a in range(k - 2)]
+        self.k = np.array([stretch] * (k - 1) + [bend] * (k - 2))
+        self.rest = self.W @ np.asarray(q0, float)
+
+    def energy(self, q) -> float:
+        return spring_energy(self.W @ np.asarray(q, float), self.rest, self.pairs, self.k)
+
+
+class ClothSprings:
+    """Cloth springs on a surface: a grid of samples (``samples`` per span in u and in v, plus
+    the far edge), structural springs to the u and v neighbours, shear springs on both diagonals
+    of every grid cell, bending springs to the second neighbours in u and in v."""
+
+    def __init__(self, model: SurfaceModel, q0, stretch, shear, bend, samples: int):
+        su, sv = span_samples(model.bu, samples), span_samples(model.bv, samples)
+        self.W = np.kron(model.bu.values(su), model.bv.values(sv))  # sample (a, b) at a*mv + b
+        mu, mv = len(su), len(sv)
+        pairs, ks = [], []
+        for a in range(mu):
+            for b in range(mv):
+                at = a * mv + b
+                for cond, other, k in (
+                    (a + 1 < mu, (a + 1) * mv + b, stretch),
+                    (b + 1 < mv, a * mv + b + 1, stretch),
+                    (a + 2 < mu, (a + 2) * mv + b, bend),
+                    (b + 2 < mv, a * mv + b + 2, bend),
+                ):
+                    if cond:
+                        pairs.append((at, other))
+                        ks.append(k)
+                if a + 1 < mu and b + 1 < mv:
+                    pairs += [(at, (a + 1) * mv + b + 1), ((a + 1) * mv + b, a * mv + b + 1)]
+                    ks += [shear, shear]
+        self.pairs, self.k = pairs, np.array(ks)
+        self.rest = self.W @ np.asarray(q0, float).reshape(-1, 3)
+
+    def energy(self, q) -> float:
+        p = self.W @ np.asarray(q, float).reshape(-1, 3)
+        return spring_energy(p, self.rest, self.pairs, self.k)
+
+
+def numerical_gradient(fun, x, step: float = 1e-6) -> np.ndarray:
+    """Central-difference gradient of a scalar function of an array (any shape)."""
+    x = np.asarray(x, float)
+    g = np.zeros_like(x)
+    for idx in np.ndindex(x.shape):
+        e = np.zeros_like(x)
+        e[idx] = step
+        g[idx] = (fun(x + e) - fun(x - e)) / (2 * step)
+    return g
+
+
+def polarised_matrix(quadratic, n: int) -> np.ndarray:
+    """The symmetric A with quadratic(v) = 1/2 v^T A v, from n (n + 1) / 2 evaluations
+    (polarisation: A_ii = 2 Q(e_i), A_ij = Q(e_i + e_j) - Q(e_i) - Q(e_j))."""
+    diag = np.array([quadratic(np.eye(n)[i]) for i in range(n)])
+    a = np.diag(2.0 * diag)
+    for i in range(n):
+        for j in range(i + 1, n):
+            a[i, j] = a[j, i] = quadratic(np.eye(n)[i] + np.eye(n)[j]) - diag[i] - diag[j]
+    return a

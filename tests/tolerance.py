@@ -94,3 +94,36 @@ def assert_less(value: float, bound: float, what: str) -> None:
     """Assert ``value < bound`` with a message giving both numbers."""
     if not (np.isfinite(value) and value < bound):
         raise AssertionError(f"{what}: {value:.6e} is not < {bound:.6e}")
+
+
+# --- issue 13: constraint statics, body kinds, forces, factorisations ----------------------
+#: |dE*/dsigma| at the static reference's optimum (the root of the analytic envelope gradient,
+#: polished by hybr): its own convergence check before a comparison with the engine.
+STATIONARY = 1e-9
+#: The engine's documented regularisation of every constraint row, delta = DELTA_REL * s_bar
+#: (crates/slidespline/src/solver/mod.rs, DELTA_REL), s_bar the mean diagonal of L M^-1 L^T of
+#: the row group (estimated with diag M). At rest it sustains the residual |g_r| = tau^2 delta
+#: |lambda_r| (row r of (*): C A - delta lambda = E = -g / tau^2 with A = 0).
+DELTA_REL = 1e-8
+#: Margin on that sustained residual: the scene is at rest to AT_REST_VELOCITY, so the remaining
+#: motion changes it by far less than 1 %.
+SUSTAINED_RESIDUAL_MARGIN = 1.01
+#: Schur path vs sparse KKT path over a few hundred steps: the same linear system (*) solved
+#: by two factorisations, so the states differ by round-off amplified by the step map.
+FACTORISATION_MATCH = 1e-9
+#: A generalised force read back from one step, F = M (qdot_1 - qdot_0) / h, against the
+#: finite-difference gradient of an energy: FINITE_DIFFERENCE relative to the force scale.
+FORCE_MATCH = FINITE_DIFFERENCE
+
+# --- issue 13: sliding in motion against the dense reference (tests/dense_dynamics.py) ------
+#: Engine vs the dense NumPy reference integrator, control points (m) and free parameters,
+#: at every step of runs of 1500-3000 steps. Both integrate the same equations with the same
+#: step; only round-off differs (banded/Schur or sparse LDL^T vs one dense LU per step), about
+#: 1e-16 per step, amplified by the step map: measured 1e-15 to 1e-12 on the scenes of
+#: tests/test_dynamics_reference.py, so 1e-9 leaves three orders of margin while the three
+#: mutations of issue 13 move the trajectories by 1e-4 to 1e-1.
+TRAJECTORY = 1e-9
+#: A free parameter or a coordinate "moved" (a scene is not trivially at its start): 1e4 x
+#: EQUILIBRIUM, so that an agreement with the reference to EQUILIBRIUM cannot come from the
+#: start state alone.
+MOVED = 1e-2
