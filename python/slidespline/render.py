@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scene import get_property
+from .registry import kind_of
 
 __all__ = [
     "capture",
@@ -97,67 +97,32 @@ def capture(scene) -> dict:
     where: dict = {}
     for c in scene.spec["constraints"]:
         h = scene.objects[c["name"]]
-        t = c["type"]
+        mark = kind_of(h).marker(h)  # the registry says what to draw for each kind
+        if mark is None:
+            continue
         active = bool(h.active)
-        pos = None
-        style = "sliding"
-        if t == "FixedPoint":
-            style = "fixed"
-            pos = _vec(h.target) if c.get("axes", "xyz") == "xyz" else _point(h.curve, h.s)
-        elif t == "FixedControlPoint":
-            style = "fixed"
-            cp = np.asarray(scene.bodies[c["body"]].control_points, dtype=float)
-            pos = cp[c["index"]]
-        elif t == "SlidingPoint":
-            pos = _vec(h.target)
-        elif t == "Link":
-            style = "link"
-            pos = _link_point(scene.bodies[c["a"]], c["at_a"], h, c["slide_a"])
-        elif t == "Suture":
-            tissue = scene.bodies[c["tissue"]]
-            pos = np.asarray(tissue.evaluate(np.asarray(c["uv"], dtype=float)), dtype=float)
-            where[c["name"]] = pos
-            frame["markers"].append(
-                {"name": c["name"], "kind": t, "style": "hole", "pos": pos, "active": active}
-            )
+        if "arrow" in mark:
+            frame["arrows"].append({**mark["arrow"], "active": active})
             continue
-        elif t == "SutureNormal":
-            owner = next(o for o in scene.spec["constraints"] if o["name"] == c["suture"])
-            tissue = scene.bodies[owner["tissue"]]
-            uv = np.asarray(owner["uv"], dtype=float)
-            base = np.asarray(tissue.evaluate(uv), dtype=float)
-            nrm = np.asarray(tissue.normal(uv), dtype=float)
-            thread = scene.bodies[owner["thread"]]
-            o = scene.objects[c["suture"]]
-            d = np.asarray(thread.derivative(float(o.s)), dtype=float).reshape(3)
-            frame["arrows"].append({"pos": base, "dir": nrm, "actual": d, "active": active})
-            continue
-        elif t == "RunningKnot":
-            pos = _point(scene.bodies[c["body"]], h.s)
-        elif t == "DoubleSliding":
-            pos = _point(scene.bodies[c["body"]], h.s1)
-        elif t == "TangentSliding":
-            owner = next(o for o in scene.spec["constraints"] if o["name"] == c["sliding"])
-            body = scene.bodies[owner["body"]]
-            o = scene.objects[c["sliding"]]
-            base = _point(body, o.s)
-            d = np.asarray(body.derivative(float(o.s)), dtype=float).reshape(3)
-            want = _vec(get_property(h, "tangent"))
-            if d @ want < 0:
-                d = -d
-            frame["arrows"].append({"pos": base, "dir": want, "actual": d, "active": active})
-            continue
-        else:  # CurvatureSliding: nothing to draw beyond its sliding point
-            continue
-        where[c["name"]] = pos
+        where[c["name"]] = mark["pos"]
         frame["markers"].append(
-            {"name": c["name"], "kind": t, "style": style, "pos": pos, "active": active}
+            {
+                "name": c["name"],
+                "kind": c["type"],
+                "style": mark["style"],
+                "pos": mark["pos"],
+                "active": active,
+            }
         )
     for p in scene.spec["probes"]:
         h = scene.objects[p["name"]]
         body = scene.bodies[p["body"]]
         frame["probes"].append(
-            {"from": _point(body, h.s), "to": _vec(h.target), "active": bool(h.active)}
+            {
+                "from": _point(body, h.s) if h.uv is None else body.evaluate(np.asarray(h.uv)),
+                "to": _vec(h.target),
+                "active": bool(h.active),
+            }
         )
     for item in scene.spec["scenery"]:
         it = dict(item)
@@ -196,16 +161,6 @@ def _capture_surface(scene, b, surface, k) -> dict:
         "control": np.asarray(surface.control_points, dtype=float).copy(),
         "color": b.get("color", SURFACE_COLORS[k % len(SURFACE_COLORS)]),
     }
-
-
-def _link_point(body, at, handle, slides) -> np.ndarray:
-    """Where a Link holds its body ``a`` now (its free parameters if that side slides)."""
-    at = np.asarray(at, dtype=float)
-    if slides:
-        at = np.asarray(list(handle.free_parameters)[: at.size], dtype=float).reshape(at.shape)
-    if at.ndim == 0:
-        return _point(body, float(at))
-    return np.asarray(body.evaluate(at), dtype=float).reshape(3)
 
 
 # --------------------------------------------------------------------------------------------

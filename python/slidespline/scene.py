@@ -25,6 +25,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .registry import AXES_CHOICES, KINDS, free_names, kind_of
+
 try:  # Python >= 3.11
     import tomllib as _toml
 except ModuleNotFoundError:  # pragma: no cover - Python < 3.11
@@ -48,41 +50,11 @@ SURFACE_KINDS = ("bspline_surface", "uniform_bspline_surface", "catmull_rom_surf
 BODY_KINDS = CURVE_KINDS + SURFACE_KINDS
 SOLVERS = ("epsilon", "exact")
 LINEAR_SOLVERS = ("auto", "schur", "kkt")
-ON_EXIT = ("release", "clamp")
-CONSTRAINT_TYPES = (
-    "FixedPoint",
-    "FixedControlPoint",
-    "SlidingPoint",
-    "RunningKnot",
-    "DoubleSliding",
-    "TangentSliding",
-    "CurvatureSliding",
-    "Link",
-    "Suture",
-    "SutureNormal",
-)
-# constraints that work on curves only (a surface point is given by uv, see FixedPoint)
-CURVE_ONLY = ("FixedControlPoint", "RunningKnot", "DoubleSliding")
-# constraints that own a free parameter that tangent/curvature constraints can share
-SLIDING_OWNERS = ("SlidingPoint", "RunningKnot")
-# free parameters per constraint type (saved as the current state)
-FREE_PARAMS = {
-    "SlidingPoint": ("s",),
-    "RunningKnot": ("s",),
-    "DoubleSliding": ("s1", "s2"),
-    "Suture": ("s",),
-}
+CONSTRAINT_TYPES = tuple(KINDS)
 # properties a script path may drive, per object type
-PATH_PROPERTIES = {
-    "FixedPoint": ("target",),
-    "FixedControlPoint": ("target",),
-    "SlidingPoint": ("target",),
-    "TangentSliding": ("tangent",),
-    "CurvatureSliding": ("curvature",),
-    "Probe": ("target",),
-}
+PATH_PROPERTIES = {k.name: (k.path_property,) for k in KINDS.values() if k.path_property}
+PATH_PROPERTIES["Probe"] = ("target",)
 SCENERY_TYPES = ("ring", "sphere", "segment", "polyline", "stake")
-AXES_CHOICES = ("x", "y", "z", "xy", "xz", "yz", "xyz")
 
 
 class SceneError(ValueError):
@@ -326,90 +298,6 @@ _SURFACE_GENERATORS = {
     ),
 }
 _COMMON_CONSTRAINT_KEYS = {"type": "a constraint type", "name": "a name", "active": "true/false"}
-_CONSTRAINT_KEYS = {
-    "FixedPoint": (
-        {
-            "body": "a body name",
-            "s": "a curve parameter in [0, 1]",
-            "uv": "surface parameters [u, v] in [0, 1]",
-            "target": "[x, y, z]",
-            "axes": "one of " + ", ".join(AXES_CHOICES),
-        },
-        ("body",),
-    ),
-    "FixedControlPoint": (
-        {
-            "body": "a body name",
-            "index": "a control point index",
-            "target": "[x, y, z]",
-            "axes": "one of " + ", ".join(AXES_CHOICES),
-        },
-        ("body", "index"),
-    ),
-    "SlidingPoint": (
-        {
-            "body": "a body name",
-            "target": "[x, y, z]",
-            "s": "a curve parameter in [0, 1]",
-            "uv": "initial surface parameters [u, v] in [0, 1]",
-            "on_exit": "'release' or 'clamp'",
-        },
-        ("body",),
-    ),
-    "RunningKnot": (
-        {
-            "body": "a body name",
-            "s": "the free curve parameter in [0, 1]",
-            "anchor": "the fixed curve parameter in [0, 1]",
-            "on_exit": "'release' or 'clamp'",
-        },
-        ("body", "s", "anchor"),
-    ),
-    "DoubleSliding": (
-        {
-            "body": "a body name",
-            "s1": "a curve parameter in [0, 1]",
-            "s2": "a curve parameter in [0, 1]",
-            "on_exit": "'release' or 'clamp'",
-        },
-        ("body", "s1", "s2"),
-    ),
-    "TangentSliding": (
-        {
-            "sliding": "the name of a SlidingPoint or RunningKnot",
-            "tangent": "[x, y, z]",
-            "direction_only": "true/false",
-        },
-        ("sliding", "tangent"),
-    ),
-    "CurvatureSliding": (
-        {"sliding": "the name of a SlidingPoint or RunningKnot", "curvature": "[x, y, z]"},
-        ("sliding", "curvature"),
-    ),
-    "Link": (
-        {
-            "a": "a body name",
-            "b": "a body name",
-            "at_a": "s on a curve, [u, v] on a surface",
-            "at_b": "s on a curve, [u, v] on a surface",
-            "slide_a": "true/false",
-            "slide_b": "true/false",
-            "on_exit": "'release' or 'clamp'",
-        },
-        ("a", "b", "at_a", "at_b"),
-    ),
-    "Suture": (
-        {
-            "thread": "the name of a curve body",
-            "tissue": "the name of a surface body",
-            "uv": "the hole's material parameters [u, v] on the tissue",
-            "s": "the thread parameter at the hole (default: closest)",
-            "on_exit": "'release' or 'clamp'",
-        },
-        ("thread", "tissue", "uv"),
-    ),
-    "SutureNormal": ({"suture": "the name of a Suture"}, ("suture",)),
-}
 _PROBE_KEYS = {
     "name": "a name",
     "body": "a body name",
@@ -572,28 +460,19 @@ def _validate(data: dict, ck: _Checker) -> dict:
         names[c["name"]] = c["type"]
     by_name = {c["name"]: c for c in constraints}
     for i, c in enumerate(constraints):
-        if c["type"] in ("TangentSliding", "CurvatureSliding"):
-            ref = c["sliding"]
-            if names.get(ref) not in SLIDING_OWNERS:
+        for f in KINDS[c["type"]].fields:
+            if f.check != "ref":
+                continue
+            ref, kp = c[f.key], f"constraints[{i}].{f.key}"
+            if names.get(ref) not in f.refs:
                 what = f"a {names[ref]}" if ref in names else "not defined"
+                want = " or ".join(f.refs)
+                ck.fail(kp, f"expected the name of a {want} constraint, {ref!r} is {what}")
+            if f.on_curve and _is_surface(body_n, by_name[ref].get("body")):
                 ck.fail(
-                    f"constraints[{i}].sliding",
-                    f"expected the name of a SlidingPoint or RunningKnot constraint, "
-                    f"{ref!r} is {what}",
-                )
-            if _is_surface(body_n, by_name[ref].get("body")):
-                ck.fail(
-                    f"constraints[{i}].sliding",
-                    f"{ref!r} slides on the surface {by_name[ref]['body']!r}; tangent and "
-                    "curvature constraints need a sliding point on a curve",
-                )
-        if c["type"] == "SutureNormal":
-            ref = c["suture"]
-            if names.get(ref) != "Suture":
-                what = f"a {names[ref]}" if ref in names else "not defined"
-                ck.fail(
-                    f"constraints[{i}].suture",
-                    f"expected the name of a Suture constraint, {ref!r} is {what}",
+                    kp,
+                    f"{ref!r} slides on the surface {by_name[ref]['body']!r}; a {c['type']} "
+                    "needs a sliding point on a curve",
                 )
     spec["constraints"] = constraints
 
@@ -1125,79 +1004,65 @@ def _generate(g, path, ck: _Checker) -> list:
 
 
 def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dict:
+    """One [[constraints]] table, checked field by field as its registry entry declares."""
     if not isinstance(c, dict):
         ck.fail(path, f"expected a table, got {_describe(c)}")
     if "type" not in c:
         ck.fail(path + ".type", "missing required key (one of " + ", ".join(CONSTRAINT_TYPES) + ")")
     t = ck.string(c["type"], path + ".type", CONSTRAINT_TYPES)
-    keys, req = _CONSTRAINT_KEYS[t]
-    ck.table(c, path, {**_COMMON_CONSTRAINT_KEYS, **keys}, req)
+    kind = KINDS[t]
+    keys = {**_COMMON_CONSTRAINT_KEYS, **{f.key: f.doc for f in kind.fields}}
+    ck.table(c, path, keys, tuple(f.key for f in kind.fields if f.required))
     out: dict = {"type": t}
     out["name"] = ck.name(c["name"], path + ".name") if "name" in c else f"{t}{index}"
     out["active"] = ck.boolean(c.get("active", True), path + ".active")
-    if "body" in keys:
-        out["body"] = _body_ref(c["body"], path + ".body", ck, body_n)
-        if t in CURVE_ONLY and _is_surface(body_n, out["body"]):
-            ck.fail(
-                path + ".body",
-                f"a {t} works on curves only, {out['body']!r} is a surface",
-            )
-    if t in ("FixedPoint", "SlidingPoint"):
-        out.update(_where(c, path, ck, body_n, out["body"], required=t == "FixedPoint"))
-    if t == "Link":
-        for side in ("a", "b"):
-            out[side] = _body_ref(c[side], _join(path, side), ck, body_n)
-            out["at_" + side] = _at(c["at_" + side], f"{path}.at_{side}", ck, body_n, out[side])
-            out["slide_" + side] = ck.boolean(c.get("slide_" + side, False), f"{path}.slide_{side}")
-        if out["a"] == out["b"]:
-            ck.fail(path + ".b", f"expected a body other than a ({out['a']!r})")
-    if t == "Suture":
-        out["thread"] = _body_ref(c["thread"], path + ".thread", ck, body_n)
-        if _is_surface(body_n, out["thread"]):
-            ck.fail(path + ".thread", f"expected a curve body, {out['thread']!r} is a surface")
-        out["tissue"] = _body_ref(c["tissue"], path + ".tissue", ck, body_n)
-        if not _is_surface(body_n, out["tissue"]):
-            ck.fail(path + ".tissue", f"expected a surface body, {out['tissue']!r} is a curve")
-        out["uv"] = _uv_pair(c["uv"], path + ".uv", ck)
-    if t == "SutureNormal":
-        out["suture"] = ck.name(c["suture"], path + ".suture")
-    for k in ("s", "s1", "s2", "anchor"):
-        if k in c and k not in out:
-            out[k] = ck.param(c[k], _join(path, k))
-    if "target" in c:
-        out["target"] = ck.vector(c["target"], path + ".target")
-    if "axes" in c:
-        out["axes"] = ck.string(c["axes"], path + ".axes", AXES_CHOICES)
-    if "on_exit" in c:
-        out["on_exit"] = ck.string(c["on_exit"], path + ".on_exit", ON_EXIT)
-    if "index" in c:
-        n = body_n[out["body"]]
-        idx = ck.integer(c["index"], path + ".index", ge=0)
-        if idx >= n:
-            ck.fail(
-                path + ".index",
-                f"expected a control point index in 0..{n - 1} (body "
-                f"{out['body']!r} has {n} control points), got {idx}",
-            )
-        out["index"] = idx
-    if t == "SlidingPoint" and "target" not in c and "s" not in c and "uv" not in c:
-        what = "uv" if _is_surface(body_n, out["body"]) else "s"
-        ck.fail(
-            path + ".target",
-            f"missing required key (a SlidingPoint needs a target, an initial {what}, or both)",
-        )
-    if t == "RunningKnot" and out["s"] == out["anchor"]:
-        ck.fail(path + ".s", f"expected the free s to differ from anchor ({out['anchor']!r})")
-    if t == "DoubleSliding" and out["s1"] == out["s2"]:
-        ck.fail(path + ".s2", f"expected s2 to differ from s1 ({out['s1']!r})")
-    if "sliding" in c:
-        out["sliding"] = ck.name(c["sliding"], path + ".sliding")
-    if "tangent" in c:
-        out["tangent"] = ck.vector(c["tangent"], path + ".tangent", nonzero=True)
-    if "curvature" in c:
-        out["curvature"] = ck.vector(c["curvature"], path + ".curvature")
-    if "direction_only" in c:
-        out["direction_only"] = ck.boolean(c["direction_only"], path + ".direction_only")
+    for f in kind.fields:  # bodies first: where a parameter lies depends on them
+        if f.check in ("body", "curve", "surface") and f.key in c:
+            kp = _join(path, f.key)
+            name = out[f.key] = _body_ref(c[f.key], kp, ck, body_n)
+            if f.check == "curve" and _is_surface(body_n, name):
+                ck.fail(
+                    kp, f"expected a curve body (a {t} works on curves only), {name!r} is a surface"
+                )
+            if f.check == "surface" and not _is_surface(body_n, name):
+                ck.fail(kp, f"expected a surface body, {name!r} is a curve")
+    if kind.where:
+        out.update(_where(c, path, ck, body_n, out["body"], required=kind.where == "required"))
+    for f in kind.fields:
+        if f.key not in c or f.key in out:
+            continue
+        kp, v = _join(path, f.key), c[f.key]
+        if f.check == "param":
+            out[f.key] = ck.param(v, kp)
+        elif f.check == "uv":
+            out[f.key] = _uv_pair(v, kp, ck)
+        elif f.check == "at":
+            out[f.key] = _at(v, kp, ck, body_n, out[f.side])
+        elif f.check in ("vector", "nonzero"):
+            out[f.key] = ck.vector(v, kp, nonzero=f.check == "nonzero")
+        elif f.check == "axes":
+            out[f.key] = ck.string(v, kp, AXES_CHOICES)
+        elif f.check == "on_exit":
+            out[f.key] = ck.string(v, kp, ("release", "clamp"))
+        elif f.check == "bool":
+            out[f.key] = ck.boolean(v, kp)
+        elif f.check == "ref":
+            out[f.key] = ck.name(v, kp)
+        elif f.check == "index":
+            n = body_n[out["body"]]
+            idx = ck.integer(v, kp, ge=0)
+            if idx >= n:
+                ck.fail(
+                    kp,
+                    f"expected a control point index in 0..{n - 1} (body "
+                    f"{out['body']!r} has {n} control points), got {idx}",
+                )
+            out[f.key] = idx
+        else:  # pragma: no cover - a registry entry with a check this schema does not know
+            raise AssertionError(f"registry field {t}.{f.key}: unknown check {f.check!r}")
+    err = kind.check(out, _is_surface(body_n, out.get("body")))
+    if err is not None:
+        ck.fail(_join(path, err[0]), err[1])
     return out
 
 
@@ -1345,66 +1210,7 @@ def _build(spec: dict, source: str):
     for i in order:
         c = spec["constraints"][i]
         path = f"constraints[{i}]"
-        t = c["type"]
-        opt = {}
-        if t in ("FixedPoint", "FixedControlPoint"):
-            if "target" in c:
-                opt["target"] = np.asarray(c["target"], dtype=float)
-            if "axes" in c:
-                opt["axes"] = c["axes"]
-            if "uv" in c:
-                obj = call(path, ss.FixedPoint, curves[c["body"]], uv=tuple(c["uv"]), **opt)
-            else:
-                first = c["s"] if t == "FixedPoint" else c["index"]
-                obj = call(path, getattr(ss, t), curves[c["body"]], first, **opt)
-        elif t == "Link":
-            obj = call(
-                path,
-                ss.Link,
-                curves[c["a"]],
-                curves[c["b"]],
-                _at_value(c["at_a"]),
-                _at_value(c["at_b"]),
-                slide_a=c["slide_a"],
-                slide_b=c["slide_b"],
-                **({"on_exit": c["on_exit"]} if "on_exit" in c else {}),
-            )
-        elif t == "Suture":
-            if "s" in c:
-                opt["s"] = c["s"]
-            if "on_exit" in c:
-                opt["on_exit"] = c["on_exit"]
-            obj = call(
-                path, ss.Suture, curves[c["thread"]], curves[c["tissue"]], tuple(c["uv"]), **opt
-            )
-        elif t == "SutureNormal":
-            obj = call(path, ss.SutureNormal, handles[c["suture"]])
-        elif t == "SlidingPoint":
-            if "target" in c:
-                opt["target"] = np.asarray(c["target"], dtype=float)
-            if "s" in c:
-                opt["s"] = c["s"]
-            if "uv" in c:
-                opt["uv"] = tuple(c["uv"])
-            if "on_exit" in c:
-                opt["on_exit"] = c["on_exit"]
-            obj = call(path, ss.SlidingPoint, curves[c["body"]], **opt)
-        elif t == "RunningKnot":
-            if "on_exit" in c:
-                opt["on_exit"] = c["on_exit"]
-            obj = call(path, ss.RunningKnot, curves[c["body"]], c["s"], c["anchor"], **opt)
-        elif t == "DoubleSliding":
-            if "on_exit" in c:
-                opt["on_exit"] = c["on_exit"]
-            obj = call(path, ss.DoubleSliding, curves[c["body"]], c["s1"], c["s2"], **opt)
-        elif t == "TangentSliding":
-            if "direction_only" in c:
-                opt["direction_only"] = c["direction_only"]
-            tan = np.asarray(c["tangent"], dtype=float)
-            obj = call(path, ss.TangentSliding, handles[c["sliding"]], tan, **opt)
-        else:
-            cur = np.asarray(c["curvature"], dtype=float)
-            obj = call(path, ss.CurvatureSliding, handles[c["sliding"]], cur)
+        obj = call(path, KINDS[c["type"]].build, c, curves, handles)
         obj = call(path, world.add, obj)
         if not c["active"]:
             call(path + ".active", setattr, obj, "active", False)
@@ -1435,10 +1241,6 @@ def _build(spec: dict, source: str):
         except (ValueError, TypeError) as e:
             ck.fail("world.time", f"rejected by the engine: {e}")
     return world, curves, handles, offset
-
-
-def _at_value(at):
-    return tuple(at) if isinstance(at, list) else at
 
 
 def _build_surface(world, b, path, call):
@@ -1645,32 +1447,16 @@ class Scene:
 
     # state -------------------------------------------------------------------------------
     def free_parameters(self) -> dict:
-        """``"name.s"`` -> current value, for every constraint that owns free parameters."""
+        """``"name.s"`` -> current value, for every constraint that owns free parameters (the
+        names are the registry's: ``s``, ``u``/``v`` on a surface, ``s_a``/``u_b``... on a link)."""
         out = {}
         for c in self.spec["constraints"]:
             h = self.objects[c["name"]]
-            if c["type"] == "SlidingPoint" and "body" in c and c["body"] in self.surfaces:
-                uv = h.uv
-                if uv is not None:
-                    out[f"{c['name']}.u"], out[f"{c['name']}.v"] = float(uv[0]), float(uv[1])
-                continue
-            if c["type"] == "Link":
-                for name, val in zip(self._link_free_names(c), h.free_parameters):
+            names = free_names(h)
+            if names:
+                for name, val in zip(names, h.free_parameters):
                     out[f"{c['name']}.{name}"] = float(val)
-                continue
-            for attr in FREE_PARAMS.get(c["type"], ()):
-                out[f"{c['name']}.{attr}"] = float(getattr(h, attr))
         return out
-
-    def _link_free_names(self, c) -> list:
-        names = []
-        for side in ("a", "b"):
-            if c["slide_" + side]:
-                if c[side] in self.surfaces:
-                    names += ["u_" + side, "v_" + side]
-                else:
-                    names.append("s_" + side)
-        return names
 
     def current_spec(self) -> dict:
         """The scene spec with every state field replaced by the current state."""
@@ -1884,66 +1670,15 @@ def _body_spec(body, name: str) -> dict:
     return b
 
 
-def _where_spec(body, s, uv) -> dict:
-    if isinstance(body, _api().Surface):
-        return {"uv": [float(x) for x in uv]}
-    return {"s": float(s)}
-
-
 def _constraint_spec(h, name: str, name_of) -> dict:
-    """A scene-file constraint from a live handle: its construction with the free parameters
-    at their current values, its target and its active flag."""
-    ss = _api()
-    t = type(h).__name__
-    c: dict = {"type": t, "name": name}
-    if isinstance(h, ss.Suture):
-        c.update(thread=name_of(h.a), tissue=name_of(h.b), uv=[float(x) for x in h.uv])
-        c.update(s=float(h.s), on_exit=h.on_exit)
-    elif isinstance(h, ss.Link):
-        c.update(a=name_of(h.a), b=name_of(h.b))
-        free = list(h.free_parameters)
-        for side, body, at, slides in (
-            ("a", h.a, h.at_a, h.slide[0]),
-            ("b", h.b, h.at_b, h.slide[1]),
-        ):
-            surface = isinstance(body, ss.Surface)
-            if slides:
-                at = (free.pop(0), free.pop(0)) if surface else (free.pop(0), 0.0)
-            c["at_" + side] = [float(at[0]), float(at[1])] if surface else float(at[0])
-        c.update(slide_a=bool(h.slide[0]), slide_b=bool(h.slide[1]), on_exit=h.on_exit)
-    elif isinstance(h, ss.SutureNormal):
-        c["suture"] = name_of(h.suture)
-    elif isinstance(h, (ss.TangentSliding, ss.CurvatureSliding)):
-        c["sliding"] = name_of(h.sliding)
-        if isinstance(h, ss.TangentSliding):
-            c.update(tangent=_floats(h.tangent), direction_only=bool(h.direction_only))
-        else:
-            c["curvature"] = _floats(h.curvature)
-    else:
-        c["body"] = name_of(h.curve)
-        if isinstance(h, ss.FixedPoint):
-            c.update(_where_spec(h.curve, h.s, h.uv))
-        elif isinstance(h, ss.FixedControlPoint):
-            c["index"] = int(h.index)
-        elif isinstance(h, ss.SlidingPoint):
-            c.update(_where_spec(h.curve, h.s, h.uv))
-        elif isinstance(h, ss.RunningKnot):
-            c.update(s=float(h.s), anchor=float(h.anchor))
-        elif isinstance(h, ss.DoubleSliding):
-            c.update(s1=float(h.s1), s2=float(h.s2))
-        if isinstance(h, (ss.FixedPoint, ss.FixedControlPoint, ss.SlidingPoint)):
-            c["target"] = _floats(h.target)
-        if isinstance(h, (ss.FixedPoint, ss.FixedControlPoint)):
-            c["axes"] = str(h.axes)
-        else:
-            c["on_exit"] = h.on_exit
-    c["active"] = bool(h.active)
-    return c
+    """A scene-file constraint from a live handle (its registry entry's ``save``)."""
+    kind = kind_of(h)
+    return {"type": kind.name, "name": name, **kind.save(h, name_of), "active": bool(h.active)}
 
 
 def _probe_spec(h, name: str, name_of) -> dict:
     p = {"name": name, "body": name_of(h.curve)}
-    p.update(_where_spec(h.curve, h.s, h.uv))
+    p.update({"uv": [float(x) for x in h.uv]} if h.uv is not None else {"s": float(h.s)})
     p.update(target=_floats(h.target), stiffness=float(h.stiffness), active=bool(h.active))
     return p
 
