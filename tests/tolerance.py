@@ -127,3 +127,7 @@ TRAJECTORY = 1e-9
 #: EQUILIBRIUM, so that an agreement with the reference to EQUILIBRIUM cannot come from the
 #: start state alone.
 MOVED = 1e-2
+#: Relative error of one step's velocity h M^-1 F against the reference's dense solve: both are
+#: solves with M (condition numbers up to ~1e3 for these bases and Kronecker products), so
+#: agreement to cond * machine epsilon ~ 1e-13; measured up to 1.4e-12 (uniform cubic surface).
+MASS_SOLVE = 1e-11
