@@ -29,6 +29,7 @@ from tolerance import (
     AT_REST_VELOCITY,
     DISCRETE_EXACT,
     EQUILIBRIUM,
+    FINITE_DIFFERENCE,
     MASS_SOLVE,
     RESIDUAL,
     ROUNDOFF,
@@ -87,7 +88,9 @@ def test_reference_bases_reproduce_lines_and_interpolate():
         for d in (1, 2):
             x, e = 0.37, 1e-6
             fd = (b.values(x + e, d - 1) - b.values(x - e, d - 1)) / (2 * e)
-            assert_close(b.values(x, d), fd, 1e-6 * np.abs(fd).max(), f"{kind}: b^({d}) vs FD")
+            assert_close(
+                b.values(x, d), fd, FINITE_DIFFERENCE * np.abs(fd).max(), f"{kind}: b^({d}) FD"
+            )
     cr = basis_of("catmull_rom", 8, 3, None)
     assert_close(cr.values(np.arange(6) / 5), np.eye(8)[1:7], ROUNDOFF, "Catmull-Rom interpolates")
 

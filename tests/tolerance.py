@@ -131,3 +131,6 @@ MOVED = 1e-2
 #: solves with M (condition numbers up to ~1e3 for these bases and Kronecker products), so
 #: agreement to cond * machine epsilon ~ 1e-13; measured up to 1.4e-12 (uniform cubic surface).
 MASS_SOLVE = 1e-11
+#: Ratio of a first-order error at h and at h/2: 2 (1 + O(h gamma)); with h gamma ~ 3e-3 the
+#: ratio is within 1 % of 2; 2 % (absolute 0.02 on the ratio) leaves room.
+FIRST_ORDER_RATIO = 2e-2
