@@ -1,0 +1,251 @@
+"""Scene-file bodies: curves (``points`` or ``generator``) and surfaces (``grid`` or
+``generator``), their degrees, knots, physical parameters, springs or cloth and saved state."""
+
+from __future__ import annotations
+
+from .checker import _Checker, _describe, _join
+from .generators import _generate, _generate_surface
+
+CURVE_KINDS = ("bspline", "uniform_bspline", "catmull_rom")
+SURFACE_KINDS = ("bspline_surface", "uniform_bspline_surface", "catmull_rom_surface")
+BODY_KINDS = CURVE_KINDS + SURFACE_KINDS
+_BODY_KEYS = {
+    "name": "a name",
+    "kind": "one of " + ", ".join(BODY_KINDS),
+    "points": "an array of [x, y, z] control points (curves)",
+    "grid": "an array of nu rows of nv [x, y, z] control points (surfaces)",
+    "generator": "a table (type = line | circle | polyline | helix | plane)",
+    "degree": "an integer >= 1 (surfaces: or a pair [du, dv])",
+    "knots": "an array of numbers (surfaces: a pair [knots_u, knots_v])",
+    "mass": "a number > 0 (kg)",
+    "stretch": "a number >= 0",
+    "bend": "a number >= 0",
+    "damping": "a number >= 0",
+    "springs": "a table with stretch, bend, samples (curves)",
+    "cloth": "a table with stretch, shear, bend, samples (surfaces)",
+    "state": "a table with control_points, velocities",
+    "color": "a matplotlib colour string",
+}
+_SPRINGS_KEYS = {"stretch": "a number >= 0", "bend": "a number >= 0", "samples": "an integer >= 1"}
+_CLOTH_KEYS = {
+    "stretch": "a number >= 0",
+    "shear": "a number >= 0",
+    "bend": "a number >= 0",
+    "samples": "an integer >= 1",
+}
+_STATE_KEYS = {
+    "control_points": "an array of [x, y, z] points",
+    "velocities": "an array of [x, y, z] vectors",
+}
+
+
+def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
+    ck.table(b, path, _BODY_KEYS, ("name", "kind", "mass"))
+    out: dict = {"name": ck.name(b["name"], path + ".name")}
+    if out["name"] in body_n:
+        ck.fail(path + ".name", f"duplicate body name {out['name']!r}")
+    kind = out["kind"] = ck.string(b["kind"], path + ".kind", BODY_KINDS)
+    if kind in SURFACE_KINDS:
+        return _validate_surface(b, path, ck, body_n, out)
+    for k in ("grid", "cloth"):
+        if k in b:
+            ck.fail(
+                _join(path, k),
+                f"not allowed for the curve kind {kind!r} (surfaces only: kind = "
+                "'bspline_surface', ...)",
+            )
+    if ("points" in b) == ("generator" in b):
+        ck.fail(
+            path + ".points" if "points" not in b else path + ".generator",
+            "give exactly one of points or generator",
+        )
+    if "points" in b:
+        pts = ck.points(b["points"], path + ".points", min_count=2)
+    else:
+        pts = _generate(b["generator"], path + ".generator", ck)
+    n = len(pts)
+    if kind == "bspline":
+        deg = ck.integer(b.get("degree", 3), path + ".degree", ge=1)
+        if n < deg + 1:
+            ck.fail(
+                path + (".points" if "points" in b else ".generator.n"),
+                f"a degree-{deg} B-spline needs at least {deg + 1} control points, got {n}",
+            )
+        out["degree"] = deg
+        if "knots" in b:
+            kn = ck.numbers(b["knots"], path + ".knots")
+            if len(kn) != n + deg + 1:
+                ck.fail(
+                    path + ".knots",
+                    f"expected {n + deg + 1} knots (n + degree + 1 with "
+                    f"n = {n}, degree = {deg}), got {len(kn)}",
+                )
+            for k in range(1, len(kn)):
+                if kn[k] < kn[k - 1]:
+                    ck.fail(
+                        f"{path}.knots[{k}]",
+                        f"expected non-decreasing knots, got {kn[k]!r} after {kn[k - 1]!r}",
+                    )
+            if not kn[n] > kn[deg]:
+                ck.fail(path + ".knots", "expected a non-empty domain (knots[degree] < knots[n])")
+            out["knots"] = kn
+    else:
+        for k in ("degree", "knots"):
+            if k in b:
+                if k == "degree" and b[k] == 3 and not isinstance(b[k], bool):
+                    continue
+                ck.fail(
+                    _join(path, k),
+                    f"not allowed for kind {kind!r} (it is a uniform "
+                    "cubic curve); remove it or use kind = 'bspline'",
+                )
+        if n < 4:
+            ck.fail(
+                path + (".points" if "points" in b else ".generator.n"),
+                f"a {kind} curve needs at least 4 control points, got {n}",
+            )
+    out["points"] = pts
+    out["mass"] = ck.number(b["mass"], path + ".mass", gt=0.0)
+    for k in ("stretch", "bend", "damping"):
+        out[k] = ck.number(b.get(k, 0.0), _join(path, k), ge=0.0)
+    if "springs" in b:
+        sp = ck.table(b["springs"], path + ".springs", _SPRINGS_KEYS)
+        out["springs"] = {
+            "stretch": ck.number(sp.get("stretch", 0.0), path + ".springs.stretch", ge=0.0),
+            "bend": ck.number(sp.get("bend", 0.0), path + ".springs.bend", ge=0.0),
+            "samples": ck.integer(sp.get("samples", 4), path + ".springs.samples", ge=1),
+        }
+    if "color" in b:
+        out["color"] = ck.string(b["color"], path + ".color")
+    if "state" in b:
+        st = ck.table(b["state"], path + ".state", _STATE_KEYS)
+        state = {}
+        for k in _STATE_KEYS:
+            if k in st:
+                arr = ck.points(st[k], f"{path}.state.{k}")
+                if len(arr) != n:
+                    ck.fail(
+                        f"{path}.state.{k}",
+                        f"expected {n} rows (one per control point), got {len(arr)}",
+                    )
+                state[k] = arr
+        out["state"] = state
+    body_n[out["name"]] = n
+    return out
+
+
+def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
+    kind = out["kind"]
+    for k in ("points", "springs"):
+        if k in b:
+            alt = "grid" if k == "points" else "cloth"
+            ck.fail(_join(path, k), f"not allowed for the surface kind {kind!r} (use {alt})")
+    if ("grid" in b) == ("generator" in b):
+        ck.fail(
+            path + ".grid" if "grid" not in b else path + ".generator",
+            "give exactly one of grid or generator",
+        )
+    if "grid" in b:
+        grid = _grid(b["grid"], path + ".grid", ck)
+    else:
+        grid = _generate_surface(b["generator"], path + ".generator", ck)
+    nu, nv = len(grid), len(grid[0])
+    where = path + (".grid" if "grid" in b else ".generator.n")
+    if kind == "bspline_surface":
+        d = b.get("degree", 3)
+        if isinstance(d, list):
+            if len(d) != 2:
+                ck.fail(path + ".degree", f"expected an integer or [du, dv], got {_describe(d)}")
+            deg = [ck.integer(x, f"{path}.degree[{k}]", ge=1) for k, x in enumerate(d)]
+        else:
+            deg = [ck.integer(d, path + ".degree", ge=1)] * 2
+        for k, (n, dk) in enumerate(zip((nu, nv), deg)):
+            if n < dk + 1:
+                ck.fail(
+                    where,
+                    f"a degree-{dk} direction needs at least {dk + 1} control points, got "
+                    f"{n} in the {'uv'[k]} direction",
+                )
+        out["degree"] = deg
+        if "knots" in b:
+            kn = b["knots"]
+            if not isinstance(kn, list) or len(kn) != 2:
+                ck.fail(
+                    path + ".knots",
+                    f"expected a pair [knots_u, knots_v] of arrays, got {_describe(kn)}",
+                )
+            pair = []
+            for k, (n, dk) in enumerate(zip((nu, nv), deg)):
+                kp = f"{path}.knots[{k}]"
+                vals = ck.numbers(kn[k], kp)
+                if len(vals) != n + dk + 1:
+                    ck.fail(
+                        kp,
+                        f"expected {n + dk + 1} knots (n + degree + 1 with n = {n}, "
+                        f"degree = {dk}), got {len(vals)}",
+                    )
+                for j in range(1, len(vals)):
+                    if vals[j] < vals[j - 1]:
+                        ck.fail(
+                            f"{kp}[{j}]",
+                            f"expected non-decreasing knots, got {vals[j]!r} after {vals[j - 1]!r}",
+                        )
+                if not vals[n] > vals[dk]:
+                    ck.fail(kp, "expected a non-empty domain (knots[degree] < knots[n])")
+                pair.append(vals)
+            out["knots"] = pair
+    else:
+        for k in ("degree", "knots"):
+            if k in b:
+                if k == "degree" and b[k] in (3, [3, 3]) and not isinstance(b[k], bool):
+                    continue
+                ck.fail(
+                    _join(path, k),
+                    f"not allowed for kind {kind!r} (it is a uniform bicubic surface); "
+                    "remove it or use kind = 'bspline_surface'",
+                )
+        if nu < 4 or nv < 4:
+            ck.fail(where, f"a {kind} needs at least 4 x 4 control points, got {nu} x {nv}")
+    out["grid"] = grid
+    out["mass"] = ck.number(b["mass"], path + ".mass", gt=0.0)
+    for k in ("stretch", "bend", "damping"):
+        out[k] = ck.number(b.get(k, 0.0), _join(path, k), ge=0.0)
+    if "cloth" in b:
+        cl = ck.table(b["cloth"], path + ".cloth", _CLOTH_KEYS)
+        out["cloth"] = {
+            k: ck.number(cl.get(k, 0.0), f"{path}.cloth.{k}", ge=0.0)
+            for k in ("stretch", "shear", "bend")
+        }
+        out["cloth"]["samples"] = ck.integer(cl.get("samples", 2), path + ".cloth.samples", ge=1)
+    if "color" in b:
+        out["color"] = ck.string(b["color"], path + ".color")
+    if "state" in b:
+        st = ck.table(b["state"], path + ".state", _STATE_KEYS)
+        state = {}
+        for k in _STATE_KEYS:
+            if k in st:
+                arr = _grid(st[k], f"{path}.state.{k}", ck)
+                if (len(arr), len(arr[0])) != (nu, nv):
+                    ck.fail(
+                        f"{path}.state.{k}",
+                        f"expected {nu} x {nv} rows of points (the control grid), got "
+                        f"{len(arr)} x {len(arr[0])}",
+                    )
+                state[k] = arr
+        out["state"] = state
+    body_n[out["name"]] = (nu, nv)
+    return out
+
+
+def _grid(v, path, ck: _Checker) -> list:
+    """An array of nu rows of nv [x, y, z] points (all rows the same length)."""
+    if not isinstance(v, list) or not v or not all(isinstance(r, list) for r in v):
+        ck.fail(path, f"expected an array of rows of [x, y, z] points, got {_describe(v)}")
+    rows = [ck.points(r, _join(path, i)) for i, r in enumerate(v)]
+    for i, r in enumerate(rows):
+        if len(r) != len(rows[0]):
+            ck.fail(
+                _join(path, i),
+                f"expected {len(rows[0])} points (the length of row 0), got {len(r)}",
+            )
+    return rows

@@ -1,0 +1,161 @@
+"""Building a world from a validated scene spec: every call goes through the public API, and an
+error the engine raises becomes a SceneError naming the scene key it came from."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..registry import KINDS
+from .body_schema import SURFACE_KINDS
+from .checker import _Checker
+
+
+def _api():
+    import slidespline as ss  # late import: slidespline/__init__ imports this module
+
+    return ss
+
+
+def _build(spec: dict, source: str):
+    """Build the world from a validated spec; engine errors become SceneError with a key path."""
+    ss = _api()
+    ck = _Checker(source)
+
+    def call(path, fn, *args, **kw):
+        try:
+            return fn(*args, **kw)
+        except (ValueError, TypeError, OverflowError) as e:
+            ck.fail(path, f"rejected by the engine: {e}")
+
+    w = spec["world"]
+    kw = {k: w[k] for k in ("timestep", "solver", "epsilon", "tau") if k in w}
+    world = call("world", ss.World, gravity=tuple(w["gravity"]), **kw)
+    if "linear_solver" in w:
+        call("world.linear_solver", setattr, world, "linear_solver", w["linear_solver"])
+
+    curves = {}
+    for i, b in enumerate(spec["bodies"]):
+        path = f"bodies[{i}]"
+        if b["kind"] in SURFACE_KINDS:
+            curves[b["name"]] = _build_surface(world, b, path, call)
+            continue
+        pts = np.asarray(b["points"], dtype=float)
+        if b["kind"] == "bspline":
+            shape = call(path, ss.bspline, pts, degree=b["degree"], knots=b.get("knots"))
+        elif b["kind"] == "uniform_bspline":
+            shape = call(path, ss.uniform_bspline, pts)
+        else:
+            shape = call(path, ss.catmull_rom, pts)
+        springs = None
+        if "springs" in b:
+            sp = b["springs"]
+            springs = call(
+                path + ".springs",
+                ss.Springs,
+                stretch=sp["stretch"],
+                bend=sp["bend"],
+                samples=sp["samples"],
+            )
+        curve = call(
+            path,
+            world.add_curve,
+            shape,
+            mass=b["mass"],
+            stretch=b["stretch"],
+            bend=b["bend"],
+            damping=b["damping"],
+            springs=springs,
+        )
+        st = b.get("state", {})
+        if "control_points" in st:
+            cp = np.asarray(st["control_points"], dtype=float)
+            call(path + ".state.control_points", setattr, curve, "control_points", cp)
+        if "velocities" in st:
+            vel = np.asarray(st["velocities"], dtype=float)
+            call(path + ".state.velocities", setattr, curve, "velocities", vel)
+        curves[b["name"]] = curve
+
+    handles: dict = {}
+    # file order, except that a constraint sharing another's free parameter (sliding, suture)
+    # comes right after it: a saved world is rebuilt in its original order
+    cons = spec["constraints"]
+    pos = {c["name"]: i for i, c in enumerate(cons)}
+
+    def place(i):
+        ref = cons[i].get("sliding") or cons[i].get("suture")
+        return (pos[ref] + 0.5, i) if ref is not None and pos[ref] > i else (i, 0)
+
+    order = sorted(range(len(cons)), key=place)
+    for i in order:
+        c = spec["constraints"][i]
+        path = f"constraints[{i}]"
+        obj = call(path, KINDS[c["type"]].build, c, curves, handles)
+        obj = call(path, world.add, obj)
+        if not c["active"]:
+            call(path + ".active", setattr, obj, "active", False)
+        handles[c["name"]] = obj
+
+    for i, p in enumerate(spec["probes"]):
+        path = f"probes[{i}]"
+        opt = {"stiffness": p["stiffness"]}
+        if "target" in p:
+            opt["target"] = np.asarray(p["target"], dtype=float)
+        if "uv" in p:
+            opt["uv"] = tuple(p["uv"])
+        else:
+            opt["s"] = p["s"]
+        obj = call(path, world.add, call(path, ss.Probe, curves[p["body"]], **opt))
+        if not p["active"]:
+            call(path + ".active", setattr, obj, "active", False)
+        handles[p["name"]] = obj
+
+    offset = 0.0
+    if w.get("time", 0.0):
+        try:
+            world.time = w["time"]
+        except AttributeError:
+            # the engine's clock is read-only: the scene keeps the offset (time is not part of
+            # the dynamics, only of the script)
+            offset = w["time"] - float(world.time)
+        except (ValueError, TypeError) as e:
+            ck.fail("world.time", f"rejected by the engine: {e}")
+    return world, curves, handles, offset
+
+
+def _build_surface(world, b, path, call):
+    ss = _api()
+    grid = np.asarray(b["grid"], dtype=float)
+    if b["kind"] == "bspline_surface":
+        knots = tuple(b["knots"]) if "knots" in b else None
+        shape = call(path, ss.bspline_surface, grid, degree=tuple(b["degree"]), knots=knots)
+    elif b["kind"] == "uniform_bspline_surface":
+        shape = call(path, ss.uniform_bspline_surface, grid)
+    else:
+        shape = call(path, ss.catmull_rom_surface, grid)
+    cloth = None
+    if "cloth" in b:
+        cl = b["cloth"]
+        cloth = call(
+            path + ".cloth",
+            ss.Cloth,
+            stretch=cl["stretch"],
+            shear=cl["shear"],
+            bend=cl["bend"],
+            samples=cl["samples"],
+        )
+    surface = call(
+        path,
+        world.add_surface,
+        shape,
+        mass=b["mass"],
+        stretch=b["stretch"],
+        bend=b["bend"],
+        damping=b["damping"],
+        cloth=cloth,
+    )
+    st = b.get("state", {})
+    for k in ("control_points", "velocities"):
+        if k in st:
+            arr = np.asarray(st[k], dtype=float)
+            call(f"{path}.state.{k}", setattr, surface, k, arr)
+    return surface

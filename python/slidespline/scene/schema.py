@@ -1,0 +1,503 @@
+"""The scene-file schema: key tables and the checker that turns a parsed TOML document into a
+normalised spec (plain dicts), naming the file, the key path and what was expected on failure.
+
+Constraint tables are checked as their registry entry (``slidespline.registry``) declares; the
+engine re-validates every value when the world is built (``scene.build``), so the checks here are
+those that need the file's context: types, counts, names and references between tables.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..registry import AXES_CHOICES, KINDS
+from .body_schema import _validate_body
+from .checker import _Checker, _describe, _join
+
+SOLVERS = ("epsilon", "exact")
+LINEAR_SOLVERS = ("auto", "schur", "kkt")
+CONSTRAINT_TYPES = tuple(KINDS)
+# properties a script path may drive, per object type
+PATH_PROPERTIES = {k.name: (k.path_property,) for k in KINDS.values() if k.path_property}
+PATH_PROPERTIES["Probe"] = ("target",)
+SCENERY_TYPES = ("ring", "sphere", "segment", "polyline", "stake")
+
+
+_TOP_KEYS = {
+    "scene": "a table with name and description",
+    "world": "a table",
+    "bodies": "an array of tables [[bodies]]",
+    "constraints": "an array of tables [[constraints]]",
+    "probes": "an array of tables [[probes]]",
+    "script": "a table",
+    "scenery": "an array of tables [[scenery]]",
+    "view": "a table",
+}
+_SCENE_KEYS = {
+    "name": "a string",
+    "description": "a one-line string",
+    "figure": "a string",
+    "notes": "a string",
+}
+_WORLD_KEYS = {
+    "timestep": "a number > 0 (seconds)",
+    "gravity": "an array of 3 numbers",
+    "solver": "'epsilon' or 'exact'",
+    "linear_solver": "'auto', 'schur' or 'kkt'",
+    "epsilon": "a number > 0",
+    "tau": "a number > 0 (seconds)",
+    "time": "a number >= 0 (seconds)",
+}
+_COMMON_CONSTRAINT_KEYS = {"type": "a constraint type", "name": "a name", "active": "true/false"}
+_PROBE_KEYS = {
+    "name": "a name",
+    "body": "a body name",
+    "s": "a curve parameter in [0, 1]",
+    "uv": "surface parameters [u, v] in [0, 1]",
+    "target": "[x, y, z]",
+    "stiffness": "a number >= 0",
+    "active": "true/false",
+}
+_SCRIPT_KEYS = {
+    "duration": "a number > 0 (the run's end time, seconds)",
+    "paths": "an array of tables [[script.paths]]",
+    "events": "an array of tables [[script.events]]",
+}
+_PATH_KEYS = {
+    "object": "the name of a constraint or probe",
+    "property": "the driven property (default 'target')",
+    "times": "an increasing array of times (seconds)",
+    "points": "an array of [x, y, z] key positions, one per time",
+}
+_EVENT_KEYS = {
+    "time": "a number >= 0 (seconds)",
+    "object": "the name of a constraint or probe",
+    "action": "'enable' or 'disable'",
+}
+_SCENERY_KEYS = {
+    "ring": (
+        {
+            "type": "",
+            "name": "a name",
+            "center": "[x, y, z]",
+            "radius": "a number > 0",
+            "normal": "[x, y, z]",
+            "attach": "a constraint name",
+            "color": "a colour",
+            "width": "a line width (points)",
+        },
+        ("radius",),
+    ),
+    "sphere": (
+        {
+            "type": "",
+            "name": "a name",
+            "center": "[x, y, z]",
+            "radius": "a number > 0",
+            "attach": "a constraint name",
+            "color": "a colour",
+        },
+        ("radius",),
+    ),
+    "segment": (
+        {
+            "type": "",
+            "name": "a name",
+            "start": "[x, y, z]",
+            "end": "[x, y, z]",
+            "color": "a colour",
+            "width": "a line width (points)",
+        },
+        ("start", "end"),
+    ),
+    "polyline": (
+        {
+            "type": "",
+            "name": "a name",
+            "points": "[[x, y, z], ...]",
+            "color": "a colour",
+            "width": "a line width (points)",
+            "closed": "true/false",
+        },
+        ("points",),
+    ),
+    "stake": (
+        {
+            "type": "",
+            "name": "a name",
+            "base": "[x, y, z] foot of the stake",
+            "height": "a number > 0 (m, along +z)",
+            "radius": "a number > 0 (m)",
+            "color": "a colour",
+        },
+        ("base", "height"),
+    ),
+}
+_VIEW_KEYS = {
+    "plane": "one of xy, xz, yz, yx, zx, zy or 'auto'",
+    "right": "[x, y, z] screen-right direction",
+    "up": "[x, y, z] screen-up direction",
+    "xlim": "[min, max] in screen coordinates",
+    "ylim": "[min, max] in screen coordinates",
+    "size": "[width, height] in inches",
+    "dpi": "an integer",
+    "fps": "frames per simulated second for animations",
+    "samples": "curve samples per body",
+    "surface_samples": "mesh samples per direction of a surface (shading)",
+    "surface_lines": "iso-parameter lines per direction of a surface",
+    "show_polygon": "true/false",
+    "show_control_points": "true/false",
+    "show_inactive": "true/false",
+    "title": "a string",
+    "strip": "an array of times for figure strips",
+}
+_PLANES = ("xy", "xz", "yz", "yx", "zx", "zy", "auto")
+
+
+def _validate(data: dict, ck: _Checker) -> dict:
+    """Check a parsed TOML document and return a normalised scene spec (plain dicts)."""
+    ck.table(data, "", _TOP_KEYS, ())
+    if "bodies" not in data:
+        ck.fail("bodies", "missing required key (at least one [[bodies]] table)")
+    spec: dict = {}
+
+    # [scene]
+    sc = ck.table(data.get("scene", {}), "scene", _SCENE_KEYS)
+    meta = {}
+    for k in _SCENE_KEYS:
+        if k in sc:
+            meta[k] = ck.string(sc[k], _join("scene", k))
+    spec["scene"] = meta
+
+    # [world]
+    w = ck.table(data.get("world", {}), "world", _WORLD_KEYS)
+    world = {"timestep": 1e-3, "gravity": [0.0, 0.0, -9.81], "solver": "epsilon"}
+    if "timestep" in w:
+        world["timestep"] = ck.number(w["timestep"], "world.timestep", gt=0.0)
+    if "gravity" in w:
+        world["gravity"] = ck.vector(w["gravity"], "world.gravity")
+    if "solver" in w:
+        world["solver"] = ck.string(w["solver"], "world.solver", SOLVERS)
+    if "linear_solver" in w:
+        world["linear_solver"] = ck.string(
+            w["linear_solver"], "world.linear_solver", LINEAR_SOLVERS
+        )
+    if "epsilon" in w:
+        world["epsilon"] = ck.number(w["epsilon"], "world.epsilon", gt=0.0)
+    if "tau" in w:
+        world["tau"] = ck.number(w["tau"], "world.tau", gt=0.0)
+    if "time" in w:
+        world["time"] = ck.number(w["time"], "world.time", ge=0.0)
+    spec["world"] = world
+
+    # [[bodies]]
+    bodies = []
+    body_n: dict[str, int] = {}
+    for i, b in enumerate(ck.array_of_tables(data["bodies"], "bodies")):
+        bodies.append(_validate_body(b, f"bodies[{i}]", ck, body_n))
+    if not bodies:
+        ck.fail("bodies", "expected at least one [[bodies]] table, got an empty array")
+    spec["bodies"] = bodies
+
+    names: dict[str, str] = {}  # object name -> type (constraints and probes share a namespace)
+
+    # [[constraints]]
+    constraints = []
+    for i, c in enumerate(ck.array_of_tables(data.get("constraints", []), "constraints")):
+        constraints.append(_validate_constraint(c, f"constraints[{i}]", ck, body_n, i))
+    for i, c in enumerate(constraints):
+        if c["name"] in names:
+            ck.fail(f"constraints[{i}].name", f"duplicate name {c['name']!r}")
+        names[c["name"]] = c["type"]
+    by_name = {c["name"]: c for c in constraints}
+    for i, c in enumerate(constraints):
+        for f in KINDS[c["type"]].fields:
+            if f.check != "ref":
+                continue
+            ref, kp = c[f.key], f"constraints[{i}].{f.key}"
+            if names.get(ref) not in f.refs:
+                what = f"a {names[ref]}" if ref in names else "not defined"
+                want = " or ".join(f.refs)
+                ck.fail(kp, f"expected the name of a {want} constraint, {ref!r} is {what}")
+            if f.on_curve and _is_surface(body_n, by_name[ref].get("body")):
+                ck.fail(
+                    kp,
+                    f"{ref!r} slides on the surface {by_name[ref]['body']!r}; a {c['type']} "
+                    "needs a sliding point on a curve",
+                )
+    spec["constraints"] = constraints
+
+    # [[probes]]
+    probes = []
+    for i, p in enumerate(ck.array_of_tables(data.get("probes", []), "probes")):
+        path = f"probes[{i}]"
+        ck.table(p, path, _PROBE_KEYS, ("body",))
+        pr = {"name": ck.name(p["name"], path + ".name") if "name" in p else f"probe{i}"}
+        pr["body"] = _body_ref(p["body"], path + ".body", ck, body_n)
+        pr.update(_where(p, path, ck, body_n, pr["body"], required=True))
+        if "target" in p:
+            pr["target"] = ck.vector(p["target"], path + ".target")
+        pr["stiffness"] = ck.number(p.get("stiffness", 100.0), path + ".stiffness", ge=0.0)
+        pr["active"] = ck.boolean(p.get("active", True), path + ".active")
+        if pr["name"] in names:
+            ck.fail(
+                path + ".name",
+                f"duplicate name {pr['name']!r} (constraints and probes share one namespace)",
+            )
+        names[pr["name"]] = "Probe"
+        probes.append(pr)
+    spec["probes"] = probes
+
+    # [script]
+    s = ck.table(data.get("script", {}), "script", _SCRIPT_KEYS)
+    script: dict = {"duration": ck.number(s.get("duration", 5.0), "script.duration", gt=0.0)}
+    paths = []
+    for i, p in enumerate(ck.array_of_tables(s.get("paths", []), "script.paths")):
+        path = f"script.paths[{i}]"
+        ck.table(p, path, _PATH_KEYS, ("object", "times", "points"))
+        obj = ck.name(p["object"], path + ".object")
+        if obj not in names:
+            ck.fail(
+                path + ".object",
+                f"expected the name of a constraint or probe, got {obj!r}" + _known(names),
+            )
+        allowed = PATH_PROPERTIES.get(names[obj], ())
+        if not allowed:
+            ck.fail(
+                path + ".object", f"{obj!r} is a {names[obj]}, which has no target a path can drive"
+            )
+        prop = ck.string(p.get("property", allowed[0]), path + ".property", allowed)
+        times = ck.numbers(p["times"], path + ".times", min_count=1)
+        for k in range(1, len(times)):
+            if not times[k] > times[k - 1]:
+                ck.fail(
+                    f"{path}.times[{k}]",
+                    f"expected times in increasing order, got {times[k]!r} after {times[k - 1]!r}",
+                )
+        if times[0] < 0:
+            ck.fail(f"{path}.times[0]", f"expected a time >= 0, got {times[0]!r}")
+        pts = ck.points(p["points"], path + ".points")
+        if len(pts) != len(times):
+            ck.fail(
+                path + ".points", f"expected {len(times)} points (one per time), got {len(pts)}"
+            )
+        paths.append({"object": obj, "property": prop, "times": times, "points": pts})
+    script["paths"] = paths
+    events = []
+    for i, e in enumerate(ck.array_of_tables(s.get("events", []), "script.events")):
+        path = f"script.events[{i}]"
+        ck.table(e, path, _EVENT_KEYS, ("time", "object", "action"))
+        obj = ck.name(e["object"], path + ".object")
+        if obj not in names:
+            ck.fail(
+                path + ".object",
+                f"expected the name of a constraint or probe, got {obj!r}" + _known(names),
+            )
+        events.append(
+            {
+                "time": ck.number(e["time"], path + ".time", ge=0.0),
+                "object": obj,
+                "action": ck.string(e["action"], path + ".action", ("enable", "disable")),
+            }
+        )
+    script["events"] = events
+    spec["script"] = script
+
+    # [[scenery]]
+    scenery = []
+    for i, item in enumerate(ck.array_of_tables(data.get("scenery", []), "scenery")):
+        path = f"scenery[{i}]"
+        if "type" not in item:
+            ck.fail(
+                path + ".type", "missing required key (one of " + ", ".join(SCENERY_TYPES) + ")"
+            )
+        t = ck.string(item["type"], path + ".type", SCENERY_TYPES)
+        keys, req = _SCENERY_KEYS[t]
+        ck.table(item, path, keys, req)
+        out: dict = {"type": t}
+        for k, v in item.items():
+            kp = _join(path, k)
+            if k in ("center", "start", "end", "base"):
+                out[k] = ck.vector(v, kp)
+            elif k == "normal":
+                out[k] = ck.vector(v, kp, nonzero=True)
+            elif k in ("radius", "height"):
+                out[k] = ck.number(v, kp, gt=0.0)
+            elif k == "width":
+                out[k] = ck.number(v, kp, gt=0.0)
+            elif k == "points":
+                out[k] = ck.points(v, kp, min_count=2)
+            elif k == "closed":
+                out[k] = ck.boolean(v, kp)
+            elif k in ("name", "color"):
+                out[k] = ck.string(v, kp)
+            elif k == "attach":
+                ref = ck.name(v, kp)
+                if names.get(ref) is None or names[ref] == "Probe":
+                    ck.fail(kp, f"expected the name of a constraint, got {ref!r}")
+                out[k] = ref
+        if t in ("ring", "sphere") and "center" not in out and "attach" not in out:
+            ck.fail(path + ".center", "missing required key (give center or attach)")
+        scenery.append(out)
+    spec["scenery"] = scenery
+
+    # [view]
+    v = ck.table(data.get("view", {}), "view", _VIEW_KEYS)
+    view: dict = {}
+    for k, val in v.items():
+        kp = _join("view", k)
+        if k == "plane":
+            view[k] = ck.string(val, kp, _PLANES)
+        elif k in ("right", "up"):
+            view[k] = ck.vector(val, kp, nonzero=True)
+        elif k in ("xlim", "ylim"):
+            lim = ck.vector(val, kp, size=2)
+            if not lim[1] > lim[0]:
+                ck.fail(kp, f"expected [min, max] with min < max, got {val!r}")
+            view[k] = lim
+        elif k == "size":
+            sz = ck.vector(val, kp, size=2)
+            if min(sz) <= 0:
+                ck.fail(kp, f"expected positive sizes, got {val!r}")
+            view[k] = sz
+        elif k == "dpi":
+            view[k] = ck.integer(val, kp, ge=10)
+        elif k in ("samples", "surface_samples", "surface_lines"):
+            view[k] = ck.integer(val, kp, ge=2)
+        elif k == "fps":
+            view[k] = ck.number(val, kp, gt=0.0)
+        elif k in ("show_polygon", "show_control_points", "show_inactive"):
+            view[k] = ck.boolean(val, kp)
+        elif k == "title":
+            view[k] = ck.string(val, kp)
+        elif k == "strip":
+            view[k] = ck.numbers(val, kp, min_count=1)
+    if ("right" in view) != ("up" in view):
+        ck.fail(
+            "view.up" if "right" in view else "view.right",
+            "missing required key (right and up go together)",
+        )
+    if "right" in view:
+        if "plane" in view:
+            ck.fail("view.plane", "give either plane or right/up, not both")
+        r, u = np.array(view["right"]), np.array(view["up"])
+        if np.linalg.norm(np.cross(r, u)) < 1e-9 * np.linalg.norm(r) * np.linalg.norm(u):
+            ck.fail("view.up", "expected a direction not parallel to view.right")
+    spec["view"] = view
+    return spec
+
+
+def _known(names: dict) -> str:
+    if not names:
+        return " (the scene defines none)"
+    return " (known: " + ", ".join(sorted(names)) + ")"
+
+
+def _is_surface(body_n: dict, name) -> bool:
+    """Whether the body ``name`` is a surface (body_n holds (nu, nv) for surfaces)."""
+    return isinstance(body_n.get(name), tuple)
+
+
+def _uv_pair(v, path, ck: _Checker) -> list:
+    uv = ck.vector(v, path, size=2)
+    for k, x in enumerate(uv):
+        if not 0.0 <= x <= 1.0:
+            ck.fail(_join(path, k), f"expected a surface parameter in [0, 1], got {x!r}")
+    return uv
+
+
+def _where(c, path, ck: _Checker, body_n: dict, body: str, *, required: bool) -> dict:
+    """The point of a body a constraint or probe holds: ``s`` on a curve, ``uv`` on a surface."""
+    if _is_surface(body_n, body):
+        if "s" in c:
+            ck.fail(path + ".s", f"{body!r} is a surface: give its point as uv = [u, v], not s")
+        if "uv" in c:
+            return {"uv": _uv_pair(c["uv"], path + ".uv", ck)}
+        if required:
+            ck.fail(path + ".uv", f"missing required key ({body!r} is a surface: uv = [u, v])")
+        return {}
+    if "uv" in c:
+        ck.fail(path + ".uv", f"{body!r} is a curve: give its point as s, not uv")
+    if "s" in c:
+        return {"s": ck.param(c["s"], path + ".s")}
+    if required:
+        ck.fail(path + ".s", f"missing required key ({body!r} is a curve: s in [0, 1])")
+    return {}
+
+
+def _at(v, path, ck: _Checker, body_n: dict, body: str):
+    if _is_surface(body_n, body):
+        return _uv_pair(v, path, ck)
+    return ck.param(v, path)
+
+
+def _body_ref(v, path, ck: _Checker, body_n: dict) -> str:
+    name = ck.name(v, path)
+    if name not in body_n:
+        ck.fail(
+            path, f"expected the name of a body, got {name!r} (bodies: " + ", ".join(body_n) + ")"
+        )
+    return name
+
+
+def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dict:
+    """One [[constraints]] table, checked field by field as its registry entry declares."""
+    if not isinstance(c, dict):
+        ck.fail(path, f"expected a table, got {_describe(c)}")
+    if "type" not in c:
+        ck.fail(path + ".type", "missing required key (one of " + ", ".join(CONSTRAINT_TYPES) + ")")
+    t = ck.string(c["type"], path + ".type", CONSTRAINT_TYPES)
+    kind = KINDS[t]
+    keys = {**_COMMON_CONSTRAINT_KEYS, **{f.key: f.doc for f in kind.fields}}
+    ck.table(c, path, keys, tuple(f.key for f in kind.fields if f.required))
+    out: dict = {"type": t}
+    out["name"] = ck.name(c["name"], path + ".name") if "name" in c else f"{t}{index}"
+    out["active"] = ck.boolean(c.get("active", True), path + ".active")
+    for f in kind.fields:  # bodies first: where a parameter lies depends on them
+        if f.check in ("body", "curve", "surface") and f.key in c:
+            kp = _join(path, f.key)
+            name = out[f.key] = _body_ref(c[f.key], kp, ck, body_n)
+            if f.check == "curve" and _is_surface(body_n, name):
+                ck.fail(
+                    kp, f"expected a curve body (a {t} works on curves only), {name!r} is a surface"
+                )
+            if f.check == "surface" and not _is_surface(body_n, name):
+                ck.fail(kp, f"expected a surface body, {name!r} is a curve")
+    if kind.where:
+        out.update(_where(c, path, ck, body_n, out["body"], required=kind.where == "required"))
+    for f in kind.fields:
+        if f.key not in c or f.key in out:
+            continue
+        kp, v = _join(path, f.key), c[f.key]
+        if f.check == "param":
+            out[f.key] = ck.param(v, kp)
+        elif f.check == "uv":
+            out[f.key] = _uv_pair(v, kp, ck)
+        elif f.check == "at":
+            out[f.key] = _at(v, kp, ck, body_n, out[f.side])
+        elif f.check in ("vector", "nonzero"):
+            out[f.key] = ck.vector(v, kp, nonzero=f.check == "nonzero")
+        elif f.check == "axes":
+            out[f.key] = ck.string(v, kp, AXES_CHOICES)
+        elif f.check == "on_exit":
+            out[f.key] = ck.string(v, kp, ("release", "clamp"))
+        elif f.check == "bool":
+            out[f.key] = ck.boolean(v, kp)
+        elif f.check == "ref":
+            out[f.key] = ck.name(v, kp)
+        elif f.check == "index":
+            n = body_n[out["body"]]
+            idx = ck.integer(v, kp, ge=0)
+            if idx >= n:
+                ck.fail(
+                    kp,
+                    f"expected a control point index in 0..{n - 1} (body "
+                    f"{out['body']!r} has {n} control points), got {idx}",
+                )
+            out[f.key] = idx
+        else:  # pragma: no cover - a registry entry with a check this schema does not know
+            raise AssertionError(f"registry field {t}.{f.key}: unknown check {f.check!r}")
+    err = kind.check(out, _is_surface(body_n, out.get("body")))
+    if err is not None:
+        ck.fail(_join(path, err[0]), err[1])
+    return out

@@ -1,0 +1,124 @@
+"""A live world as scene-file sections: settings, bodies (construction and current state),
+constraints (their registry entry's ``save``) and probes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..registry import kind_of
+from .checker import SceneError
+
+
+def _api():
+    import slidespline as ss  # late import: slidespline/__init__ imports the scene package
+
+    return ss
+
+
+def _floats(a):
+    arr = np.asarray(a, dtype=float)
+    return arr.tolist()
+
+
+def _surface_kind(kinds) -> str:
+    if kinds[0] != kinds[1]:
+        raise SceneError(f"save_scene: a surface with kinds {kinds} has no scene-file kind")
+    return f"{kinds[0]}_surface"
+
+
+def _body_spec(body, name: str) -> dict:
+    """A scene-file body from a live curve or surface: its construction (the initial control
+    points, the rest shape of its springs) and its current state."""
+    state = {"control_points": _floats(body.control_points), "velocities": _floats(body.velocities)}
+    if isinstance(body, _api().Surface):
+        b = {"name": name, "kind": _surface_kind(body.kind)}
+        if b["kind"] == "bspline_surface":
+            b["degree"] = [int(d) for d in body.degree]
+            info = body._info()
+            b["knots"] = [_floats(k) for k in info["knots"]]
+        cloth = body._info()["cloth"]
+        if cloth is not None:
+            b["cloth"] = dict(zip(("stretch", "shear", "bend"), map(float, cloth[:3])))
+            b["cloth"]["samples"] = int(cloth[3])
+        b["grid"] = _floats(body.initial_control_points)
+    else:
+        b = {"name": name, "kind": str(body.kind)}
+        if b["kind"] == "bspline":
+            b["degree"] = int(body.degree)
+            b["knots"] = _floats(body.knots)
+        if body.springs is not None:
+            sp = body.springs
+            b["springs"] = {
+                "stretch": float(sp.stretch),
+                "bend": float(sp.bend),
+                "samples": int(sp.samples),
+            }
+        b["points"] = _floats(body.initial_control_points)
+    for k in ("mass", "stretch", "bend", "damping"):
+        b[k] = float(getattr(body, k))
+    b["state"] = state
+    return b
+
+
+def _constraint_spec(h, name: str, name_of) -> dict:
+    """A scene-file constraint from a live handle (its registry entry's ``save``)."""
+    kind = kind_of(h)
+    return {"type": kind.name, "name": name, **kind.save(h, name_of), "active": bool(h.active)}
+
+
+def _probe_spec(h, name: str, name_of) -> dict:
+    p = {"name": name, "body": name_of(h.curve)}
+    p.update({"uv": [float(x) for x in h.uv]} if h.uv is not None else {"s": float(h.s)})
+    p.update(target=_floats(h.target), stiffness=float(h.stiffness), active=bool(h.active))
+    return p
+
+
+def world_spec(world, names: dict | None = None) -> dict:
+    """The world's settings, bodies, constraints and probes as scene-file sections.
+
+    ``names`` maps ``id(handle)`` to a name; handles without one get ``curve0``, ``surface1``,
+    ``slidingpoint2``, ``probe0``, ... Bodies, constraints and probes are listed in the order
+    they were added (the engine's order, so that a reloaded world solves the same rows)."""
+    names = dict(names or {})
+    ss = _api()
+    if not isinstance(world, ss.World):
+        raise TypeError(f"save_scene() takes a Scene or a World, not {type(world).__name__}")
+
+    def name(h, default: str) -> str:
+        return names.setdefault(id(h), default)
+
+    def name_of(h) -> str:
+        if id(h) not in names:
+            raise SceneError(f"save_scene: {h!r} refers to an object that is not in this world")
+        return names[id(h)]
+
+    w = {
+        "timestep": float(world.timestep),
+        "gravity": _floats(world.gravity),
+        "solver": str(world.solver),
+        "linear_solver": str(world.linear_solver),
+        "epsilon": float(world.epsilon),
+    }
+    if not world.tau_follows_timestep:
+        w["tau"] = float(world.tau)
+    w["time"] = float(world.time)
+    bodies = []
+    for i, b in enumerate(world.bodies):
+        kind = "surface" if isinstance(b, ss.Surface) else "curve"
+        bodies.append(_body_spec(b, name(b, f"{kind}{i}")))
+    constraints = [
+        _constraint_spec(h, name(h, f"{type(h).__name__.lower()}{i}"), name_of)
+        for i, h in enumerate(world.constraints)
+    ]
+    probes = [_probe_spec(h, name(h, f"probe{i}"), name_of) for i, h in enumerate(world.probes)]
+    return {"world": w, "bodies": bodies, "constraints": constraints, "probes": probes}
+
+
+def _spec_from_world(world) -> dict:
+    """Describe a bare World (no Scene) as a spec; names are generated."""
+    spec: dict = {"scene": {"name": "world", "description": "saved from a World"}}
+    spec.update(world_spec(world))
+    spec["script"] = {"duration": max(1.0, float(world.time) + 1.0), "paths": [], "events": []}
+    spec["scenery"] = []
+    spec["view"] = {}
+    return spec
