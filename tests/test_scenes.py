@@ -11,6 +11,17 @@ import pytest
 import slidespline as ss
 from slidespline import scene as scn
 from slidespline.scene import Scene, SceneError, list_scenes, load_scene, save_scene
+from tolerance import (
+    PATCH_RESIDUAL,
+    ROUNDOFF,
+    SCENE_AT_REST_RESIDUAL,
+    SCENE_RESIDUAL,
+    SCENE_RESIDUAL_LOOSE,
+    SCENE_RESIDUAL_TIGHT,
+    SHOELACE_RESIDUAL,
+    assert_close,
+    assert_less,
+)
 
 MINIMAL = """
 [world]
@@ -263,7 +274,7 @@ def test_minimal_scene_script(tmp_path):
     assert n == 50
     assert sc.time == pytest.approx(0.05)
     assert not pull.active  # the event fired at t = 0.02
-    np.testing.assert_allclose(sc.objects["slide"].target, [0.5, 0.0, 0.2], atol=1e-12)
+    np.testing.assert_allclose(sc.objects["slide"].target, [0.5, 0.0, 0.2], atol=ROUNDOFF)
     with pytest.raises(TypeError):
         sc.advance()
     sc.advance(steps=3)
@@ -293,7 +304,7 @@ def _state(sc):
 def _assert_same(a, b):
     assert a.keys() == b.keys()
     for k in a:
-        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=1e-12, err_msg=k)
+        np.testing.assert_allclose(b[k], a[k], rtol=0, atol=ROUNDOFF, err_msg=k)
 
 
 @pytest.mark.parametrize("name", ["shoelace", "hanging-knot"])
@@ -310,7 +321,7 @@ def test_round_trip(tmp_path, name):
     sc.advance(0.05)
     sc2.advance(0.05)
     assert sc2.time == pytest.approx(sc.time)
-    np.testing.assert_allclose(sc2.objects["hand"].target, sc.objects["hand"].target, atol=1e-12)
+    np.testing.assert_allclose(sc2.objects["hand"].target, sc.objects["hand"].target, atol=ROUNDOFF)
 
 
 def test_round_trip_inactive_and_world(tmp_path):
@@ -327,7 +338,7 @@ def test_round_trip_inactive_and_world(tmp_path):
     p = save_scene(sc.world, tmp_path / "w.toml")
     w = load_scene(p)
     np.testing.assert_allclose(
-        w.world.curves[0].control_points, sc.world.curves[0].control_points, atol=1e-12
+        w.world.curves[0].control_points, sc.world.curves[0].control_points, atol=ROUNDOFF
     )
     assert w.time == pytest.approx(sc.time)
 
@@ -349,9 +360,6 @@ def _finite(sc):
     return all(np.all(np.isfinite(c.control_points)) for c in sc.bodies.values())
 
 
-SHOELACE_RESIDUAL = 2e-4  # metres (measured max 3e-5); the lace is ~0.3 m long, eyelets 4 mm
-
-
 def test_shoelace_end_leaves_first_eyelets():
     sc = load_scene("shoelace")
     sc.run()
@@ -360,8 +368,8 @@ def test_shoelace_end_leaves_first_eyelets():
     assert not eyelets[0].active and not eyelets[1].active
     for e in eyelets[2:]:
         assert e.active
-        assert e.residual < SHOELACE_RESIDUAL
-    assert sc.objects["hand"].residual < SHOELACE_RESIDUAL
+        assert_less(e.residual, SHOELACE_RESIDUAL, "eyelet residual")
+    assert_less(sc.objects["hand"].residual, SHOELACE_RESIDUAL, "hand residual")
     # the lace slid: the remaining eyelets hold smaller parameters than at the start
     s = [e.s for e in eyelets[2:]]
     assert all(0.0 < x < 1.0 for x in s) and s == sorted(s)
@@ -386,7 +394,8 @@ def test_hanging_knot_tightens_and_widens():
     assert _finite(sc)
     assert d1 < 0.85 * d0, (d0, d1)
     assert d2 > d1, (d1, d2)
-    assert sc.objects["knot"].active and sc.objects["knot"].residual < 5e-3
+    assert sc.objects["knot"].active
+    assert_less(sc.objects["knot"].residual, SCENE_RESIDUAL_LOOSE, "knot residual")
 
 
 def _spacing(curve):
@@ -406,7 +415,7 @@ def test_fixed_vs_sliding_spacing():
     assert sliding < 0.4 * fixed, (fixed, sliding)  # measured: 0.31 vs 0.09
     # both curves pass through their (identical, offset) targets
     for name in ("fixed-pull", "sliding-pull"):
-        assert sc.objects[name].residual < 1e-3
+        assert_less(sc.objects[name].residual, SCENE_RESIDUAL_TIGHT, f"{name} residual")
     assert sc.objects["sliding-pull"].s > 0.55  # it slid toward the longer side
 
 
@@ -415,8 +424,9 @@ def test_direct_edit_follows_target():
     sc.run()
     assert _finite(sc)
     edit_c = sc.objects["edit"]
-    np.testing.assert_allclose(edit_c.target, [0.45, 0.0, -0.1], atol=1e-12)
-    assert edit_c.active and edit_c.residual < 1e-3
+    np.testing.assert_allclose(edit_c.target, [0.45, 0.0, -0.1], atol=ROUNDOFF)
+    assert edit_c.active
+    assert_less(edit_c.residual, SCENE_RESIDUAL_TIGHT, "edit residual")
 
 
 def test_double_sliding_ring_slides_down():
@@ -427,7 +437,8 @@ def test_double_sliding_ring_slides_down():
     sc.run()
     z1 = float(sc.bodies["sling"].evaluate(bead.s1)[2])
     assert _finite(sc)
-    assert bead.active and bead.residual < 1e-3
+    assert bead.active
+    assert_less(bead.residual, SCENE_RESIDUAL_TIGHT, "bead residual")
     # both free parameters moved toward each other: the loop under the ring closed
     assert bead.s1 > s1 + 0.2 and bead.s2 < s2 - 0.2 and abs(bead.s1 - bead.s2) < 0.02
     assert z1 < z0 - 0.05  # the ring slid down the strands
@@ -440,10 +451,20 @@ def test_suture_keeps_directions():
     assert _finite(sc)
     for k in (1, 2):
         hole = sc.objects[f"hole{k}"]
-        assert hole.active and hole.residual < 2e-3
+        assert hole.active
+        assert_less(hole.residual, SCENE_RESIDUAL, f"hole{k} residual")
         d = np.asarray(sc.bodies["thread"].derivative(hole.s)).reshape(3)
         want = np.array([1.0, 0.0, 1.0 if k == 1 else -1.0]) / math.sqrt(2)
-        assert abs(d @ want) / np.linalg.norm(d) > 0.98
+        # Direction-only tangent sliding keeps the rows n_j . P'(s) = 0 for the two unit normals
+        # n_j of the direction, so its residual is |P'(s)| sin(angle): the angle is bounded by
+        # the residual bound, sin < SCENE_RESIDUAL / |P'| (measured 1.4e-4; it was cos > 0.98).
+        direction = sc.objects[f"hole{k}-direction"]
+        sine = float(np.linalg.norm(np.cross(d, want)) / np.linalg.norm(d))
+        speed = float(np.linalg.norm(d))
+        assert_close(sine * speed, direction.residual, ROUNDOFF, f"hole{k}: |P'| sin = residual")
+        assert_less(direction.residual, SCENE_RESIDUAL, f"hole{k} direction residual")
+        assert_less(sine, SCENE_RESIDUAL / speed, f"hole{k}: sin(angle to the hole direction)")
+        assert_less(0.0, float(d @ want), f"hole{k}: the thread crosses forward")
     assert sc.objects["hole1"].s < s0 - 0.15  # the thread slid through toward the needle
 
 
@@ -455,7 +476,7 @@ def test_spiral_lace_releases_in_order():
     first_on = active.index(True)
     assert first_on >= 1 and all(active[first_on:]), active
     for k in range(first_on + 1, 17):
-        assert sc.objects[f"eyelet{k}"].residual < 2e-3
+        assert_less(sc.objects[f"eyelet{k}"].residual, SCENE_RESIDUAL, f"eyelet{k} residual")
 
 
 def test_docs_example_is_valid():
@@ -587,11 +608,11 @@ def test_surface_scene_script_and_round_trip(tmp_path):
     sc2 = load_scene(p)
     a, b = sc.bodies["sheet"], sc2.bodies["sheet"]
     assert a.control_points.shape == (5, 5, 3)
-    np.testing.assert_allclose(b.control_points, a.control_points, atol=1e-12)
-    np.testing.assert_allclose(b.velocities, a.velocities, atol=1e-12)
+    np.testing.assert_allclose(b.control_points, a.control_points, atol=ROUNDOFF)
+    np.testing.assert_allclose(b.velocities, a.velocities, atol=ROUNDOFF)
     f1, f2 = sc.free_parameters(), sc2.free_parameters()
     assert set(f1) == {"pin.u", "pin.v"}
-    assert f1 == pytest.approx(f2, abs=1e-12)
+    assert f1 == pytest.approx(f2, abs=ROUNDOFF)
     assert sc2.time == pytest.approx(sc.time)
 
 
@@ -601,9 +622,9 @@ def test_suture_tissue_round_trip(tmp_path):
     sc2 = load_scene(save_scene(sc, tmp_path / "s.toml"))
     for name in ("tissue", "thread"):
         np.testing.assert_allclose(
-            sc2.bodies[name].control_points, sc.bodies[name].control_points, atol=1e-12
+            sc2.bodies[name].control_points, sc.bodies[name].control_points, atol=ROUNDOFF
         )
-    assert sc2.free_parameters() == pytest.approx(sc.free_parameters(), abs=1e-12)
+    assert sc2.free_parameters() == pytest.approx(sc.free_parameters(), abs=ROUNDOFF)
 
 
 def _surface_finite(sc):
@@ -617,12 +638,12 @@ def test_patch_sliding_pins_slide():
     sc.run()
     _surface_finite(sc)
     assert all(sc.objects[n].active for n in ("centre", "pin1", "pin2", "pin3"))
-    assert sc.world.max_residual < 1e-4
+    assert_less(sc.world.max_residual, PATCH_RESIDUAL, "max residual")
     moved = max(abs(sc.free_parameters()[k] - start[k]) for k in start)
     assert moved > 0.05  # the patch slid over its pins
     for n in ("pin1", "pin2", "pin3"):
         p = sc.bodies["patch"].evaluate(np.array(sc.objects[n].uv))
-        assert np.linalg.norm(p - sc.objects[n].target) < 1e-3
+        assert_less(float(np.linalg.norm(p - sc.objects[n].target)), SCENE_RESIDUAL_TIGHT, n)
 
 
 def test_patch_one_slide_reparameterises():
@@ -630,11 +651,11 @@ def test_patch_one_slide_reparameterises():
     sc.run()
     _surface_finite(sc)
     h = sc.objects["edit"]
-    assert sc.world.max_residual < 1e-6
+    assert_less(sc.world.max_residual, SCENE_AT_REST_RESIDUAL, "max residual")
     u, v = h.uv
     assert u > 0.6 and v > 0.55  # the patch slid under the point instead of being dragged
     p = sc.bodies["patch"].evaluate(np.array([u, v]))
-    np.testing.assert_allclose(p, [0.25, 0.15, 0.3], atol=1e-4)
+    assert_close(p, [0.25, 0.15, 0.3], PATCH_RESIDUAL, "edited point on its target")
 
 
 def test_tissue_slips_off_the_stake():
@@ -646,7 +667,7 @@ def test_tissue_slips_off_the_stake():
     sc.run()
     _surface_finite(sc)
     assert not sc.objects["tip"].active  # released at the edge
-    assert sc.objects["corner"].residual < 1e-6
+    assert_less(sc.objects["corner"].residual, SCENE_AT_REST_RESIDUAL, "corner residual")
 
 
 def test_suture_tissue_thread_holds_and_tissue_moves():
@@ -657,7 +678,7 @@ def test_suture_tissue_thread_holds_and_tissue_moves():
     for n in ("hole1", "hole2", "hole3"):
         h = sc.objects[n]
         assert h.active and 0.0 < h.s < 1.0  # the thread is still through every hole
-        assert h.residual < 5e-3
+        assert_less(h.residual, SCENE_RESIDUAL_LOOSE, f"{n} residual")
     s = [sc.objects[n].s for n in ("hole1", "hole2", "hole3")]
     assert s[0] < s[1] < s[2]
     assert sc.bodies["tissue"].control_points[..., 2].max() > z0 + 0.03  # pulled up
@@ -671,7 +692,7 @@ def test_two_patches_seam_stays_closed():
     v = np.linspace(0.0, 1.0, 5)
     a = left.evaluate(np.stack([np.ones(5), v], 1))
     b = right.evaluate(np.stack([np.zeros(5), v], 1))
-    assert np.max(np.linalg.norm(a - b, axis=1)) < 1e-6
+    assert_less(float(np.max(np.linalg.norm(a - b, axis=1))), SCENE_AT_REST_RESIDUAL, "seam gap")
     assert right.control_points[..., 2].min() < -0.3  # it swung down
 
 

@@ -134,3 +134,51 @@ MASS_SOLVE = 1e-11
 #: Ratio of a first-order error at h and at h/2: 2 (1 + O(h gamma)); with h gamma ~ 3e-3 the
 #: ratio is within 1 % of 2; 2 % (absolute 0.02 on the ratio) leaves room.
 FIRST_ORDER_RATIO = 2e-2
+
+# --- viewer (issue 9 §1, issue 8 defect 3): tests/test_viewer.py, headless Chromium ---------
+#: A screenshot pixel counts as changed when its R+G+B differ by more than this (of 765): the
+#: scene's lines, markers and meshes differ from the (19, 19, 19) background by 300-700, the
+#: antialiased fringe of a line by less (the grid, ~80, is hidden when pixels are counted).
+PIXEL_CHANGED = 60
+#: Pixels the shoelace must draw in the 760 x 700 view (lace, eyelets, outline, gizmos):
+#: measured 6.5e3-7e3 (SwiftShader); a blank or a mostly missing view gives < 1e3.
+SCENE_PIXELS_CURVES = 1500
+#: Pixels patch-one-slide must draw (the shaded patch fills a large part of the view):
+#: measured 1.1e5-1.3e5; an undrawn mesh leaves only its markers and gizmos (< 5e3).
+SCENE_PIXELS_SURFACE = 5000
+#: Box blur (pixels) before a switched page is compared with a reload of the same scene: it
+#: absorbs the <= 1 px offsets of thin antialiased lines between two renderings.
+SWITCH_BLUR = 7
+#: Changed pixels allowed between a switched page and its reload (after SWITCH_BLUR): measured
+#: 228 after spiral-lace -> shoelace with the fix, 11 608 with the outline's stale transform
+#: (the bug of issue 8 defect 3).
+SWITCH_PIXELS_DIFFER = 2000
+#: direct-edit: the edited target moves 0.25 m; the control points must follow by more than
+#: 0.1 m (40 % of it) within 1.5 s of simulated damping.
+EDIT_MOVED = 0.1
+#: ... and the curve passes within 1 mm of the target, with constraint residuals below 1 mm
+#: (epsilon solver with epsilon = 1e-3, stiff enough that the sliding point sits on the curve
+#: to far better than this once the damped motion settled).
+EDIT_REACHED = 1e-3
+#: A click 100 px left of the centre of direct-edit's straight curve (s = 0.5 at the centre,
+#: the ends out of the view) lands in this range of s.
+CLICK_S_RANGE = (0.1, 0.48)
+
+# --- issue 13: shipped-scene bounds (tests/test_scenes.py) --------------------------------
+# Residuals of scripted scenes in motion: a target moved at speed |v| is tracked with the
+# Baumgarte lag <= 2 tau |v| (tau = 2 h), plus the transients of the script's events; the
+# values below are the bounds the scene tests have used since they were written (measured
+# maxima in brackets), kept at least as strict.
+#: Shoelace eyelets and hand while the lace is pulled (measured 3e-5; eyelets are 4 mm).
+SHOELACE_RESIDUAL = 2e-4
+#: Residual of a constraint whose target the script moves slowly (fixed-vs-sliding pulls,
+#: direct-edit, the double-sliding bead, patch pins).
+SCENE_RESIDUAL_TIGHT = 1e-3
+#: Residual of sutures and eyelets in scenes with fast pulls (suture holes, spiral lace).
+SCENE_RESIDUAL = 2e-3
+#: Residual of knots and tissue holes under the strongest pulls (hanging knot, suture tissue).
+SCENE_RESIDUAL_LOOSE = 5e-3
+#: Sliding patch scenes at the end of their script (patch-sliding max residual).
+PATCH_RESIDUAL = 1e-4
+#: Constraints at rest or never loaded by the script (patch-one-slide, stake corner, seams).
+SCENE_AT_REST_RESIDUAL = 1e-6
