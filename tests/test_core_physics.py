@@ -14,10 +14,22 @@ import reference as ref
 import slidespline as ss
 from test_reference import loop_points
 from tolerance import (
+    AT_REST_VELOCITY,
+    BAUMGARTE_50_STEPS,
+    BOUNDED,
+    DAMPED_ENERGY_DROP,
     DISCRETE_EXACT,
     ENERGY_BAND,
+    ENERGY_DRIFT,
     ENERGY_MATCH,
+    EPSILON_RATIO_HIGH,
+    EPSILON_RATIO_LOW,
+    EPSILON_SCENE_SLIDE,
     EQUILIBRIUM,
+    FIG2_SPREAD_RATIO,
+    KNOT_WHILE_PULLING,
+    MOVED,
+    RELEASE_RESIDUAL,
     RESIDUAL,
     ROUNDOFF,
     assert_close,
@@ -151,7 +163,7 @@ def test_undamped_energy_stays_in_band_over_1e5_steps():
     print(f"E0 = {e0:.6f}, relative band = {band:.3e}, drift of the mean = {drift:.3e}")
     assert all_finite(world)
     assert_less(band, ENERGY_BAND, "relative energy band over 1e5 steps")
-    assert_less(drift, 1e-3, "drift of the mean energy")
+    assert_less(drift, ENERGY_DRIFT, "drift of the mean energy")
     assert_close(world.time, 100.0, DISCRETE_EXACT * 100, "world.time after 1e5 steps")
 
 
@@ -175,7 +187,7 @@ def test_fixed_point_residual_decays_and_stays_small(solver):
         world.step(1)
         history.append(c.residual)
     print(f"{solver}: residual after 10, 50, 100, 300 steps:", [history[i] for i in (9, 49, 99)])
-    assert_less(history[49], 1e-3 * r0, "residual after 50 steps (0.75^50 = 5.7e-7)")
+    assert_less(history[49], BAUMGARTE_50_STEPS * r0, "residual after 50 steps (0.75^50 = 5.7e-7)")
     assert_less(history[-1], RESIDUAL, "residual after 300 steps")
     late = []
     for _ in range(200):
@@ -221,11 +233,11 @@ def test_rope_through_ring_rests_at_static_equilibrium(solver, settle_world):
         f"{solver}: settled after {steps} steps (|v|max={vmax:.2e}); s = {ring.s:.10f}, "
         f"reference s* = {s_ref[0]:.10f}"
     )
-    assert_less(vmax, 1e-8, "max velocity at rest")
+    assert_less(vmax, AT_REST_VELOCITY, "max velocity at rest")
     assert_less(world.max_residual, RESIDUAL, "constraint residuals at rest")
     assert_close(ring.s, s_ref[0], EQUILIBRIUM, "ring parameter s vs static s*")
     assert_close(curve.control_points, q_ref, EQUILIBRIUM, "control points vs static q*")
-    assert_less(0.02, abs(ring.s - 0.3), "the ring actually slid (|s* - 0.3|)")
+    assert_less(2 * MOVED, abs(ring.s - 0.3), "the ring actually slid (|s* - 0.3|)")
 
 
 # --------------------------------------------------------------------------------------------
@@ -251,7 +263,7 @@ def test_sliding_point_spreads_control_points_evenly_fig2(settle_world):
             c = world.add(ss.SlidingPoint(curve, s=0.5))
         ramp_target(world, c, target, 500)
         _, vmax = settle_world(world, curve, max_steps=30000)
-        assert_less(vmax, 1e-8, f"{kind}: max velocity at rest")
+        assert_less(vmax, AT_REST_VELOCITY, f"{kind}: max velocity at rest")
         q = curve.control_points
         if kind == "fixed":
             q_ref, _ = ref.static_equilibrium(
@@ -267,7 +279,11 @@ def test_sliding_point_spreads_control_points_evenly_fig2(settle_world):
     (cf, cf_ref), (cs, cs_ref) = results["fixed"], results["sliding"]
     print(f"fig. 2 spacing CV: fixed {cf:.4f} (ref {cf_ref:.4f}), ", end="")
     print(f"sliding {cs:.4f} (ref {cs_ref:.4f})")
-    assert_less(results["sliding"][0], 0.5 * results["fixed"][0], "CV sliding vs 0.5 x CV fixed")
+    assert_less(
+        results["sliding"][0],
+        FIG2_SPREAD_RATIO * results["fixed"][0],
+        "CV sliding vs 0.5 x CV fixed",
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -300,12 +316,14 @@ def test_epsilon_solver_converges_to_exact_solver():
         q, s = run("epsilon", eps)
         errors.append(float(np.abs(q - q_exact).max() + abs(s - s_exact)))
         print(f"epsilon={eps:.0e}: s = {s:.8f}, error vs exact = {errors[-1]:.3e}")
-    assert_less(1e-4, abs(s_exact - 0.3), "the ring slides in this scene (|s - 0.3|)")
+    assert_less(
+        EPSILON_SCENE_SLIDE, abs(s_exact - 0.3), "the ring slides in this scene (|s - 0.3|)"
+    )
     ratios = [a / b for a, b in zip(errors[:-1], errors[1:])]
     print("error ratios per decade of epsilon:", ratios)
     for k, r in enumerate(ratios):
-        assert_less(3.0, r, f"error ratio {k} (monotone, roughly proportional)")
-        assert_less(r, 30.0, f"error ratio {k} (roughly proportional)")
+        assert_less(EPSILON_RATIO_LOW, r, f"error ratio {k} (monotone, roughly proportional)")
+        assert_less(r, EPSILON_RATIO_HIGH, f"error ratio {k} (roughly proportional)")
 
 
 # --------------------------------------------------------------------------------------------
@@ -341,9 +359,9 @@ def test_running_knot_loop_closes_and_shrinks_when_pulled(settle_world):
                 world.step(1)
                 worst = max(worst, knot.residual)
             print(f"max knot residual while pulling: {worst:.3e}")
-            assert_less(worst, 1e-4, "knot residual while pulling")
+            assert_less(worst, KNOT_WHILE_PULLING, "knot residual while pulling")
         _, vmax = settle_world(world, curve, max_steps=40000)
-        assert_less(vmax, 1e-8, f"max velocity at rest (dx={dx})")
+        assert_less(vmax, AT_REST_VELOCITY, f"max velocity at rest (dx={dx})")
         assert_less(knot.residual, RESIDUAL, f"knot residual at rest (dx={dx})")
         problem = ref.StaticProblem(
             ref.CurveModel(len(pts), 1.0, stretch, bend, ZERO_G),
@@ -361,8 +379,8 @@ def test_running_knot_loop_closes_and_shrinks_when_pulled(settle_world):
         f"loop extent {extents[0]:.4f} -> {extents[1]:.4f}, length {lengths[0]:.4f} -> "
         f"{lengths[1]:.4f}"
     )
-    assert_less(extents[1], extents[0] - 0.03, "loop extent after pulling")
-    assert_less(lengths[1], lengths[0] - 0.03, "loop arc length after pulling")
+    assert_less(extents[1], extents[0] - 3 * MOVED, "loop extent after pulling")
+    assert_less(lengths[1], lengths[0] - 3 * MOVED, "loop arc length after pulling")
 
 
 def curve_arc_length(curve, s0, s1):
@@ -427,11 +445,11 @@ def test_sliding_point_released_when_the_lace_end_passes():
     assert all_finite(world), "non-finite state after the release"
     assert eyelet1.active
     assert 0.3 < eyelet1.s < 1.0
-    assert_less(eyelet1.residual, 1e-6, "eyelet 1 residual after release")
-    assert_less(hand.residual, 1e-6, "hand residual after release")
+    assert_less(eyelet1.residual, RELEASE_RESIDUAL, "eyelet 1 residual after release")
+    assert_less(hand.residual, RELEASE_RESIDUAL, "hand residual after release")
     # a target moved by the user is tracked with the Baumgarte lag of a ramp, <= 2 tau |v|
     assert_less(worst_hand, 2 * world.tau * PULL_SPEED, "hand residual while pulling (lag)")
-    assert_less(world.max_residual, 1e-6, "max residual over active constraints")
+    assert_less(world.max_residual, RELEASE_RESIDUAL, "max residual over active constraints")
     assert eyelet2 in world.constraints, "an inactive constraint stays in the world for inspection"
 
 
@@ -445,7 +463,7 @@ def test_sliding_point_clamped_at_the_lace_end():
     assert all_finite(world)
     assert eyelet2.active
     assert_close(eyelet2.s, 1.0, ROUNDOFF, "clamped s")
-    assert_close(curve.evaluate(1.0), eyelet_pos, 1e-6, "lace end held in the eyelet")
+    assert_close(curve.evaluate(1.0), eyelet_pos, RELEASE_RESIDUAL, "lace end held in the eyelet")
 
 
 # --------------------------------------------------------------------------------------------
@@ -467,7 +485,7 @@ def test_damped_energy_decreases_monotonically():
     increase = float(np.diff(energies).max())
     print(f"E: {energies[0]:.6f} -> {energies[-1]:.6f}, largest one-step increase {increase:.2e}")
     assert_less(increase, ROUNDOFF * abs(energies[0]), "largest one-step energy increase")
-    assert_less(energies[-1], 0.95 * energies[0], "energy after 5 s of damping")
+    assert_less(energies[-1], DAMPED_ENERGY_DROP * energies[0], "energy after 5 s of damping")
 
 
 def test_conflicting_fixed_points_flag_conflict_and_stay_finite():
@@ -488,7 +506,7 @@ def test_conflicting_fixed_points_flag_conflict_and_stay_finite():
         warnings.simplefilter("ignore")
         world.step(1000)
     assert all_finite(world)
-    assert_less(float(np.abs(curve.control_points).max()), 10.0, "control points stay bounded")
+    assert_less(float(np.abs(curve.control_points).max()), BOUNDED, "control points stay bounded")
 
 
 def test_consistent_constraints_do_not_flag_conflict():

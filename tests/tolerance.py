@@ -182,3 +182,27 @@ SCENE_RESIDUAL_LOOSE = 5e-3
 PATCH_RESIDUAL = 1e-4
 #: Constraints at rest or never loaded by the script (patch-one-slide, stake corner, seams).
 SCENE_AT_REST_RESIDUAL = 1e-6
+
+# --- issue 13: bounds of tests/test_core_physics.py (values unchanged, now named) ------------
+#: Drift of the mean energy (first vs last 10 % of 1e5 undamped steps): symplectic Euler has
+#: none beyond the O(h omega) oscillation, whose mean is constant; measured ~1e-5.
+ENERGY_DRIFT = 1e-3
+#: Fixed-point residual after 50 steps, relative to the initial one: the error map's
+#: eigenvalues are 0 and 3/4 (tau = 2 h), so the free decay is (3/4)^50 = 5.7e-7; the gravity
+#: load on the curve keeps forcing the residual, hence three orders of room.
+BAUMGARTE_50_STEPS = 1e-3
+#: The epsilon -> exact test scene moves the ring (|s - 0.3| at t = 0.3 s) by more than this.
+EPSILON_SCENE_SLIDE = 1e-4
+#: Error ratio per decade of epsilon for a first-order dependence: 10, accepted in [3, 30].
+EPSILON_RATIO_LOW, EPSILON_RATIO_HIGH = 3.0, 30.0
+#: Running-knot residual while the free end is pulled 0.6 m in 1 s (measured ~1e-5).
+KNOT_WHILE_PULLING = 1e-4
+#: Residuals after a release and of a clamped lace end after 500 more steps.
+RELEASE_RESIDUAL = 1e-6
+#: Damped rope (gamma = 2/s) for 5 s: the energy drops by more than 5 %.
+DAMPED_ENERGY_DROP = 0.95
+#: Conflicting constraints: the control points stay within this distance (m) of the origin.
+BOUNDED = 10.0
+#: Paper fig. 2: spacing CV with a sliding point below this fraction of the fixed point's
+#: (reference prediction 0.07 vs 0.41).
+FIG2_SPREAD_RATIO = 0.5
