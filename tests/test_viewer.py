@@ -19,6 +19,19 @@ import numpy as np
 import pytest
 from slidespline.scene import load_scene
 from slidespline.viewer import ViewerError, run_viewer
+from tolerance import (
+    CLICK_S_RANGE,
+    EDIT_MOVED,
+    EDIT_REACHED,
+    PIXEL_CHANGED,
+    ROUNDOFF,
+    SCENE_PIXELS_CURVES,
+    SCENE_PIXELS_SURFACE,
+    SWITCH_BLUR,
+    SWITCH_PIXELS_DIFFER,
+    assert_close,
+    assert_less,
+)
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -56,8 +69,14 @@ def wait_for(predicate, timeout=10.0, what="condition"):
 
 
 @pytest.fixture(scope="module")
-def viewer():
-    v = run_viewer(None, port=free_port(), block=False, verbose=False, fps=10)
+def root(tmp_path_factory):
+    """The viewer's working directory: the only place its page may save to or load from."""
+    return tmp_path_factory.mktemp("viewer-root")
+
+
+@pytest.fixture(scope="module")
+def viewer(root):
+    v = run_viewer(None, port=free_port(), block=False, verbose=False, fps=10, root=root)
     yield v
     v.stop()
 
@@ -83,7 +102,7 @@ def page(viewer, tmp_path_factory):
         )
         pg = ctx.new_page()
         pg.set_default_timeout(15000)
-        pg.goto(f"http://127.0.0.1:{viewer.server.get_port()}")
+        pg.goto(viewer.url)  # the URL the CLI prints, with the per-launch token
         pg.get_by_role("button", name="Pause").wait_for()
         pg.add_style_tag(content=HIDE_NOTICES)
         yield pg
@@ -129,8 +148,9 @@ def test_page_renders_the_scene(viewer, page):
     time.sleep(1.0)
     shown = view_pixels(page)
     page.get_by_label("Grid", exact=True).check()
-    changed = np.count_nonzero(np.abs(shown - background).sum(axis=2) > 60)
-    assert changed > 1500, f"only {changed} pixels differ from the background-only frame"
+    changed = np.count_nonzero(np.abs(shown - background).sum(axis=2) > PIXEL_CHANGED)
+    print(f"shoelace: {changed} pixels drawn")
+    assert changed > SCENE_PIXELS_CURVES, f"only {changed} pixels differ from the background"
 
 
 def test_pause_stops_and_play_resumes_time(viewer, page):
@@ -175,10 +195,10 @@ def test_editing_a_sliding_target_moves_the_curve(viewer, page):
     after, s, residual = viewer.read(
         lambda sc: (sc.bodies["curve"].control_points, sc.objects["edit"].s, sc.world.max_residual)
     )
-    assert np.abs(after - before)[:, 2].max() > 0.1, "the curve did not follow its target"
+    assert_less(EDIT_MOVED, np.abs(after - before)[:, 2].max(), "how far the curve followed")
     point = viewer.read(lambda sc: sc.bodies["curve"].evaluate(s))
-    assert point[2] == pytest.approx(0.25, abs=1e-3)
-    assert residual < 1e-3
+    assert_close(point[2], 0.25, EDIT_REACHED, "the curve point at the edited target's s")
+    assert_less(residual, EDIT_REACHED, "max constraint residual after the edit")
 
 
 def test_click_on_the_curve_adds_a_sliding_point(viewer, page):
@@ -187,7 +207,7 @@ def test_click_on_the_curve_adds_a_sliding_point(viewer, page):
     page.get_by_role("button", name="Reset").click()  # straight curve again, at t = 0
     wait_for(lambda: viewer.time == 0.0, what="reset")
     pick(page, "Click on curve", "Add sliding point")
-    wait_for(lambda: viewer._gui["click"].value == "Add sliding point", what="the click mode")
+    wait_for(lambda: viewer.panel.g["click"].value == "Add sliding point", what="the click mode")
     page.keyboard.press("Escape")
     time.sleep(0.5)
     # direct-edit is seen along +y, centred on the straight curve: the horizontal line through
@@ -204,24 +224,26 @@ def test_click_on_the_curve_adds_a_sliding_point(viewer, page):
             sc.bodies["curve"].evaluate(sc.objects["slide1"].s),
         )
     )
-    assert 0.1 < s < 0.48
-    assert np.allclose(target, p, atol=1e-9)
+    assert CLICK_S_RANGE[0] < s < CLICK_S_RANGE[1], s
+    assert_close(target, p, ROUNDOFF, "the new point's target vs P(s) where clicked")
     pick(page, "Click on curve", "Grab (probe)")
     page.get_by_role("button", name="Play").click()
 
 
-def test_save_writes_a_scene_that_loads_back(viewer, page, tmp_path):
+def save_as(viewer, page, text: str) -> None:
+    box = text_input(page, "Save as")
+    box.fill(text)
+    wait_for(lambda: viewer.panel.g["save_path"].value == text, what="the path to reach the server")
+    page.get_by_role("button", name="Save TOML").click()
+
+
+def test_save_writes_a_scene_that_loads_back(viewer, page, root):
     open_scene(viewer, page, "shoelace")
     time.sleep(0.5)
     page.get_by_role("button", name="Pause").click()
     wait_for(lambda: viewer.state.paused, what="pause")
-    out = tmp_path / "saved.toml"
-    box = text_input(page, "Save as")
-    box.fill(str(out))
-    wait_for(
-        lambda: viewer._gui["save_path"].value == str(out), what="the path to reach the server"
-    )
-    page.get_by_role("button", name="Save TOML").click()
+    out = root / "saved.toml"
+    save_as(viewer, page, "saved.toml")  # relative to the root
     wait_for(out.exists, what="the saved file")
     back = load_scene(out)
     cp, t = viewer.read(lambda sc: (sc.bodies["lace"].control_points, sc.time))
@@ -231,13 +253,119 @@ def test_save_writes_a_scene_that_loads_back(viewer, page, tmp_path):
     page.get_by_role("button", name="Play").click()
 
 
+def test_viewer_save_refuses_path_outside_root_in_the_page(viewer, page, root):
+    escaped = root.parent / "escaped-from-page.toml"
+    save_as(viewer, page, "../escaped-from-page.toml")
+    wait_for(
+        lambda: any("outside the working directory" in b for _, b, _ in viewer.notices),
+        what="the refusal to be shown",
+    )
+    assert not escaped.exists()
+    # an existing file is not overwritten unless 'Overwrite' is ticked
+    keep = root / "keep-from-page.toml"
+    keep.write_text("# mine\n", encoding="utf-8")
+    save_as(viewer, page, "keep-from-page.toml")
+    wait_for(lambda: any("already exists" in b for _, b, _ in viewer.notices), what="refusal")
+    assert keep.read_text(encoding="utf-8") == "# mine\n"
+    page.get_by_label("Overwrite", exact=True).check()
+    wait_for(lambda: viewer.panel.g["overwrite"].value, what="the confirmation")
+    page.get_by_role("button", name="Save TOML").click()
+    wait_for(lambda: keep.read_text(encoding="utf-8") != "# mine\n", what="the overwrite")
+    assert load_scene(keep).name == viewer.read(lambda sc: sc.name)
+    assert not viewer.panel.g["overwrite"].value, "a confirmation must be good for one save"
+
+
+ATTACK_PAGE = """<!doctype html><title>waiting</title><script>
+const ws = new WebSocket("ws://127.0.0.1:{port}/?token={token}", ["{protocol}"]);
+ws.onopen = () => {{ document.title = "open"; }};
+ws.onclose = (e) => {{ if (document.title !== "open") document.title = "refused " + e.code; }};
+</script>"""
+
+
+def test_viewer_refuses_foreign_page_in_the_browser(viewer, page):
+    # another local service's page (same site, other port: the token cookie is sent) that even
+    # knows the token: refused on its Origin, at the handshake
+    import http.server
+
+    import viser
+
+    port = viewer.server.get_port()
+    token = viewer.url.split("token=", 1)[1]
+    body = ATTACK_PAGE.format(port=port, token=token, protocol=f"viser-v{viser.__version__}")
+
+    class Attack(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            data = body.encode()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(data)))
+            self.end_headers()
+            self.wfile.write(data)
+
+        def log_message(self, *args):
+            pass
+
+    httpd = http.server.HTTPServer(("127.0.0.1", 0), Attack)
+    threading.Thread(target=httpd.serve_forever, daemon=True).start()
+    refused = viewer.access.refused
+    clients = len(viewer.server.get_clients())
+    attacker = page.context.new_page()
+    try:
+        attacker.goto(f"http://127.0.0.1:{httpd.server_address[1]}/")
+        wait_for(lambda: attacker.title() != "waiting", what="the attack page's websocket")
+        assert attacker.title().startswith("refused"), attacker.title()
+    finally:
+        attacker.close()
+        httpd.shutdown()
+    assert viewer.access.refused > refused
+    assert len(viewer.server.get_clients()) == clients
+
+
+def client_camera(viewer) -> np.ndarray:
+    """(position, look_at) the one connected browser reported last."""
+    cams = [c.camera for c in viewer.server.get_clients().values()]
+    assert len(cams) == 1, f"{len(cams)} clients"
+    return np.array([cams[0].position, cams[0].look_at])
+
+
+def box_blur(img: np.ndarray, k: int) -> np.ndarray:
+    """Mean over k x k pixels (edges repeated): absorbs sub-pixel offsets of thin lines."""
+    r = k // 2
+    pad = np.pad(img.astype(float), ((r, r), (r, r), (0, 0)), mode="edge")
+    h, w = img.shape[:2]
+    return sum(pad[dy : dy + h, dx : dx + w] for dy in range(k) for dx in range(k)) / (k * k)
+
+
+def test_viewer_scene_switch_matches_a_reload(viewer, page):
+    # spiral-lace -> shoelace left the outline shifted and scaled until the page was reloaded
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: viewer.state.paused, what="pause")
+    open_scene(viewer, page, "spiral-lace")
+    time.sleep(0.5)
+    open_scene(viewer, page, "shoelace")
+    time.sleep(2.0)
+    switched = view_pixels(page)
+    page.reload()
+    page.get_by_role("button", name="Pause").wait_for()
+    page.add_style_tag(content=HIDE_NOTICES)
+    time.sleep(2.0)
+    reloaded = view_pixels(page)
+    # the reloaded page's camera is the one a fresh open of the scene sets
+    assert_close(client_camera(viewer), viewer.graph.camera[:2], ROUNDOFF, "reloaded camera")
+    diff = np.abs(box_blur(switched, SWITCH_BLUR) - box_blur(reloaded, SWITCH_BLUR)).sum(axis=2)
+    changed = np.count_nonzero(diff > PIXEL_CHANGED)
+    print(f"switch vs reload: {changed} pixels differ")
+    assert changed < SWITCH_PIXELS_DIFFER, f"{changed} pixels differ from a reload"
+    page.get_by_role("button", name="Play").click()
+
+
 def test_surface_scene_renders_and_runs(viewer, page):
     # after the curve tests: opening a fresh scene changes what they start from
     open_scene(viewer, page, "patch-one-slide")
     page.get_by_role("button", name="Play").click()
     wait_for(lambda: not viewer.state.paused, what="play")
     assert viewer.read(lambda sc: sc.name) == "patch-one-slide"
-    assert "/surface/0" in viewer.state.nodes
+    assert "/surface/0" in viewer.graph.nodes
     page.get_by_label("Grid", exact=True).uncheck()
     viewer.server.scene.set_global_visibility(False)
     time.sleep(1.0)
@@ -246,8 +374,9 @@ def test_surface_scene_renders_and_runs(viewer, page):
     time.sleep(1.0)
     shown = view_pixels(page)
     page.get_by_label("Grid", exact=True).check()
-    changed = np.count_nonzero(np.abs(shown - background).sum(axis=2) > 60)
-    assert changed > 5000, f"only {changed} pixels differ from the background-only frame"
+    changed = np.count_nonzero(np.abs(shown - background).sum(axis=2) > PIXEL_CHANGED)
+    print(f"patch-one-slide: {changed} pixels drawn")
+    assert changed > SCENE_PIXELS_SURFACE, f"only {changed} pixels differ from the background"
     t0 = viewer.time
     wait_for(lambda: viewer.time > t0 + 0.3, what="simulated time to advance")
     assert viewer.state.error == ""

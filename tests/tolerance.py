@@ -141,17 +141,19 @@ FIRST_ORDER_RATIO = 2e-2
 #: antialiased fringe of a line by less (the grid, ~80, is hidden when pixels are counted).
 PIXEL_CHANGED = 60
 #: Pixels the shoelace must draw in the 760 x 700 view (lace, eyelets, outline, gizmos):
-#: measured 6.5e3-7e3 (SwiftShader); a blank or a mostly missing view gives < 1e3.
+#: measured 6027 (SwiftShader, 2026-12-14); a bound 4x lower still fails a view that lost the
+#: lace or most of the scenery.
 SCENE_PIXELS_CURVES = 1500
 #: Pixels patch-one-slide must draw (the shaded patch fills a large part of the view):
-#: measured 1.1e5-1.3e5; an undrawn mesh leaves only its markers and gizmos (< 5e3).
+#: measured 100 677; without the mesh only markers, polygon and gizmos remain (the curve
+#: scenes draw ~6e3).
 SCENE_PIXELS_SURFACE = 5000
 #: Box blur (pixels) before a switched page is compared with a reload of the same scene: it
 #: absorbs the <= 1 px offsets of thin antialiased lines between two renderings.
 SWITCH_BLUR = 7
 #: Changed pixels allowed between a switched page and its reload (after SWITCH_BLUR): measured
-#: 228 after spiral-lace -> shoelace with the fix, 11 608 with the outline's stale transform
-#: (the bug of issue 8 defect 3).
+#: 0 and 228 in two runs of spiral-lace -> shoelace with the fix, 11 608 with the outline's
+#: stale transform (the bug of issue 8 defect 3).
 SWITCH_PIXELS_DIFFER = 2000
 #: direct-edit: the edited target moves 0.25 m; the control points must follow by more than
 #: 0.1 m (40 % of it) within 1.5 s of simulated damping.

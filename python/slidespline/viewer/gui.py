@@ -1,0 +1,365 @@
+"""The control panel: run controls, scene picker, editing, readouts, files, parameters and the
+constraint list.  Widgets only call :class:`~slidespline.viewer.app.Viewer` methods or set the
+public API's properties; the per-scene parts (parameter values, target list, constraint list)
+are rebuilt by :meth:`Panel.sync_scene` on every scene switch."""
+
+from __future__ import annotations
+
+import html
+import math
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..scene import list_scenes
+from .edits import free_variables, movable_targets
+from .nodes import GRAB
+
+CLICK_MODES = ("Grab (probe)", "Add sliding point", "Off")
+READOUT_PERIOD = 0.2  # seconds between refreshes of the numbers (5 Hz)
+
+
+class Panel:
+    """The viser GUI of one :class:`Viewer` (``g``: widget handles by key)."""
+
+    def __init__(self, viewer, default_scene: str):
+        self.viewer = viewer
+        self.server = viewer.server
+        self.g: dict[str, Any] = {}
+        self._list_handles: dict[str, Any] = {}
+        self._list_buttons: list = []
+        self._last_readout = 0.0
+        self._build(default_scene)
+
+    def _build(self, default_scene: str) -> None:
+        """The control panel, top to bottom, and the lights."""
+        gui, scene = self.server.gui, self.server.scene
+        # no image-based lighting: its start-up filtering stalls software (SwiftShader) WebGL
+        # for seconds, and the unlit lines and small spheres do not need it
+        scene.configure_environment_map(hdri=None)
+        # cheap lights instead, enough to shade the surfaces (no shadows: acne on thin sheets)
+        scene.configure_default_lights(enabled=True, cast_shadow=False)
+        s = math.sqrt(0.5)
+        scene.add_light_hemisphere(
+            "/lights/hemisphere",
+            sky_color=(255, 255, 255),
+            ground_color=(90, 90, 110),
+            intensity=0.7,
+            wxyz=(s, s, 0.0, 0.0),  # three.js' +y sky toward +z
+        )
+        gui.configure_theme(dark_mode=True, control_width="medium", show_share_button=False)
+        gui.set_panel_label("slidespline")
+        self._run(gui)
+        self._scene(gui, default_scene)
+        self._edit(gui)
+        self._readouts(gui)
+        self._files(gui)
+        self._params(gui)
+        self._list_folder = gui.add_folder("Constraints", expand_by_default=False)
+
+    # ---- folders ----------------------------------------------------------------------------
+
+    def _run(self, gui) -> None:
+        """Pause / play / step / reset, the script switch, the view toggles."""
+        v, st, g = self.viewer, self.viewer.state, self.g
+        row = gui.add_button_group("Run", ("Play", "Pause", "Step", "Reset"))
+
+        @row.on_click
+        def _(ev) -> None:
+            what = ev.target.value
+            if what == "Play":
+                v.play()
+            elif what == "Pause":
+                st.paused = True
+            elif what == "Step":
+                st.paused = True
+                st.single_steps += 1
+            else:
+                v.guarded(v.reset)
+
+        g["status"] = gui.add_markdown("")
+        g["script"] = gui.add_checkbox("Play scene script", True)
+
+        @g["script"].on_update
+        def _(ev) -> None:
+            st.script_on = bool(ev.target.value)
+
+        g["polygon"] = gui.add_checkbox("Control polygon", False)
+        g["gizmos"] = gui.add_checkbox("Target gizmos", True)
+        g["grid"] = gui.add_checkbox("Grid", True)
+
+        @g["gizmos"].on_update
+        def _(ev) -> None:
+            for name, h in v.graph.gizmos.items():
+                h.visible = bool(ev.target.value) or name == GRAB
+
+        @g["grid"].on_update
+        def _(ev) -> None:
+            if "/grid" in v.graph.nodes:
+                v.graph.nodes["/grid"].visible = bool(ev.target.value)
+
+    def _scene(self, gui, default_scene: str) -> None:
+        """Scene picker (every shipped scene) and the scene's description."""
+        v, g = self.viewer, self.g
+        with gui.add_folder("Scene"):
+            g["picker"] = gui.add_dropdown(
+                "Scene", tuple(list_scenes()), initial_value=default_scene
+            )
+            g["about"] = gui.add_markdown("")
+
+        @g["picker"].on_update
+        def _(ev) -> None:
+            if ev.client is not None:
+                v.guarded(lambda: v.open(ev.target.value))
+
+    def _edit(self, gui) -> None:
+        """Click mode, probe stiffness and release, numeric target edition."""
+        v, g = self.viewer, self.g
+        with gui.add_folder("Edit"):
+            g["click"] = gui.add_dropdown(
+                "Click on curve", CLICK_MODES, initial_value=CLICK_MODES[0]
+            )
+            g["stiffness"] = gui.add_slider("Probe stiffness", 1.0, 1000.0, 1.0, 100.0)
+            g["release"] = gui.add_button("Release grab", disabled=True)
+            g["edit_which"] = gui.add_dropdown("Target of", ("-",), initial_value="-")
+            g["edit_target"] = gui.add_vector3("Target", (0.0, 0.0, 0.0), step=1e-4)
+
+        @g["release"].on_click
+        def _(_) -> None:
+            v.release_grab()
+
+        @g["stiffness"].on_update
+        def _(ev) -> None:
+            v.set_grab_stiffness(float(ev.target.value))
+
+        @g["edit_which"].on_update
+        def _(ev) -> None:
+            target = v.read(lambda sc: _target_of(sc, ev.target.value))
+            if target is not None:
+                g["edit_target"].value = target
+
+        @g["edit_target"].on_update
+        def _(ev) -> None:
+            if ev.client is not None:
+                v.guarded(lambda: v.set_target(g["edit_which"].value, ev.target.value))
+
+    def _readouts(self, gui) -> None:
+        """Live numbers and the energy / residual plot."""
+        import viser.uplot as uplot
+
+        g = self.g
+        with gui.add_folder("Readouts"):
+            g["numbers"] = gui.add_markdown("")
+            zero = np.zeros(2)
+            g["plot"] = gui.add_uplot(
+                (zero, zero, zero),
+                (
+                    uplot.Series(label="t (s)"),
+                    uplot.Series(label="energy (J)", stroke="#f5a623", width=2, scale="e"),
+                    uplot.Series(label="residual (m)", stroke="#4a90e2", width=2, scale="r"),
+                ),
+                scales={"x": uplot.Scale(time=False), "e": {"auto": True}, "r": {"auto": True}},
+                axes=(
+                    uplot.Axis(stroke="#aaa"),
+                    uplot.Axis(scale="e", stroke="#f5a623"),
+                    uplot.Axis(scale="r", side=1, stroke="#4a90e2"),
+                ),
+                aspect=1.6,
+            )
+
+    def _files(self, gui) -> None:
+        """Load a scene file (path in the root, or upload), save the current state (file in
+        the root, or download)."""
+        v, g = self.viewer, self.g
+        with gui.add_folder("Files"):
+            g["root"] = gui.add_markdown(f"Files are read and written in `{v.paths.root}`")
+            g["path"] = gui.add_text("Scene file", "")
+            g["load"] = gui.add_button("Load file")
+            g["upload"] = gui.add_upload_button("Upload TOML", mime_type=".toml")
+            g["save_path"] = gui.add_text("Save as", "")
+            g["overwrite"] = gui.add_checkbox("Overwrite", False)
+            g["save"] = gui.add_button("Save TOML")
+            g["download"] = gui.add_button("Download TOML")
+
+        @g["load"].on_click
+        def _(_) -> None:
+            v.guarded(lambda: v.load_file(g["path"].value))
+
+        @g["upload"].on_upload
+        def _(ev) -> None:
+            f = ev.target.value
+            v.guarded(lambda: v.open_text(f.content.decode("utf-8"), f.name))
+
+        @g["save"].on_click
+        def _(_) -> None:
+            overwrite = bool(g["overwrite"].value)
+            g["overwrite"].value = False  # a confirmation is good for one save only
+            v.guarded(lambda: v.notify("Saved", str(v.save_file(g["save_path"].value, overwrite))))
+
+        @g["download"].on_click
+        def _(ev) -> None:
+            with tempfile.TemporaryDirectory() as tmp:
+                path = v.save(Path(tmp) / f"{v.read(lambda sc: sc.name)}.toml")
+                ev.client.send_file_download(path.name, path.read_bytes())
+
+    def _params(self, gui) -> None:
+        """Timestep, solver, ε, τ, and the body energies."""
+        v, g = self.viewer, self.g
+        with gui.add_folder("Parameters", expand_by_default=False):
+            g["dt"] = gui.add_slider("Timestep (ms)", 0.05, 5.0, 0.05, 1.0)
+            g["solver"] = gui.add_dropdown("Solver", ("epsilon", "exact"), initial_value="epsilon")
+            g["eps"] = gui.add_slider("log10 ε", -6.0, 0.0, 0.1, -3.0)
+            g["tau_auto"] = gui.add_checkbox("τ = 2·timestep", True)
+            g["tau"] = gui.add_slider("Baumgarte τ (ms)", 0.1, 50.0, 0.1, 2.0)
+            g["body"] = gui.add_dropdown("Body", ("-",), initial_value="-")
+            g["stretch"] = gui.add_slider("Stretch", 0.0, 10.0, 0.01, 0.0)
+            g["bend"] = gui.add_slider("Bend", 0.0, 1.0, 0.001, 0.0)
+            g["damping"] = gui.add_slider("Damping", 0.0, 20.0, 0.1, 0.0)
+            g["substeps"] = gui.add_number("Sub-step cap / frame", v.max_substeps, min=1, step=1)
+
+        def world_setter(key, convert):
+            def cb(ev) -> None:
+                if ev.client is None:
+                    return
+                with v.state.lock:
+                    v.guarded(lambda: convert(ev.target.value))
+
+            g[key].on_update(cb)
+
+        w = lambda: v.scene.world  # noqa: E731
+        world_setter("dt", lambda x: setattr(w(), "timestep", x * 1e-3))
+        world_setter("solver", lambda x: setattr(w(), "solver", x))
+        world_setter("eps", lambda x: setattr(w(), "epsilon", 10.0**x))
+        world_setter("tau", lambda x: setattr(w(), "tau", x * 1e-3))
+        world_setter(
+            "tau_auto", lambda x: setattr(w(), "tau", None if x else g["tau"].value * 1e-3)
+        )
+        for key in ("stretch", "bend", "damping"):
+            world_setter(key, self._body_setter(key))
+        world_setter("body", lambda x: self.sync_scene(v.scene))
+        world_setter("substeps", lambda x: setattr(v, "max_substeps", max(1, int(x))))
+
+    def _body_setter(self, key: str):
+        def set_value(x) -> None:
+            body = self.viewer.scene.bodies.get(self.g["body"].value)
+            if body is not None:
+                setattr(body, key, float(x))
+
+        return set_value
+
+    # ---- per scene ----------------------------------------------------------------------------
+
+    def sync_scene(self, scene) -> None:
+        """Every per-scene widget shows ``scene`` (call with the lock held): parameters, the
+        target list, picker, description, save name and the constraint list."""
+        g, w = self.g, scene.world
+        g["dt"].value = round(w.timestep * 1e3, 4)
+        g["solver"].value = w.solver
+        g["eps"].value = round(math.log10(w.epsilon), 2)
+        g["tau"].value = round(w.tau * 1e3, 3)
+        g["tau_auto"].value = "tau" not in scene.spec["world"]
+        names = tuple(scene.bodies)
+        if g["body"].options != names:
+            g["body"].options = names
+        if g["body"].value not in names:
+            g["body"].value = names[0]
+        body = scene.bodies[g["body"].value]
+        for key, top in (("stretch", 10.0), ("bend", 1.0), ("damping", 20.0)):
+            x = float(getattr(body, key))
+            g[key].max = max(top, 4.0 * x)
+            g[key].value = x
+        self.sync_targets(scene)
+        if g["picker"].value != scene.name and scene.name in list_scenes():
+            g["picker"].value = scene.name
+        g["about"].content = f"**{scene.name}** — {scene.description}"
+        g["save_path"].value = f"{scene.name}-saved.toml"
+        g["overwrite"].value = False
+        self.rebuild_lists(scene)
+
+    def sync_targets(self, scene) -> None:
+        targets = movable_targets(scene) or ("-",)
+        self.g["edit_which"].options = targets
+        self.g["edit_which"].value = targets[0]
+        target = _target_of(scene, targets[0])
+        if target is not None:
+            self.g["edit_target"].value = target
+
+    def rebuild_lists(self, scene) -> None:
+        """The constraint list: an 'active' checkbox and a delete button per constraint."""
+        gui, v = self.server.gui, self.viewer
+        for h in list(self._list_handles.values()) + self._list_buttons:
+            h.remove()
+        self._list_handles, self._list_buttons = {}, []
+        with self._list_folder:
+            for c in scene.spec["constraints"]:
+                name = c["name"]
+                box = gui.add_checkbox(f"{name} ({c['type']})", bool(scene.objects[name].active))
+                button = gui.add_button(f"Delete {name}", color="red")
+                box.on_update(self._active_cb(name))
+                button.on_click(lambda _ev, n=name: v.guarded(lambda: v.delete(n)))
+                self._list_handles[name] = box
+                self._list_buttons.append(button)
+
+    def _active_cb(self, name: str):
+        def cb(ev) -> None:
+            if ev.client is not None:
+                self.viewer.set_active(name, ev.target.value)
+
+        return cb
+
+    # ---- readouts ---------------------------------------------------------------------------
+
+    def update_readouts(self, force: bool = False) -> None:
+        """Refresh the numbers (5 Hz) and the plot; sync the constraint checkboxes."""
+        now = time.perf_counter()
+        if not force and now - self._last_readout < READOUT_PERIOD:
+            return
+        self._last_readout = now
+        v = self.viewer
+        st = v.state
+        with st.lock:
+            sc = v.scene
+            try:
+                w = sc.world
+                dofs = sum(np.asarray(b.control_points).size for b in sc.bodies.values())
+                active = sum(bool(h.active) for h in w.constraints)
+                text = (
+                    f"| | |\n|---|---|\n"
+                    f"| time | {sc.time:.3f} s |\n"
+                    f"| step time | {st.step_us:.1f} µs |\n"
+                    f"| rate (sim / wall) | {st.rate:.2f} |\n"
+                    f"| DOFs | {dofs} |\n"
+                    f"| constraints (active) | {len(w.constraints)} ({active}) |\n"
+                    f"| free variables | {free_variables(sc)} |\n"
+                    f"| max residual | {w.max_residual:.2e} m |\n"
+                    f"| energy | {w.energy():.4e} J |\n"
+                    f"| conflict | {'yes' if w.conflict else 'no'} |"
+                )
+            except Exception as e:  # noqa: BLE001 - the readouts must never hide the status
+                text = f"readouts unavailable: {type(e).__name__}: {e}"
+            actives = {n: bool(h.active) for n, h in sc.objects.items() if n in self._list_handles}
+            hist = np.array(st.history) if len(st.history) > 1 else None
+            status = self.status_line()
+        self.g["numbers"].content = text
+        self.g["status"].content = status
+        if hist is not None:
+            self.g["plot"].data = (hist[:, 0], hist[:, 1], hist[:, 2])
+        for name, value in actives.items():
+            self._list_handles[name].value = value
+
+    def status_line(self) -> str:
+        st = self.viewer.state
+        run = "**paused**" if st.paused else "**running**"
+        slow = " — <span style='color:#ff6b6b'>slower than real time</span>" if st.behind else ""
+        err = f"<br><span style='color:#ff6b6b'>{html.escape(st.error)}</span>" if st.error else ""
+        return f"{run}, t = {self.viewer.scene.time:.3f} s, ×{st.rate:.2f}{slow}{err}"
+
+
+def _target_of(scene, name: str):
+    h = scene.objects.get(name)
+    if h is None or not hasattr(h, "target"):
+        return None
+    return tuple(float(x) for x in h.target)

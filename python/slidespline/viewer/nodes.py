@@ -1,0 +1,421 @@
+"""The 3-D scene graph: viser nodes for curves, surfaces, markers, scenery, probes and gizmos.
+
+:class:`SceneGraph` owns every node and gizmo that belongs to the scene shown.  A scene switch
+calls :meth:`SceneGraph.build`, which removes all of them first and derives bounds, colours,
+grid and camera from the new scene only: nothing of the previous scene survives (a node reused
+across scenes kept the old scene's line widths and sizes).  Every frame, :meth:`SceneGraph.draw`
+updates the nodes in place (creating nodes every frame makes the browser rebuild its buffers).
+Drawing only; no physics and no scene bookkeeping here.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+from ..render import Projection
+
+# colours (RGB 0-255)
+FIXED_RGB = (40, 200, 90)
+SLIDING_RGB = (255, 255, 255)
+KNOT_RGB = (255, 200, 60)
+INACTIVE_RGB = (110, 110, 110)
+PROBE_RGB = (255, 140, 30)
+POLYGON_RGB = (120, 160, 255)
+CURVE_RGB = ((230, 80, 60), (170, 120, 240), (70, 170, 230), (220, 160, 90), (120, 200, 120))
+SURFACE_RGB = ((233, 184, 165), (140, 190, 230), (200, 170, 230), (170, 215, 160))
+GRAB = "__grab__"  # gizmo name of the user's grab (probe or held control point)
+
+
+# --------------------------------------------------------------------------------------------
+# geometry for drawing
+
+
+def rgb(color: Any, default=(200, 200, 200)) -> tuple[int, int, int]:
+    """A matplotlib colour string (or RGB tuple) as 0-255 integers."""
+    if color is None:
+        return default
+    try:
+        from matplotlib.colors import to_rgb
+
+        return tuple(int(round(255 * c)) for c in to_rgb(color))
+    except (ImportError, ValueError):
+        return default
+
+
+def bright(color, fallback) -> tuple[int, int, int]:
+    """``color`` if it shows on the dark background (luma >= 100 of 255), else ``fallback``."""
+    if color is None or (0.3 * color[0] + 0.6 * color[1] + 0.1 * color[2]) < 100:
+        return fallback
+    return color
+
+
+def segments(points: np.ndarray, closed: bool = False) -> np.ndarray:
+    """Consecutive points as (N, 2, 3) line segments."""
+    p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    if closed:
+        p = np.vstack([p, p[:1]])
+    return np.stack([p[:-1], p[1:]], axis=1)
+
+
+def ring(radius: float, normal, k: int = 48) -> np.ndarray:
+    """A circle of ``radius`` around the origin, perpendicular to ``normal``, as points."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = a - n * (a @ n)
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    t = np.linspace(0.0, 2.0 * np.pi, k, endpoint=False)
+    return radius * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
+
+
+def grid_faces(m: int, n: int) -> np.ndarray:
+    """Triangles (two per cell) of an ``m x n`` vertex grid stored row-major."""
+    i, j = np.meshgrid(np.arange(m - 1), np.arange(n - 1), indexing="ij")
+    a = (i * n + j).ravel()
+    b, c, d = a + n, a + 1, a + n + 1
+    return np.concatenate([np.stack([a, b, c], 1), np.stack([c, b, d], 1)]).astype(np.uint32)
+
+
+def net_segments(control: np.ndarray) -> np.ndarray:
+    """The control net of a ``(nu, nv, 3)`` grid as (N, 2, 3) line segments."""
+    q = np.asarray(control, dtype=np.float32)
+    rows = [segments(q[i]) for i in range(q.shape[0])]
+    cols = [segments(q[:, j]) for j in range(q.shape[1])]
+    return np.concatenate(rows + cols)
+
+
+def cylinder(base, height: float, radius: float, k: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """A vertical (+z) closed cylinder as (vertices, faces), for stakes."""
+    t = np.linspace(0.0, 2.0 * np.pi, k, endpoint=False)
+    rim = np.stack([radius * np.cos(t), radius * np.sin(t), np.zeros(k)], 1)
+    b = np.asarray(base, dtype=float)
+    top = rim + [0.0, 0.0, height]
+    verts = np.vstack([b + rim, b + top, [b], [b + [0.0, 0.0, height]]])
+    i = np.arange(k)
+    j = (i + 1) % k
+    side = np.concatenate([np.stack([i, j, i + k], 1), np.stack([j, j + k, i + k], 1)])
+    caps = np.concatenate(
+        [np.stack([np.full(k, 2 * k), j, i], 1), np.stack([np.full(k, 2 * k + 1), i + k, j + k], 1)]
+    )
+    return verts.astype(np.float32), np.concatenate([side, caps]).astype(np.uint32)
+
+
+def body_points(frame: dict) -> list[np.ndarray]:
+    """Curve samples and control points, surface meshes and control nets, as (k, 3) arrays."""
+    pts = [c["samples"] for c in frame["curves"]] + [c["control"] for c in frame["curves"]]
+    for sf in frame.get("surfaces", []):
+        pts += [sf["mesh"].reshape(-1, 3), sf["control"].reshape(-1, 3)]
+    return pts
+
+
+def scene_bounds(frame: dict) -> tuple[np.ndarray, float]:
+    """Centre and size (largest extent, at least 1 mm) of what a captured frame shows."""
+    pts = body_points(frame) + [m["pos"][None] for m in frame["markers"]]
+    for it in frame["scenery"]:
+        for k in ("center", "start", "end", "base", "tip"):
+            if k in it:
+                pts.append(np.asarray(it[k], dtype=float).reshape(1, 3))
+        if "points" in it:
+            pts.append(np.asarray(it["points"], dtype=float))
+    allp = np.concatenate(pts) if pts else np.zeros((1, 3))
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    return 0.5 * (lo + hi), float(max(np.max(hi - lo), 1e-3))
+
+
+def frame_min_z(frame: dict) -> float:
+    """Lowest z of what a frame shows (curves, surfaces, markers, scenery), for the grid."""
+    pts = body_points(frame) + [m["pos"][None] for m in frame["markers"]]
+    pts += [np.asarray(it["base"], dtype=float)[None] for it in frame["scenery"] if "base" in it]
+    return float(min(np.min(np.asarray(p)[..., 2]) for p in pts)) if pts else 0.0
+
+
+def _is_surface(body_spec: dict) -> bool:
+    return str(body_spec.get("kind", "")).endswith("_surface")
+
+
+# --------------------------------------------------------------------------------------------
+# the scene graph
+
+
+class SceneGraph:
+    """Every viser node and gizmo of the scene shown, by name."""
+
+    def __init__(self, server):
+        self.server = server
+        self.nodes: dict[str, Any] = {}  # scene node handles by name
+        self.gizmos: dict[str, Any] = {}  # constraint / probe name -> transform controls
+        self.dragging: set[str] = set()  # gizmos being dragged (not synced from the world)
+        self.center = np.zeros(3)
+        self.size = 1.0
+        self.camera: tuple = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+        self.curve_colors: list = [CURVE_RGB[0]]
+        self.surface_colors: list = [SURFACE_RGB[0]]
+        self.generation = 0  # bumped by every build: viser names are never reused
+        self._root = None  # the frame /scene<generation> every node of the scene hangs from
+
+    def path(self, name: str) -> str:
+        """The viser name of node ``name`` in the current scene: ``/scene<generation><name>``.
+        A name is never reused by a later scene: the browser kept the transform a removed node
+        had been given (an attached ring's position) for a new node of the same name, so the
+        shoe outline came out shifted and scaled after spiral-lace -> shoelace."""
+        return f"/scene{self.generation}{name}"
+
+    # ---- lifecycle ------------------------------------------------------------------------
+
+    def clear(self) -> None:
+        """Remove every node and gizmo of the scene (lights and GUI stay)."""
+        for h in list(self.nodes.values()) + list(self.gizmos.values()):
+            h.remove()
+        self.nodes.clear()
+        self.gizmos.clear()
+        self.dragging.clear()
+        if self._root is not None:
+            self._root.remove()
+            self._root = None
+
+    def build(self, scene, frame: dict, *, grid_visible: bool) -> None:
+        """From nothing: bounds, colours, scenery, grid and camera of ``scene`` alone."""
+        self.clear()
+        self.generation += 1
+        self._root = self.server.scene.add_frame(self.path(""), show_axes=False)
+        self.center, self.size = scene_bounds(frame)
+        bodies = scene.spec["bodies"]
+        curves = [b for b in bodies if not _is_surface(b)]
+        surfaces = [b for b in bodies if _is_surface(b)]
+        self.curve_colors = [
+            bright(rgb(b.get("color"), None), CURVE_RGB[i % len(CURVE_RGB)])
+            for i, b in enumerate(curves)
+        ] or [CURVE_RGB[0]]
+        self.surface_colors = [
+            bright(rgb(b.get("color"), None), SURFACE_RGB[i % len(SURFACE_RGB)])
+            for i, b in enumerate(surfaces)
+        ] or [SURFACE_RGB[0]]
+        self.add_static(frame, grid_visible=grid_visible)
+        self.set_camera(scene, frame)
+
+    def add_static(self, frame: dict, *, grid_visible: bool) -> None:
+        """Scenery (rings, spheres, segments, polylines, stakes) and a faint grid."""
+        sc = self.server.scene
+        nodes = self.nodes
+        w = self.size * 0.004
+        for i, it in enumerate(frame["scenery"]):
+            color = bright(rgb(it.get("color"), None), (190, 190, 200))
+            name = f"/scenery/{i}"
+            if it["type"] == "ring":
+                pts = segments(ring(it["radius"], it.get("normal", [0, 0, 1])), closed=True)
+                nodes[name] = sc.add_line_segments(
+                    self.path(name), pts, color, thickness=w, position=tuple(it["center"])
+                )
+            elif it["type"] == "sphere":
+                nodes[name] = sc.add_icosphere(
+                    self.path(name), it["radius"], color, opacity=0.6, position=tuple(it["center"])
+                )
+            elif it["type"] == "segment":
+                pts = segments(np.array([it["start"], it["end"]]))
+                nodes[name] = sc.add_line_segments(self.path(name), pts, color, thickness=w * 0.7)
+            elif it["type"] == "stake":
+                verts, faces = cylinder(it["base"], it["height"], it.get("radius", 0.01))
+                nodes[name] = sc.add_mesh_simple(
+                    self.path(name),
+                    verts,
+                    faces,
+                    color=color,
+                    cast_shadow=False,
+                    receive_shadow=False,
+                )
+            elif "points" in it:
+                pts = segments(np.array(it["points"]), closed=it.get("closed", False))
+                nodes[name] = sc.add_line_segments(self.path(name), pts, color, thickness=w * 0.5)
+        cell = 10.0 ** math.floor(math.log10(self.size / 4))
+        nodes["/grid"] = sc.add_grid(
+            self.path("/grid"),
+            width=self.size * 2,
+            height=self.size * 2,
+            cell_size=cell,
+            section_size=cell * 5,
+            cell_color=(45, 45, 52),
+            section_color=(70, 70, 80),
+            position=(self.center[0], self.center[1], frame_min_z(frame) - 0.02 * self.size),
+            visible=grid_visible,
+        )
+
+    def rebuild_static(self, frame: dict, *, grid_visible: bool) -> None:
+        """Scenery and grid again (after a deletion removed attached scenery)."""
+        for key in [k for k in self.nodes if k.startswith("/scenery/") or k == "/grid"]:
+            self.nodes.pop(key).remove()
+        self.add_static(frame, grid_visible=grid_visible)
+
+    def remove_object(self, name: str) -> None:
+        """The gizmo and marker of a deleted constraint."""
+        g = self.gizmos.pop(name, None)
+        if g is not None:
+            g.remove()
+        self.dragging.discard(name)
+        m = self.nodes.pop(f"/marker/{name}", None)
+        if m is not None:
+            m.remove()
+
+    def add_gizmo(self, name: str, position, visible: bool, on_update: Callable) -> Any:
+        """A translation control at ``position``; ``on_update(ev)`` runs on every drag event."""
+        g = self.server.scene.add_transform_controls(
+            self.path(f"/gizmo/{name}"),
+            scale=self.size * 0.07,
+            disable_rotations=True,
+            depth_test=False,
+            line_width=2.0,
+            position=tuple(float(x) for x in position),
+            visible=visible,
+        )
+        g.on_update(on_update)
+        old = self.gizmos.pop(name, None)
+        if old is not None:
+            old.remove()
+        self.gizmos[name] = g
+        return g
+
+    def set_camera(self, scene, frame: dict) -> None:
+        """Look at the scene along the normal of its [view] plane, from 1.15 sizes away."""
+        pts = np.concatenate(body_points(frame) or [np.zeros((1, 3))])
+        proj = Projection.for_scene(scene.view, scene.world.gravity, pts)
+        position = tuple(float(x) for x in self.center + proj.normal * self.size * 1.15)
+        look_at = tuple(float(x) for x in self.center)
+        up = tuple(float(x) for x in proj.up)
+        self.camera = (position, look_at, up)
+        cam = self.server.initial_camera
+        cam.position, cam.look_at, cam.up = position, look_at, up
+        for client in self.server.get_clients().values():
+            # look_at first: viser's position setter translates look_at along with it
+            client.camera.up_direction = up
+            client.camera.look_at = look_at
+            client.camera.position = position
+            client.camera.look_at = look_at
+
+    # ---- every frame ----------------------------------------------------------------------
+
+    def draw(self, frame: dict, *, show_poly: bool) -> None:
+        """Send the current shapes: curves, control polygons, markers, scenery, probes."""
+        with self.server.atomic():
+            for i, c in enumerate(frame["curves"]):
+                color = self.curve_colors[i % len(self.curve_colors)]
+                self._lines(f"/curve/{i}", segments(c["samples"]), color, 0.008)
+                self._lines(f"/polygon/{i}", segments(c["control"]), POLYGON_RGB, 0.002, show_poly)
+                self._points(f"/cpoints/{i}", c["control"], POLYGON_RGB, 0.012, show_poly)
+            for i, sf in enumerate(frame.get("surfaces", [])):
+                color = self.surface_colors[i % len(self.surface_colors)]
+                self._mesh(f"/surface/{i}", sf["mesh"], color)
+                net = net_segments(sf["control"])
+                self._lines(f"/net/{i}", net, POLYGON_RGB, 0.002, show_poly)
+                cp = sf["control"].reshape(-1, 3)
+                self._points(f"/netpoints/{i}", cp, POLYGON_RGB, 0.012, show_poly)
+            self._draw_markers(frame)
+            self._draw_probes(frame)
+            self._move_attached(frame)
+            self._sync_gizmos(frame)
+
+    def _lines(self, name, segs, color, width, visible=True) -> None:
+        """Line segments ``name``: created once, then only their points are updated."""
+        h = self.nodes.get(name)
+        if h is None or len(h.points) != len(segs):
+            if h is not None:
+                h.remove()
+            self.nodes[name] = self.server.scene.add_line_segments(
+                self.path(name), segs, color, thickness=self.size * width, visible=visible
+            )
+            return
+        h.points = segs
+        if h.visible != visible:
+            h.visible = visible
+
+    def _mesh(self, name, grid, color) -> None:
+        """A shaded surface mesh from an ``(m, n, 3)`` grid of points, updated in place."""
+        m, n = grid.shape[:2]
+        verts = np.ascontiguousarray(grid.reshape(-1, 3), dtype=np.float32)
+        h = self.nodes.get(name)
+        if h is None or len(h.vertices) != len(verts):
+            if h is not None:
+                h.remove()
+            self.nodes[name] = self.server.scene.add_mesh_simple(
+                self.path(name),
+                verts,
+                grid_faces(m, n),
+                color=color,
+                side="double",
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            return
+        h.vertices = verts
+
+    def _points(self, name, points, color, size, visible=True) -> None:
+        """A point cloud ``name`` (control points), updated in place like :meth:`_lines`."""
+        pts = np.asarray(points, dtype=np.float32)
+        h = self.nodes.get(name)
+        if h is None or len(h.points) != len(pts):
+            if h is not None:
+                h.remove()
+            self.nodes[name] = self.server.scene.add_point_cloud(
+                self.path(name),
+                pts,
+                color,
+                point_size=self.size * size,
+                point_shape="circle",
+                precision="float32",
+                visible=visible,
+            )
+            return
+        h.points = pts
+        if h.visible != visible:
+            h.visible = visible
+
+    def _draw_markers(self, frame: dict) -> None:
+        """Fixed points green, sliding points white, knots yellow, inactive grey."""
+        sc, nodes = self.server.scene, self.nodes
+        for m in frame["markers"]:
+            name = f"/marker/{m['name']}"
+            color = {"fixed": FIXED_RGB, "sliding": SLIDING_RGB}.get(m["style"], SLIDING_RGB)
+            if m["kind"] in ("RunningKnot", "DoubleSliding"):
+                color = KNOT_RGB
+            if not m["active"]:
+                color = INACTIVE_RGB
+            h = nodes.get(name)
+            if h is None or tuple(h.color) != color:
+                if h is not None:
+                    h.remove()
+                nodes[name] = sc.add_icosphere(
+                    self.path(name),
+                    self.size * 0.009,
+                    color,
+                    subdivisions=2,
+                    position=tuple(m["pos"]),
+                )
+            else:
+                h.position = tuple(m["pos"])
+
+    def _draw_probes(self, frame: dict) -> None:
+        """Each probe (and the grab): a line from the held point to its target."""
+        for i, p in enumerate(frame["probes"]):
+            seg = segments(np.array([p["from"], p["to"]]))
+            self._lines(f"/probe/{i}", seg, PROBE_RGB, 0.003, p["active"])
+        name = "/probe/grab"
+        if frame.get("grab") is not None:
+            self._lines(name, segments(frame["grab"]), PROBE_RGB, 0.004)
+        elif name in self.nodes:
+            self.nodes.pop(name).remove()
+
+    def _move_attached(self, frame: dict) -> None:
+        """Rings and spheres attached to a constraint follow its target."""
+        for i, it in enumerate(frame["scenery"]):
+            if "attach" in it and f"/scenery/{i}" in self.nodes:
+                self.nodes[f"/scenery/{i}"].position = tuple(it["center"])
+
+    def _sync_gizmos(self, frame: dict) -> None:
+        """Gizmos follow targets moved by the script (except the one being dragged)."""
+        for name, t in frame.get("targets", {}).items():
+            g = self.gizmos.get(name)
+            if g is not None and name not in self.dragging:
+                if np.linalg.norm(np.asarray(g.position) - t) > 1e-9 * self.size:
+                    g.position = tuple(t)
