@@ -2,13 +2,73 @@
 
 After Lenoir et al., *Smooth constraints for spline variational modeling* (2004).
 All physics runs in the Rust engine (``slidespline._core``); this package gives it
-handles, scenes, pictures and a command line.
+handles (``shapes``, ``world``, ``bodies``, ``constraints``, ``probe``), one registry of the
+constraint kinds (``registry``), scenes (``scene``), pictures (``frame``, ``render``) and a
+command line (``cli``).
 """
 
-from . import _api
-from ._api import *  # noqa: F403  (the handles; their list is _api.__all__)
+from .bodies import Curve, Surface
+from .constraints import (
+    Constraint,
+    CurvatureSliding,
+    DoubleSliding,
+    FixedControlPoint,
+    FixedPoint,
+    Link,
+    RunningKnot,
+    SlidingPoint,
+    Suture,
+    SutureNormal,
+    TangentSliding,
+)
+from .probe import Probe
 from .scene import Scene, SceneError, list_scenes, load_scene, save_scene
+from .shapes import (
+    Cloth,
+    CurveShape,
+    Springs,
+    SurfaceShape,
+    bspline,
+    bspline_surface,
+    catmull_rom,
+    catmull_rom_surface,
+    uniform_bspline,
+    uniform_bspline_surface,
+)
+from .world import ConflictWarning, World
 
 __version__ = "0.1.0"
 
-__all__ = [*_api.__all__, "Scene", "SceneError", "list_scenes", "load_scene", "save_scene"]
+__all__ = [
+    "uniform_bspline_surface",
+    "catmull_rom_surface",
+    "bspline_surface",
+    "SutureNormal",
+    "Suture",
+    "SurfaceShape",
+    "Surface",
+    "Link",
+    "Cloth",
+    "ConflictWarning",
+    "Constraint",
+    "Curve",
+    "CurveShape",
+    "CurvatureSliding",
+    "DoubleSliding",
+    "FixedControlPoint",
+    "FixedPoint",
+    "Probe",
+    "RunningKnot",
+    "SlidingPoint",
+    "Springs",
+    "TangentSliding",
+    "World",
+    "bspline",
+    "catmull_rom",
+    "uniform_bspline",
+    "Scene",
+    "SceneError",
+    "list_scenes",
+    "load_scene",
+    "save_scene",
+]

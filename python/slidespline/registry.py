@@ -24,8 +24,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from . import _api as c_
-from ._api import Surface
+from . import constraints as c_
+from .bodies import Surface
 
 __all__ = ["Field", "Kind", "KINDS", "kind_of", "free_names", "AXES_CHOICES", "ON_EXIT"]
 

@@ -26,37 +26,38 @@ def _surface_kind(kinds) -> str:
     return f"{kinds[0]}_surface"
 
 
+def _springs_spec(springs, keys) -> dict | None:
+    if springs is None:
+        return None
+    out = {k: float(getattr(springs, k)) for k in keys}
+    out["samples"] = int(springs.samples)
+    return out
+
+
 def _body_spec(body, name: str) -> dict:
     """A scene-file body from a live curve or surface: its construction (the initial control
     points, the rest shape of its springs) and its current state."""
-    state = {"control_points": _floats(body.control_points), "velocities": _floats(body.velocities)}
     if isinstance(body, _api().Surface):
         b = {"name": name, "kind": _surface_kind(body.kind)}
         if b["kind"] == "bspline_surface":
             b["degree"] = [int(d) for d in body.degree]
-            info = body._info()
-            b["knots"] = [_floats(k) for k in info["knots"]]
-        cloth = body._info()["cloth"]
-        if cloth is not None:
-            b["cloth"] = dict(zip(("stretch", "shear", "bend"), map(float, cloth[:3])))
-            b["cloth"]["samples"] = int(cloth[3])
-        b["grid"] = _floats(body.initial_control_points)
+            b["knots"] = [_floats(k) for k in body.knots]
+        cloth = _springs_spec(body.cloth, ("stretch", "shear", "bend"))
+        b.update({"cloth": cloth} if cloth else {}, grid=_floats(body.initial_control_points))
     else:
         b = {"name": name, "kind": str(body.kind)}
         if b["kind"] == "bspline":
-            b["degree"] = int(body.degree)
-            b["knots"] = _floats(body.knots)
-        if body.springs is not None:
-            sp = body.springs
-            b["springs"] = {
-                "stretch": float(sp.stretch),
-                "bend": float(sp.bend),
-                "samples": int(sp.samples),
-            }
-        b["points"] = _floats(body.initial_control_points)
+            b.update(degree=int(body.degree), knots=_floats(body.knots))
+        springs = _springs_spec(body.springs, ("stretch", "bend"))
+        b.update(
+            {"springs": springs} if springs else {}, points=_floats(body.initial_control_points)
+        )
     for k in ("mass", "stretch", "bend", "damping"):
         b[k] = float(getattr(body, k))
-    b["state"] = state
+    b["state"] = {
+        "control_points": _floats(body.control_points),
+        "velocities": _floats(body.velocities),
+    }
     return b
 
 

@@ -1,0 +1,289 @@
+"""The World handle: settings, bodies, constraints and probes, stepping, energies, snapshots."""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._convert import ArrayLike, _index, _number, _opt_number, _spring_fields, _vec3
+from .bodies import Curve, Surface
+from .constraints import Constraint
+from .probe import Probe
+from .shapes import Cloth, CurveShape, Springs, SurfaceShape
+
+
+class ConflictWarning(UserWarning):
+    """Constraints that cannot all hold at once (redundant with different targets)."""
+
+
+class World:
+    """Bodies, constraints and probes stepped together by semi-implicit Euler.
+
+    ``solver``: ``"epsilon"`` (paper eq. 13, the default) or ``"exact"`` (system 12).
+    ``epsilon``: dimensionless inertia of the free parameters (relative to the
+    constrained point's effective mass); ``tau``: Baumgarte time constant in seconds,
+    ``None`` for ``2 * timestep`` (stable with this integrator; see DESIGN §2).
+    """
+
+    def __init__(
+        self,
+        timestep: float = 1e-3,
+        gravity: ArrayLike = (0.0, 0.0, -9.81),
+        solver: str = "epsilon",
+        epsilon: float = _core.DEFAULT_EPSILON,
+        tau: float | None = None,
+    ) -> None:
+        if not isinstance(solver, str):
+            raise TypeError(f"solver: expected a string, got {type(solver).__name__}")
+        self._core = _core.World(
+            _number("timestep", timestep),
+            _vec3("gravity", gravity),
+            solver,
+            _number("epsilon", epsilon),
+            _opt_number("tau", tau),
+        )
+        self._curves: list[Curve] = []
+        self._surfaces: list[Surface] = []
+        self._constraints: dict[int, Constraint] = {}
+        self._probes: dict[int, Probe] = {}
+        self._warned_conflict = False
+        self._tau_given = tau is not None  # False: tau follows 2 * timestep
+
+    # settings
+    timestep = property(
+        lambda self: self._core.timestep,
+        lambda self, v: setattr(self._core, "timestep", _number("timestep", v)),
+        doc="Time step h (s).",
+    )
+    gravity = property(
+        lambda self: np.array(self._core.gravity),
+        lambda self, v: setattr(self._core, "gravity", _vec3("gravity", v)),
+        doc="Gravity (m/s²), shape (3,).",
+    )
+    solver = property(
+        lambda self: self._core.solver,
+        lambda self, v: setattr(self._core, "solver", v),
+        doc='"epsilon" or "exact".',
+    )
+    linear_solver = property(
+        lambda self: self._core.linear_solver,
+        lambda self, v: setattr(self._core, "linear_solver", v),
+        doc='How the constraint system is factored: "auto", "schur" or "kkt".',
+    )
+    epsilon = property(
+        lambda self: self._core.epsilon,
+        lambda self, v: setattr(self._core, "epsilon", _number("epsilon", v)),
+        doc="Dimensionless inertia of the free parameters (eq. 13).",
+    )
+
+    @property
+    def tau(self) -> float:
+        """Baumgarte time constant τ (s); assign ``None`` to follow ``2 * timestep``."""
+        return self._core.tau
+
+    @tau.setter
+    def tau(self, value: float | None) -> None:
+        self._core.set_tau(_opt_number("tau", value))
+        self._tau_given = value is not None
+
+    @property
+    def tau_follows_timestep(self) -> bool:
+        """True while ``tau`` is the engine default ``2 * timestep`` (never assigned)."""
+        return not self._tau_given
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s); assignable (the clock only, e.g. when a saved scene is loaded)."""
+        return self._core.time
+
+    @time.setter
+    def time(self, value: float) -> None:
+        self._core.time = _number("time", value)
+
+    @property
+    def curves(self) -> list[Curve]:
+        """The curves, in the order they were added."""
+        return list(self._curves)
+
+    @property
+    def bodies(self) -> list[Curve | Surface]:
+        """Curves and surfaces together, in the order they were added."""
+        return sorted(self._curves + self._surfaces, key=lambda b: b._id)
+
+    @property
+    def constraints(self) -> list[Constraint]:
+        """The constraints in the world."""
+        return list(self._constraints.values())
+
+    @property
+    def probes(self) -> list[Probe]:
+        """The probes in the world."""
+        return list(self._probes.values())
+
+    @property
+    def max_residual(self) -> float:
+        """Largest ``|g|`` over the active constraints."""
+        return self._core.max_residual
+
+    @property
+    def conflict(self) -> bool:
+        """True if the last step could not satisfy all constraints at once."""
+        return bool(self._core.conflicts)
+
+    @property
+    def conflicting(self) -> list[Constraint]:
+        """The constraints in conflict at the last step."""
+        return [self._constraints[i] for i in self._core.conflicts if i in self._constraints]
+
+    # bodies
+    def add_curve(
+        self,
+        shape: CurveShape,
+        mass: float,
+        stretch: float = 0.0,
+        bend: float = 0.0,
+        damping: float = 0.0,
+        springs: Springs | None = None,
+    ) -> Curve:
+        """Add a curve of total ``mass`` (kg) with energy ``½·stretch·∫|P'|² + ½·bend·∫|P''|²``,
+        damping ``−damping·M·q̇`` and optional discrete ``springs``."""
+        if not isinstance(shape, CurveShape):
+            raise TypeError(
+                "shape: expected a CurveShape (ss.bspline, ss.uniform_bspline or ss.catmull_rom),"
+                f" got {type(shape).__name__}"
+            )
+        if springs is not None and not isinstance(springs, Springs):
+            raise TypeError(f"springs: expected ss.Springs, got {type(springs).__name__}")
+        sp = _spring_fields("springs", springs, ("stretch", "bend"))
+        cid = self._core.add_curve(
+            shape.kind,
+            shape.points,
+            shape.degree,
+            shape.knots,
+            _number("mass", mass),
+            _number("stretch", stretch),
+            _number("bend", bend),
+            _number("damping", damping),
+            sp,
+        )
+        curve = Curve(self, cid, shape.points)
+        self._curves.append(curve)
+        return curve
+
+    def add_surface(
+        self,
+        shape: SurfaceShape,
+        mass: float,
+        stretch: float = 0.0,
+        bend: float = 0.0,
+        damping: float = 0.0,
+        cloth: Cloth | None = None,
+    ) -> Surface:
+        """Add a surface of total ``mass`` with membrane energy ``½·stretch·∫∫|P_u|²+|P_v|²``,
+        thin-plate energy ``½·bend·∫∫|P_uu|²+2|P_uv|²+|P_vv|²``, damping and optional cloth
+        springs."""
+        if not isinstance(shape, SurfaceShape):
+            raise TypeError(
+                "shape: expected a SurfaceShape (ss.bspline_surface, ss.uniform_bspline_surface,"
+                f" ss.catmull_rom_surface), got {type(shape).__name__}"
+            )
+        if cloth is not None and not isinstance(cloth, Cloth):
+            raise TypeError(f"cloth: expected ss.Cloth, got {type(cloth).__name__}")
+        cl = _spring_fields("cloth", cloth, ("stretch", "shear", "bend"))
+        nu, nv, _ = shape.grid.shape
+        sid = self._core.add_surface(
+            shape.kinds,
+            np.ascontiguousarray(shape.grid.reshape(nu * nv, 3)),
+            nu,
+            nv,
+            shape.degree,
+            shape.knots,
+            _number("mass", mass),
+            _number("stretch", stretch),
+            _number("bend", bend),
+            _number("damping", damping),
+            cl,
+        )
+        surface = Surface(self, sid, shape.grid)
+        self._surfaces.append(surface)
+        return surface
+
+    @property
+    def surfaces(self) -> list[Surface]:
+        """The surfaces, in the order they were added."""
+        return list(self._surfaces)
+
+    # constraints and probes
+    def add(self, item: Constraint | Probe) -> Any:
+        """Add a constraint or a probe; returns the same handle, now bound to this world."""
+        if not isinstance(item, (Constraint, Probe)):
+            raise TypeError(f"expected a constraint or a probe, got {type(item).__name__}")
+        if item._world is not None:
+            raise ValueError(f"this {type(item).__name__} is already in a world")
+        item._check_world(self)
+        ident = item._attach(self._core)
+        item._world, item._id = self, ident
+        (self._probes if isinstance(item, Probe) else self._constraints)[ident] = item
+        return item
+
+    def remove(self, item: Constraint | Probe) -> None:
+        """Take a constraint or probe out of the world."""
+        if not isinstance(item, (Constraint, Probe)) or item._world is not self:
+            raise ValueError("remove: this constraint or probe is not in this world")
+        frozen = item._info()  # its last state, kept on the unbound handle
+        if isinstance(item, Probe):
+            self._core.remove_probe(item._id)
+            del self._probes[item._id]
+        else:
+            self._core.remove_constraint(item._id)
+            del self._constraints[item._id]
+        item._detach(frozen)
+
+    # dynamics
+    def step(self, n: int = 1) -> None:
+        """Run ``n`` steps in native code. On a non-finite state the world is rolled back to
+        before the failing step and RuntimeError is raised.
+
+        The GIL is released while the engine steps, so other Python threads keep running;
+        they must not touch this world until ``step`` returns (guard it with a lock, as the
+        viewer does), or the engine refuses with RuntimeError "Already mutably borrowed"."""
+        self._core.step(_index("n", n))
+        if self._core.conflicts:
+            if not self._warned_conflict:
+                names = ", ".join(repr(c) for c in self.conflicting)
+                warnings.warn(
+                    f"constraints in conflict (cannot all hold): {names}; the solve stays finite"
+                    " (least-squares compromise)",
+                    ConflictWarning,
+                    stacklevel=2,
+                )
+                self._warned_conflict = True
+        else:
+            self._warned_conflict = False
+
+    def energy(self) -> float:
+        """Kinetic + potential energy (gravity, elastic, springs, probes), J."""
+        return self._core.energy()
+
+    def energies(self) -> dict[str, float]:
+        """The terms of :meth:`energy`: kinetic, gravity, elastic, springs, probe."""
+        return dict(self._core.energies())
+
+    def snapshot(self) -> Any:
+        """The full mutable state (control points, velocities, free parameters, time)."""
+        return self._core.snapshot()
+
+    def restore(self, snapshot: Any) -> None:
+        """Put back a state from :meth:`snapshot` of this world."""
+        if not isinstance(snapshot, _core.Snapshot):
+            raise TypeError(f"snapshot: expected a World.snapshot(), got {type(snapshot).__name__}")
+        self._core.restore(snapshot)
+
+    def __repr__(self) -> str:
+        return (
+            f"World(t={self.time:.4g}, curves={len(self._curves)},"
+            f" constraints={len(self._constraints)}, solver={self.solver!r})"
+        )
