@@ -814,8 +814,9 @@ class StaticSystem:
     def minimise(self, guess=None, bounds=None, reach: float = 0.25):
         """(sigma*, x*, |grad E*(sigma*)|): L-BFGS-B from the guesses within +-``reach`` of
         them (and within each parameter's bounds: away from coincident constraints, where the
-        KKT matrix is singular and E* undefined), then the root of the analytic gradient
-        (hybr) to machine precision."""
+        KKT matrix is singular and E* undefined), then Newton's method on the analytic
+        gradient (Hessian by central differences of it), accepted while |grad| decreases, to
+        machine precision."""
         g0 = np.asarray(self.guess if guess is None else guess, float)
         if len(g0) == 0:
             x, _, _ = self.solve(g0)
@@ -830,21 +831,26 @@ class StaticSystem:
             jac=self.gradient,
             method="L-BFGS-B",
             bounds=bnds,
-            options={"ftol": 1e-15, "gtol": 1e-13, "maxiter": 3000},
+            options={"ftol": 1e-13, "gtol": 1e-9, "maxiter": 3000},
         )
-        sigma = res.x
-
-        def inside_gradient(sig):
-            if np.any(sig < 0.0) or np.any(sig > 1.0):
-                return np.full(len(sig), 1e10)  # keep the root search inside the domain
-            return self.gradient(sig)
-
-        root = optimize.root(inside_gradient, res.x, method="hybr", options={"xtol": 1e-15})
-        inside = all(lo <= r <= hi for r, (lo, hi) in zip(root.x, bnds))
-        if inside and np.abs(self.gradient(root.x)).max() < np.abs(self.gradient(res.x)).max():
-            sigma = root.x
+        sigma = np.asarray(res.x, float)
+        grad = self.gradient(sigma)
+        best = float(np.abs(grad).max())
+        for _ in range(30):
+            if best < 1e-15:
+                break
+            try:
+                cand = sigma - np.linalg.solve(self.hessian(sigma), grad)
+            except np.linalg.LinAlgError:
+                break
+            if not all(lo <= c <= hi for c, (lo, hi) in zip(cand, bnds)):
+                break
+            g_cand = self.gradient(cand)
+            if float(np.abs(g_cand).max()) >= best:
+                break
+            sigma, grad, best = cand, g_cand, float(np.abs(g_cand).max())
         x, _, _ = self.solve(sigma)
-        return np.asarray(sigma, float), x, float(np.abs(self.gradient(sigma)).max())
+        return sigma, x, best
 
     def hessian(self, sigma, step: float = 1e-6) -> np.ndarray:
         """d^2 E*/dsigma^2 by central differences of the analytic gradient (to check that a

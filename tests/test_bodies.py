@@ -21,6 +21,8 @@ through a ring.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 import reference as ref
@@ -299,6 +301,25 @@ def test_surface_mass_membrane_plate_equal_the_reference(kinds, degree, size):
     assert_less(relative_error(got, v1), MASS_SOLVE, "surface qdot_1 (relative)")
 
 
+SURFACE_PULL = np.array([0.55, 0.45, -0.1])
+CORNERS = ((0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0))
+
+
+@functools.lru_cache(maxsize=1)
+def _surface_reference():
+    """Static minimiser of the (2, 4)-degree patch scene (shared by both solvers' runs)."""
+    model = ref.SurfaceModel(5, 6, 0.3, 2.0, 0.01, ZERO_G, (2, 4))
+    grid = plane_grid(model)
+    system = ref.StaticSystem([model])
+    for uv in CORNERS:
+        system.add_point([(0, list(uv), (0, 0), 1.0)], model.evaluate(grid, uv))
+    ku, kv = system.add_free(0.5), system.add_free(0.5)
+    system.add_point([(0, [("free", ku), ("free", kv)], (0, 0), 1.0)], SURFACE_PULL)
+    sigma, x, grad = system.minimise()
+    eig = np.linalg.eigvalsh(system.hessian(sigma))
+    return grid, sigma, system.points(x, 0), grad, eig
+
+
 @pytest.mark.parametrize("solver", ["epsilon", "exact"])
 def test_non_bicubic_surface_rests_at_the_static_minimum(solver, settle_world):
     """A (2, 4)-degree patch held at its four corners, no gravity, a point of it pulled to
@@ -307,30 +328,20 @@ def test_non_bicubic_surface_rests_at_the_static_minimum(solver, settle_world):
     SurfaceModel: (u, v)* = (0.6046, 0.3729), a minimum: both eigenvalues of d2E*/d(u,v)2 > 0).
     (A stake pushing up, or gravity, makes the reference's stationary point a saddle: the
     patch slides off, as in the tissue-on-stake scene.)"""
-    degree, (nu, nv) = (2, 4), (5, 6)
-    model = ref.SurfaceModel(nu, nv, 0.3, 2.0, 0.01, ZERO_G, degree)
-    grid = plane_grid(model)
+    grid, sigma, q_ref, grad, eig = _surface_reference()
+    assert_less(grad, STATIONARY, "reference |grad E*| at its optimum")
+    assert_less(0.0, float(eig.min()), "reference: a minimum, not a saddle")
     world = ss.World(timestep=H, gravity=ZERO_G, solver=solver)
     patch = world.add_surface(
-        ss.bspline_surface(grid, degree=degree), mass=0.3, stretch=2.0, bend=0.01, damping=10.0
+        ss.bspline_surface(grid, degree=(2, 4)), mass=0.3, stretch=2.0, bend=0.01, damping=10.0
     )
-    system = ref.StaticSystem([model])
-    for uv in ((0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)):
-        target = patch.evaluate(np.array(uv))
-        world.add(ss.FixedPoint(patch, uv=uv, target=target))
-        system.add_point([(0, list(uv), (0, 0), 1.0)], target)
-    pull = np.array([0.55, 0.45, -0.1])
-    point = world.add(ss.SlidingPoint(patch, target=pull, uv=(0.5, 0.5)))
-    ku, kv = system.add_free(0.5), system.add_free(0.5)
-    system.add_point([(0, [("free", ku), ("free", kv)], (0, 0), 1.0)], pull)
+    for uv in CORNERS:
+        world.add(ss.FixedPoint(patch, uv=uv))
+    point = world.add(ss.SlidingPoint(patch, target=SURFACE_PULL, uv=(0.5, 0.5)))
     steps, vmax = settle_world(world, [patch], max_steps=40000)
     assert_less(vmax, AT_REST_VELOCITY, f"velocity after {steps} steps")
-    sigma, x, grad = system.minimise()
-    assert_less(grad, STATIONARY, "reference |grad E*| at its optimum")
-    eig = np.linalg.eigvalsh(system.hessian(sigma))
-    assert_less(0.0, float(eig.min()), "reference: a minimum, not a saddle")
     print(f"{solver}: (u, v) = {point.uv}, reference {sigma} ({steps} steps)")
     assert point.active
     assert_close(point.uv, sigma, EQUILIBRIUM, "(u, v) vs static")
-    assert_close(patch.control_points, system.points(x, 0), EQUILIBRIUM, "q vs static q*")
+    assert_close(patch.control_points, q_ref, EQUILIBRIUM, "q vs static q*")
     assert_less(world.max_residual, RESIDUAL, "residuals at rest")
