@@ -1,0 +1,126 @@
+"""The viewer's edits and readouts through its Python-level API (no browser).
+
+The free-variable readout missed ``Suture``, ``Link`` and surface sliding points (issue 8, "one
+constraint registry"): here it is checked against counts made by hand from the scene files
+(one s per curve sliding point, running knot and suture; two per double sliding point and per
+surface sliding point (u, v); one per sliding link side on a curve, two on a surface).
+"""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from slidespline.viewer import run_viewer
+
+TIMEOUT = 20.0  # seconds for the simulated clock to move on a loaded 2-core machine
+
+#: free variables of the shipped scenes, counted by hand from their [[constraints]]
+HAND_COUNT = {
+    "direct-edit": 1,  # one SlidingPoint on a curve
+    "double-sliding": 2,  # DoubleSliding: s1, s2
+    "hanging-knot": 2,  # RunningKnot + SlidingPoint
+    "patch-one-slide": 2,  # one SlidingPoint on a surface: (u, v)
+    "patch-sliding": 6,  # three on a surface
+    "suture": 2,  # two SlidingPoints; the TangentSliding share their s
+    "suture-tissue": 3,  # three Sutures, one s each
+    "two-patches": 0,  # five Links, none sliding
+    "tissue-on-stake": 2,  # a surface SlidingPoint
+}
+
+SLIDING_LINKS = """
+[scene]
+name = "sliding-links"
+[world]
+gravity = [0.0, 0.0, 0.0]
+[[bodies]]
+name = "one"
+kind = "bspline"
+mass = 0.1
+generator = { type = "line", start = [0.0, 0.0, 0.0], end = [1.0, 0.0, 0.0], n = 8 }
+[[bodies]]
+name = "two"
+kind = "bspline"
+mass = 0.1
+generator = { type = "line", start = [0.0, 0.1, 0.0], end = [1.0, 0.1, 0.0], n = 8 }
+[[bodies]]
+name = "sheet"
+kind = "bspline_surface"
+mass = 0.2
+generator = { type = "plane", center = [0.5, 0.5, 0.0], size = [0.5, 0.5], n = [4, 4] }
+[[constraints]]
+type = "Link"
+name = "tie"
+a = "one"
+b = "two"
+at_a = 0.5
+at_b = 0.5
+slide_a = true
+slide_b = true
+[[constraints]]
+type = "Link"
+name = "stitch"
+a = "one"
+b = "sheet"
+at_a = 0.9
+at_b = [0.5, 0.5]
+slide_b = true
+"""
+
+
+def wait_for(predicate, what: str, timeout: float = TIMEOUT) -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    v = run_viewer("direct-edit", port=0, block=False, verbose=False, fps=20)
+    yield v
+    v.stop()
+
+
+def free_readout(v) -> int:
+    v.panel.update_readouts(force=True)
+    line = next(x for x in v.panel.g["numbers"].content.splitlines() if "free variables" in x)
+    return int(line.split("|")[2])
+
+
+@pytest.mark.parametrize("scene", sorted(HAND_COUNT))
+def test_viewer_free_variables_count_every_kind(viewer, scene):
+    viewer.open(scene)
+    assert free_readout(viewer) == HAND_COUNT[scene]
+
+
+def test_viewer_free_variables_count_sliding_links(viewer):
+    viewer.open_text(SLIDING_LINKS, "sliding-links.toml")
+    assert free_readout(viewer) == 2 + 2  # tie: s_a and s_b; stitch: (u, v) on the sheet
+    viewer.set_active("tie", False)
+    assert free_readout(viewer) == 2
+    viewer.set_active("tie", True)
+
+
+def test_viewer_click_point_then_delete(viewer):
+    viewer.open("direct-edit")
+    base = free_readout(viewer)
+    h = viewer.add_sliding_point("curve", 0.25)
+    assert viewer.read(lambda sc: "slide1" in sc.objects and h in sc.world.constraints)
+    assert "slide1" in viewer.graph.gizmos
+    assert "slide1" in viewer.panel.g["edit_which"].options
+    assert free_readout(viewer) == base + 1
+    wait_for(lambda: "/marker/slide1" in viewer.graph.nodes, "the new point's marker")
+    viewer.delete("slide1")
+    assert viewer.read(lambda sc: "slide1" not in sc.objects and h not in sc.world.constraints)
+    assert "slide1" not in viewer.graph.gizmos and "/marker/slide1" not in viewer.graph.nodes
+    assert free_readout(viewer) == base
+    # deleting a scripted object drops its script path too; the loop keeps running
+    viewer.delete("edit")
+    paths = viewer.read(lambda sc: [p["object"] for p in sc.spec["script"]["paths"]])
+    assert "edit" not in paths
+    t0 = viewer.time
+    wait_for(lambda: viewer.time > t0, "time to advance after the deletions")
+    assert viewer.state.error == ""
