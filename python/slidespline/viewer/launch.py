@@ -10,6 +10,7 @@ page opened without it, or a websocket from another origin, is refused (``securi
 from __future__ import annotations
 
 import argparse
+import socket
 import sys
 import time
 
@@ -80,6 +81,10 @@ def run_viewer(
     viewer.access = policy
     if verbose:
         print(f"slidespline viewer on {url}  (scene: {sc.name}; Ctrl-C to stop)", flush=True)
+        if host in ("0.0.0.0", "::", ""):
+            print(
+                f"  from other machines: http://{socket.getfqdn()}:{server.get_port()}/?token=..."
+            )
     if open_browser:
         import webbrowser
 

@@ -54,8 +54,12 @@ class SimLoop:
                     st.error = message
                 if first:  # once per distinct error, not once per frame
                     traceback.print_exc()
-                    self.viewer.notify("Simulation paused", message, color="red")
-                self.viewer.panel.update_readouts(force=True)
+                try:
+                    if first:
+                        self.viewer.notify("Simulation paused", message, color="red")
+                    self.viewer.panel.update_readouts(force=True)
+                except Exception:  # noqa: BLE001 - the thread must outlive a broken panel
+                    traceback.print_exc()
                 time.sleep(self.viewer.frame)
 
     def _frames(self) -> None:
