@@ -208,3 +208,18 @@ BOUNDED = 10.0
 #: Paper fig. 2: spacing CV with a sliding point below this fraction of the fixed point's
 #: (reference prediction 0.07 vs 0.41).
 FIG2_SPREAD_RATIO = 0.5
+
+# --- issue 13: fast sliding with a small epsilon (tests/test_epsilon_stability.py) ---------
+#: Spread of (epsilon solver's trajectory error) / epsilon over epsilon = 1e-4 .. 1e-8 on the
+#: swept ring before its near-end event. First order leaves a second-order part epsilon * C2
+#: (relative 1e-4 at epsilon = 1e-4) and the round-off floor ~1e-18 / epsilon (relative 1e-3 at
+#: 1e-8, docs/epsilon-stability.md); 1 % bounds both with a margin.
+EPSILON_FIRST_ORDER = 1e-2
+#: The same per-epsilon error after the near-end event (t = 3 s), epsilon = 1e-7 vs 1e-8: the
+#: event amplifies the second-order part (3.7 % at 1e-6, so ~0.4 % at 1e-7) and the round-off
+#: floor (~1 % at 1e-8); 5 % bounds both.
+EPSILON_SENSITIVE_LINEARITY = 5e-2
+#: Hanging knot: loop diameter after the pull below this fraction of before. Fitted to the
+#: engine when the scene was written (measured 0.66); kept beside the derived length bound of
+#: tests/test_scenes.py::test_hanging_knot_tightens_and_widens so that nothing gets looser.
+HANGING_KNOT_TIGHTEN = 0.85
