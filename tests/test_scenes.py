@@ -12,6 +12,8 @@ import slidespline as ss
 from slidespline import scene as scn
 from slidespline.scene import Scene, SceneError, list_scenes, load_scene, save_scene
 from tolerance import (
+    HANGING_KNOT_TIGHTEN,
+    MOVED,
     PATCH_RESIDUAL,
     ROUNDOFF,
     SCENE_AT_REST_RESIDUAL,
@@ -375,25 +377,57 @@ def test_shoelace_end_leaves_first_eyelets():
     assert all(0.0 < x < 1.0 for x in s) and s == sorted(s)
 
 
-def _loop_diameter(sc):
-    """Diameter of the circle with the loop's length (the loop is the rope from the knot's free
-    parameter to the tied end s = 1)."""
-    rope = sc.bodies["rope"]
-    p = rope.evaluate(np.linspace(sc.objects["knot"].s, 1.0, 400))
-    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() / math.pi)
+def _arc(curve, a, b, samples=2000):
+    p = curve.evaluate(np.linspace(a, b, samples))
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+
+def _knot_state(sc):
+    """(loop length, hand-segment length, its chord, total length, knot point, hand point)."""
+    rope, s = sc.bodies["rope"], sc.objects["knot"].s
+    knot, hand = rope.evaluate(s), rope.evaluate(0.0)
+    return {
+        "loop": _arc(rope, s, 1.0),
+        "hand_arc": _arc(rope, 0.0, s),
+        "chord": float(np.linalg.norm(knot - hand)),
+        "total": _arc(rope, 0.0, 1.0),
+        "knot": knot,
+        "hand": np.asarray(sc.objects["hand"].target, float),
+    }
 
 
 def test_hanging_knot_tightens_and_widens():
+    """Pulling the hand down by D = 0.15 m (t = 0.5 .. 2.5 s) draws rope out of the loop: with
+    the loop length l = L - a (L the rope's length, a the hand segment's arc length) and
+    a >= chord |knot - hand| (chord <= arc), the triangle inequality gives
+        l0 - l1 >= D - |knot1 - knot0| - (a0 - chord0) - |L1 - L0|,
+    i.e. the loop gives up the travel of the hand, less the knot's displacement, the hand
+    segment's initial slack and the rope's change of length (small: stiff springs). Asserted
+    with those measured terms (bound 0.113 m vs 0.161 m measured; the loop diameter ratio is
+    then <= 0.76, stricter than the former fitted d1 < 0.85 d0, which is kept). Releasing the
+    hand with the probe pulling widens the loop again."""
     sc = load_scene("hanging-knot")
     sc.advance(0.5)
-    d0 = _loop_diameter(sc)
+    a = _knot_state(sc)
     sc.advance(2.0)  # hand pulled down until t = 2.5
-    d1 = _loop_diameter(sc)
+    b = _knot_state(sc)
+    d0, d1 = a["loop"] / math.pi, b["loop"] / math.pi
+    travel = float(np.linalg.norm(b["hand"] - a["hand"]))
+    assert_close(travel, 0.15, ROUNDOFF, "hand travel (script)")
+    given_up = (
+        travel
+        - float(np.linalg.norm(b["knot"] - a["knot"]))
+        - (a["hand_arc"] - a["chord"])
+        - abs(b["total"] - a["total"])
+    )
+    print(f"loop {a['loop']:.4f} -> {b['loop']:.4f}; derived decrease >= {given_up:.4f}")
+    assert_less(MOVED, given_up, "the derived decrease is a real decrease")
+    assert_less(b["loop"], a["loop"] - given_up + ROUNDOFF, "loop length after the pull")
+    assert_less(d1, HANGING_KNOT_TIGHTEN * d0, "loop diameter after the pull (former bound)")
     sc.run()  # rope given back and the loop pulled open by a probe from t = 3
-    d2 = _loop_diameter(sc)
+    d2 = _knot_state(sc)["loop"] / math.pi
     assert _finite(sc)
-    assert d1 < 0.85 * d0, (d0, d1)
-    assert d2 > d1, (d1, d2)
+    assert_less(d1, d2, "the loop widens again")
     assert sc.objects["knot"].active
     assert_less(sc.objects["knot"].residual, SCENE_RESIDUAL_LOOSE, "knot residual")
 
