@@ -13,9 +13,14 @@ from tolerance import (
     DISCRETE_EXACT,
     FINITE_DIFFERENCE,
     GALERKIN,
+    GALERKIN_RATIO_HIGH,
+    GALERKIN_RATIO_LOW,
     KKT,
+    MOVED,
+    REFERENCE_ROOT,
     ROUNDOFF,
     STATIC_S,
+    TRAPEZOID,
     assert_close,
     assert_less,
 )
@@ -77,7 +82,7 @@ def test_gram_matrix_against_fine_quadrature():
         b = basis.values(s, k)
         brute = np.trapezoid(b[:, :, None] * b[:, None, :], s, axis=0)
         scale = float(np.abs(brute).max())
-        assert_close(basis.gram(k) / scale, brute / scale, 1e-6, f"Gram({k}) vs trapezoid")
+        assert_close(basis.gram(k) / scale, brute / scale, TRAPEZOID, f"Gram({k}) vs trapezoid")
 
 
 def test_energy_of_known_curves():
@@ -168,8 +173,8 @@ def test_stretch_bend_rope_converges_to_continuous_solution():
         errors.append(float(np.abs(ref.evaluate(q, S) - exact).max()))
     print("cubic Galerkin errors n=10,20,40:", errors)
     assert errors[0] > errors[1] > errors[2]
-    assert_less(errors[1] / errors[2], 32.0, "error ratio n=20 -> 40 (<= 2^5)")
-    assert_less(8.0, errors[1] / errors[2], "error ratio n=20 -> 40 (>= 2^3)")
+    assert_less(errors[1] / errors[2], GALERKIN_RATIO_HIGH, "error ratio n=20 -> 40 (<= 2^5)")
+    assert_less(GALERKIN_RATIO_LOW, errors[1] / errors[2], "error ratio n=20 -> 40 (>= 2^3)")
     q, _ = ref.static_equilibrium(
         np.zeros((40, 3)), m, alpha, beta, G, fixed=[(0, A), (1, B)], degree=5
     )
@@ -220,7 +225,7 @@ def test_one_sliding_point_optimum():
     )
     print("sliding optimum s* =", s)
     assert s.shape == (1,)
-    assert_close(problem.gradient(s), 0.0, 1e-12, "dE*/ds at s*")
+    assert_close(problem.gradient(s), 0.0, REFERENCE_ROOT, "dE*/ds at s*")
     assert_close(ref.evaluate(q, s[0]), target, KKT, "P(s*) = target")
     # the force on the ring is normal to the curve: nu . P'(s*) = 0 (same statement, via q)
     e0 = problem.energy(s[0])
@@ -240,7 +245,7 @@ def test_two_sliding_points_optimum():
         np.zeros((10, 3)), 1.0, 10.0, 0.01, G, fixed=[(0.0, A), (1.0, B)], sliding=targets
     )
     print("two sliding optimum s* =", s)
-    assert_close(problem.gradient(s), 0.0, 1e-11, "grad E* at s*")
+    assert_close(problem.gradient(s), 0.0, REFERENCE_ROOT * 10, "grad E* at s*")
     e0 = problem.energy(s)
     for d in ([1e-3, 0], [0, 1e-3], [-1e-3, 1e-3], [1e-3, 1e-3], [-1e-3, 0]):
         assert_less(e0, problem.energy(s + np.array(d)), f"E*(s*) < E*(s* + {d})")
@@ -267,13 +272,13 @@ def test_running_knot_statics_close_the_loop():
         )
         u = ref.minimise_free(problem, bounds=[(s_post + 0.01, 0.98)])
         q = problem.solve(u).q
-        assert_close(problem.gradient(u), 0.0, 1e-10, f"dE*/du at u* (dx={dx})")
+        assert_close(problem.gradient(u), 0.0, REFERENCE_ROOT * 100, f"dE*/du at u* (dx={dx})")
         assert_close(ref.evaluate(q, u[0]), ref.evaluate(q, anchor), KKT, "loop closed")
         extents.append(u[0] - anchor)
         lengths.append(ref.arc_length(q, anchor, u[0]))
     print(f"anchor={anchor:.4f} u0={u0:.4f} extents={extents} loop lengths={lengths}")
-    assert_less(extents[1], extents[0] - 0.05, "loop extent after pulling")
-    assert_less(lengths[1], lengths[0] - 0.05, "loop length after pulling")
+    assert_less(extents[1], extents[0] - 5 * MOVED, "loop extent after pulling")
+    assert_less(lengths[1], lengths[0] - 5 * MOVED, "loop length after pulling")
 
 
 def loop_points():

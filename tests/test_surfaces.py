@@ -15,11 +15,16 @@ import slidespline as ss
 from tolerance import (
     AT_REST_VELOCITY,
     DISCRETE_EXACT,
+    DRAG_ALONG_V,
     ENERGY_MATCH,
     EQUILIBRIUM,
+    MOVED,
     RESIDUAL,
     ROUNDOFF,
+    STABLE_OMEGA_H,
     STATIC_S,
+    SUTURE_ANGLE_DEG,
+    THREAD_LENGTH_CHANGE,
     assert_close,
     assert_less,
 )
@@ -102,8 +107,9 @@ def test_patch_with_sliding_point_rests_at_static_equilibrium(solver, settle_wor
     assert_less(vmax, AT_REST_VELOCITY, "max control-point velocity at rest")
     assert slide.active, "the sliding point must still be active at rest"
     assert_less(grad, STATIC_S, "reference: gradient of E*(u, v) at its minimiser")
-    assert np.all((uv_ref > 0.05) & (uv_ref < 0.95)), f"reference optimum not interior: {uv_ref}"
-    assert_less(0.05, float(np.abs(uv - 0.5).min()), "the point actually slid (|uv - 0.5|)")
+    interior = (uv_ref > 5 * MOVED) & (uv_ref < 1 - 5 * MOVED)
+    assert np.all(interior), f"reference optimum not interior: {uv_ref}"
+    assert_less(5 * MOVED, float(np.abs(uv - 0.5).min()), "the point actually slid (|uv - 0.5|)")
     assert_less(world.max_residual, RESIDUAL, "constraint residuals at rest")
     for c in fixed:
         assert_less(c.residual, RESIDUAL, f"corner {c.uv} residual")
@@ -135,7 +141,7 @@ def test_free_patch_matches_dense_kronecker_integration(damping):
     patch.velocities = v0
     model = ref.SurfaceModel(nu, nv, mass, stretch, bend, G)
     omega_h = H * np.sqrt(np.linalg.eigvals(np.linalg.solve(model.M, model.K)).real.max())
-    assert_less(omega_h, 0.5, "h * omega_max (the run is well inside the stable range)")
+    assert_less(omega_h, STABLE_OMEGA_H, "h * omega_max (the run is well inside the stable range)")
     assert_close(
         world.energies()["elastic"] + world.energies()["gravity"],
         model.energy(grid),
@@ -149,7 +155,7 @@ def test_free_patch_matches_dense_kronecker_integration(damping):
     err_q = assert_close(patch.control_points, q, DISCRETE_EXACT, "q vs dense integration")
     err_v = assert_close(patch.velocities, v, DISCRETE_EXACT, "v vs dense integration")
     print(f"damping {damping}: |q - q_dense| = {err_q:.2e}, |v - v_dense| = {err_v:.2e}")
-    assert_less(0.1, float(np.abs(q - grid).max()), "the patch actually moved")
+    assert_less(10 * MOVED, float(np.abs(q - grid).max()), "the patch actually moved")
     e = world.energies()
     assert_close(
         e["elastic"] + e["gravity"],
@@ -193,7 +199,7 @@ def test_sliding_point_dragged_past_edge_releases():
     assert exit_step is not None, f"never released (u reached {max_u:.4f})"
     u, v = slide.uv
     assert u == 1.0, f"u at release: {u!r} (expected exactly the edge 1.0)"
-    assert_less(abs(v - 0.5), 1e-3, "|v - 0.5| at release (drag along v = 0.5)")
+    assert_less(abs(v - 0.5), DRAG_ALONG_V, "|v - 0.5| at release (drag along v = 0.5)")
     assert all_finite(world)
     world.step(3000)
     assert not slide.active, "a released constraint stays inactive"
@@ -280,10 +286,11 @@ def test_thread_pulled_through_tissue_hole():
     assert not suture.active
     assert suture.s == 1.0, f"suture.s at exit: {suture.s!r} (expected the thread's end 1.0)"
     assert_less(max_res, bound, "hole residual while active (< 2 tau |v|)")
-    assert_less(max_angle, 0.5, "angle (deg) between thread tangent and tissue normal")
-    assert_less(5e-3, max_move, "displacement of the tissue's hole point (m)")
-    assert_less(0.9, max(s_hist), "the thread slid through the hole (max s while active)")
-    assert_less(abs(thread.length() / length - 1.0), 0.05, "relative change of thread length")
+    assert_less(max_angle, SUTURE_ANGLE_DEG, "angle (deg) between thread tangent and tissue normal")
+    assert_less(MOVED / 2, max_move, "displacement of the tissue's hole point (m)")
+    assert_less(1 - 10 * MOVED, max(s_hist), "the thread slid through the hole (max s, active)")
+    length_change = abs(thread.length() / length - 1.0)
+    assert_less(length_change, THREAD_LENGTH_CHANGE, "relative change of thread length")
     for c in corners:
         assert_less(c.residual, RESIDUAL, f"tissue corner {c.uv} residual")
 
@@ -332,7 +339,7 @@ def test_two_patches_linked_along_shared_edge_rest_continuous(settle_world):
         "shared edge between the link parameters",
     )
     sag = float(side1[n // 2, 2])
-    assert_less(sag, -0.05, "the joined sheet sags at the middle of the shared edge (z, m)")
+    assert_less(sag, -5 * MOVED, "the joined sheet sags at the middle of the shared edge (z, m)")
     # mirror symmetry about x = 1: P2(u, v) = mirror(P1(1 - u, v))
     uv = np.array([[0.2, 0.3], [0.5, 0.5], [0.8, 0.9]])
     a = p1.evaluate(uv)

@@ -223,3 +223,27 @@ EPSILON_SENSITIVE_LINEARITY = 5e-2
 #: engine when the scene was written (measured 0.66); kept beside the derived length bound of
 #: tests/test_scenes.py::test_hanging_knot_tightens_and_widens so that nothing gets looser.
 HANGING_KNOT_TIGHTEN = 0.85
+
+# --- issue 13: bounds of tests/test_reference.py and tests/test_surfaces.py (named) ---------
+#: Composite trapezoid rule with 20001 points vs the exact per-span Gauss rule for the Gram
+#: matrices (relative to their largest entry): O(h^2 |f''|) with h = 5e-5 and |f''| up to ~1e4
+#: for b''b'' (n = 7), i.e. ~1e-6 at worst.
+TRAPEZOID = 1e-6
+#: Galerkin error ratio when n doubles (20 -> 40): between 2^3 and 2^5 for a cubic spline
+#: approximating a smooth solution (measured ~2^4.5).
+GALERKIN_RATIO_LOW, GALERKIN_RATIO_HIGH = 8.0, 32.0
+#: |dE*/ds| at the reference's polished optimum: brentq on the analytic derivative of a
+#: one-parameter problem (x 10 for two parameters, x 100 for the running knot, whose E* is
+#: flatter).
+REFERENCE_ROOT = 1e-12
+#: h * omega_max of an undamped surface run: symplectic Euler is stable for h omega < 2; 0.5
+#: keeps a factor 4 so that the run tests the dynamics, not the stability limit.
+STABLE_OMEGA_H = 0.5
+#: A patch dragged along v = 0.5 keeps |v - 0.5| below this at its release (measured ~1e-5).
+DRAG_ALONG_V = 1e-3
+#: Angle (degrees) between a suture thread's tangent and the tissue normal while the
+#: SutureNormal holds (the rows follow the tissue with a one-step lag; measured ~0.03 deg).
+SUTURE_ANGLE_DEG = 0.5
+#: Relative change of a thread's arc length while it is pulled through a moving hole
+#: (discrete springs, stiffness 1e3; measured ~1 %).
+THREAD_LENGTH_CHANGE = 5e-2
