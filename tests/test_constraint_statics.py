@@ -15,6 +15,8 @@ dE*/dsigma at the boundary, on both sides of the stiffness where that sign chang
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 import reference as ref
@@ -356,3 +358,66 @@ def test_clamp_holds_then_releases_when_the_force_points_inside(solver, settle_w
             assert_less(ring.s, 1.0 - MOVED, "the ring moved inside")
         assert_close(curve.control_points, x.reshape(10, 3), EQUILIBRIUM, f"q vs static, {k=}")
         assert_less(world.max_residual, RESIDUAL, "residuals at rest")
+
+
+# --------------------------------------------------------------------------------------------
+# a curve end gliding over a surface: Link(curve, surface, slide_b=True)
+
+ROPE_ANCHOR = np.array([0.55, 0.45, -0.15])
+PATCH_CORNERS = ((0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0))
+
+
+def _flat_grid(model):
+    gu, gv = model.bu.greville(), model.bv.greville()
+    grid = np.zeros((len(gu), len(gv), 3))
+    grid[..., 0], grid[..., 1] = np.meshgrid(gu, gv, indexing="ij")
+    return grid
+
+
+@functools.lru_cache(maxsize=1)
+def _rope_on_patch_reference():
+    patch = ref.SurfaceModel(5, 5, 0.3, 2.0, 0.01, ZERO_G)
+    rope = ref.CurveModel(8, 0.2, 0.5, 0.01, ZERO_G)
+    grid = _flat_grid(patch)
+    system = ref.StaticSystem([patch, rope])
+    for uv in PATCH_CORNERS:
+        system.add_point([(0, list(uv), (0, 0), 1.0)], patch.evaluate(grid, uv))
+    system.add_point([(1, [0.0], 0, 1.0)], ROPE_ANCHOR)
+    ku, kv = system.add_free(0.5), system.add_free(0.5)
+    system.add_point([(1, [1.0], 0, 1.0), (0, [free(ku), free(kv)], (0, 0), -1.0)])
+    sigma, x = minimum(system)
+    return grid, sigma, system.points(x, 0), system.points(x, 1)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_link_gliding_on_a_surface_at_rest_is_the_static_minimum(solver, settle_world):
+    """A rope anchored at (0.55, 0.45, -0.15) below a bicubic patch held at its corners, no
+    gravity; its end is linked to the patch with a sliding surface side (Link(rope, patch, 1,
+    (0.5, 0.5), slide_b=True): the end glides over the patch, free (u, v)). At rest (u, v) and
+    both bodies' control points equal the static minimiser of the two-body energy
+    ((u, v)* = (0.6175, 0.3825), a minimum). (Pulled harder, or from above, the stationary
+    point is a saddle and the end slides off the edge.)"""
+    grid, sigma, q_patch, q_rope = _rope_on_patch_reference()
+    world = ss.World(timestep=H, gravity=ZERO_G, solver=solver)
+    patch = world.add_surface(
+        ss.bspline_surface(grid), mass=0.3, stretch=2.0, bend=0.01, damping=10.0
+    )
+    rope = world.add_curve(
+        ss.bspline(ref.straight_points(8, ROPE_ANCHOR, (0.5, 0.5, 0.0))),
+        mass=0.2,
+        stretch=0.5,
+        bend=0.01,
+        damping=10.0,
+    )
+    for uv in PATCH_CORNERS:
+        world.add(ss.FixedPoint(patch, uv=uv))
+    world.add(ss.FixedPoint(rope, 0.0, target=ROPE_ANCHOR))
+    link = world.add(ss.Link(rope, patch, 1.0, (0.5, 0.5), slide_b=True))
+    at_rest(world, [rope, patch], settle_world)
+    print(f"{solver}: (u, v) = {link.free_parameters}, reference {sigma}")
+    assert link.active
+    assert_close(link.free_parameters, sigma, EQUILIBRIUM, "(u, v) of the end vs static")
+    assert_close(patch.control_points, q_patch, EQUILIBRIUM, "patch q vs static")
+    assert_close(rope.control_points, q_rope, EQUILIBRIUM, "rope q vs static")
+    assert_less(world.max_residual, RESIDUAL, "residuals at rest")
+    assert_less(MOVED, float(np.abs(np.asarray(sigma) - 0.5).min()), "the end glided")
