@@ -103,3 +103,38 @@ def test_png_of_a_surface_scene(tmp_path):
     # the tissue's shaded mesh (a pinkish colour) covers a good part of the picture
     pink = (a[..., 0] > 150) & (a[..., 1] > 100) & (a[..., 2] > 80) & (a[..., 0] - a[..., 2] > 25)
     assert pink.mean() > 0.1
+
+
+def test_frame_colours_follow_the_one_palette():
+    """Curves and surfaces are numbered separately, in file order, through style's palette
+    (render and viewer read the colour from the frame)."""
+    from slidespline.frame import capture
+    from slidespline.style import CURVE_COLORS, SURFACE_COLORS, body_color
+
+    sc = load_scene("suture-tissue")
+    frame = capture(sc)
+    curves = [b for b in sc.spec["bodies"] if not b["kind"].endswith("_surface")]
+    surfaces = [b for b in sc.spec["bodies"] if b["kind"].endswith("_surface")]
+    assert [c["color"] for c in frame["curves"]] == [
+        b.get("color", CURVE_COLORS[i % len(CURVE_COLORS)]) for i, b in enumerate(curves)
+    ]
+    assert [s["color"] for s in frame["surfaces"]] == [
+        b.get("color", SURFACE_COLORS[i % len(SURFACE_COLORS)]) for i, b in enumerate(surfaces)
+    ]
+    assert body_color(None, len(CURVE_COLORS), surface=False) == CURVE_COLORS[0]
+    assert render.capture is capture
+
+
+def test_bounds_cover_every_point_of_the_frame():
+    from slidespline.geometry import bounds, frame_points
+
+    sc = load_scene("tissue-on-stake")
+    frame = render.capture(sc)
+    centre, size = bounds(frame)
+    pts = frame_points(frame)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    np.testing.assert_array_equal(centre, 0.5 * (lo + hi))
+    assert size == max(float(np.max(hi - lo)), 1e-3)
+    # the stake's tip and the surface's control net are part of what is shown
+    tip = next(it for it in frame["scenery"] if it["type"] == "stake")["tip"]
+    assert np.all(pts.max(axis=0) >= tip)

@@ -16,7 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .registry import kind_of
+from .frame import capture
+from .geometry import Projection, frame_points, scenery_points
+from .style import MARKER_COLORS
 
 __all__ = [
     "capture",
@@ -27,21 +29,14 @@ __all__ = [
     "plot_record",
 ]
 
-CURVE_COLOR = "#1d3557"
-POLYGON_COLOR = "0.6"
-CROSS_COLOR = "#d62828"
-FIXED_FACE, FIXED_EDGE = "#2a9d3f", "#114d1e"
-SLIDE_FACE, SLIDE_EDGE = "white", "#202020"
-INACTIVE_EDGE = "0.72"
-RING_COLOR = "#6c6c6c"
-SCENERY_COLOR = "0.45"
-PROBE_COLOR = "#e76f51"
-TANGENT_COLOR = "#f4a261"
-BODY_COLORS = (CURVE_COLOR, "#6a4c93", "#2a6f97", "#8d5524", "#3a5a40")
-SURFACE_COLORS = ("#8ab6d6", "#e9b8a5", "#b7d3a8", "#d8c3e6")
-WIRE_COLOR = "#33414f"
-LINK_COLOR = "#444444"
-STAKE_COLOR = "#9c6b3c"
+_C = MARKER_COLORS
+CURVE_COLOR, POLYGON_COLOR, CROSS_COLOR = _C["curve"], _C["polygon"], _C["cross"]
+FIXED_FACE, FIXED_EDGE = _C["fixed"]
+SLIDE_FACE, SLIDE_EDGE = _C["sliding"]
+HOLE_FACE, HOLE_EDGE = _C["hole"]
+INACTIVE_EDGE, RING_COLOR, SCENERY_COLOR = _C["inactive"], _C["ring"], _C["scenery"]
+PROBE_COLOR, TANGENT_COLOR, WIRE_COLOR = _C["probe"], _C["arrow"], _C["wire"]
+LINK_COLOR, STAKE_COLOR = _C["link"], _C["stake"]
 
 
 def _mpl():
@@ -53,205 +48,8 @@ def _mpl():
     return matplotlib, plt
 
 
-# --------------------------------------------------------------------------------------------
-# capturing frames
-
-
-def _vec(a) -> np.ndarray:
-    return np.asarray(a, dtype=float).reshape(3)
-
-
-def _point(curve, s) -> np.ndarray:
-    return np.asarray(curve.evaluate(float(s)), dtype=float).reshape(3)
-
-
-def capture(scene) -> dict:
-    """Everything needed to draw the scene now, as plain arrays (no engine handles)."""
-    samples = int(scene.view.get("samples", 200))
-    s = np.linspace(0.0, 1.0, samples)
-    frame: dict = {
-        "time": scene.time,
-        "name": scene.name,
-        "curves": [],
-        "markers": [],
-        "arrows": [],
-        "probes": [],
-        "scenery": [],
-    }
-    frame["surfaces"] = []
-    n_surf = 0
-    for i, b in enumerate(scene.spec["bodies"]):
-        curve = scene.bodies[b["name"]]
-        if b["kind"].endswith("_surface"):
-            frame["surfaces"].append(_capture_surface(scene, b, curve, n_surf))
-            n_surf += 1
-            continue
-        frame["curves"].append(
-            {
-                "name": b["name"],
-                "samples": np.asarray(curve.evaluate(s), dtype=float).reshape(-1, 3),
-                "control": np.asarray(curve.control_points, dtype=float).copy(),
-                "color": b.get("color", BODY_COLORS[i % len(BODY_COLORS)]),
-            }
-        )
-    where: dict = {}
-    for c in scene.spec["constraints"]:
-        h = scene.objects[c["name"]]
-        mark = kind_of(h).marker(h)  # the registry says what to draw for each kind
-        if mark is None:
-            continue
-        active = bool(h.active)
-        if "arrow" in mark:
-            frame["arrows"].append({**mark["arrow"], "active": active})
-            continue
-        where[c["name"]] = mark["pos"]
-        frame["markers"].append(
-            {
-                "name": c["name"],
-                "kind": c["type"],
-                "style": mark["style"],
-                "pos": mark["pos"],
-                "active": active,
-            }
-        )
-    for p in scene.spec["probes"]:
-        h = scene.objects[p["name"]]
-        body = scene.bodies[p["body"]]
-        frame["probes"].append(
-            {
-                "from": _point(body, h.s) if h.uv is None else body.evaluate(np.asarray(h.uv)),
-                "to": _vec(h.target),
-                "active": bool(h.active),
-            }
-        )
-    for item in scene.spec["scenery"]:
-        it = dict(item)
-        if it["type"] == "stake":
-            it["tip"] = np.asarray(it["base"], dtype=float) + [0.0, 0.0, it["height"]]
-        if "attach" in it:
-            it["center"] = where.get(it["attach"], it.get("center"))
-            if it["center"] is None:
-                continue
-        frame["scenery"].append(it)
-    return frame
-
-
-def _capture_surface(scene, b, surface, k) -> dict:
-    """Mesh samples (for shading), iso-parameter lines and the control net of a surface."""
-    m = int(scene.view.get("surface_samples", 25))
-    lines = int(scene.view.get("surface_lines", 9))
-    g = np.linspace(0.0, 1.0, m)
-    U, V = np.meshgrid(g, g, indexing="ij")
-    uv = np.stack([U.ravel(), V.ravel()], axis=1)
-    mesh = np.asarray(surface.evaluate(uv), dtype=float).reshape(m, m, 3)
-    normals = np.asarray(surface.normal(uv), dtype=float).reshape(m, m, 3)
-    fine = np.linspace(0.0, 1.0, 4 * m)
-    iso = []
-    for c in np.linspace(0.0, 1.0, lines):
-        for uvl in (
-            np.stack([np.full_like(fine, c), fine], 1),
-            np.stack([fine, np.full_like(fine, c)], 1),
-        ):
-            iso.append(np.asarray(surface.evaluate(uvl), dtype=float))
-    return {
-        "name": b["name"],
-        "mesh": mesh,
-        "normals": normals,
-        "lines": iso,
-        "control": np.asarray(surface.control_points, dtype=float).copy(),
-        "color": b.get("color", SURFACE_COLORS[k % len(SURFACE_COLORS)]),
-    }
-
-
-# --------------------------------------------------------------------------------------------
-# projection
-
-_AXIS = {"x": 0, "y": 1, "z": 2}
-
-
-class Projection:
-    """Orthographic projection onto a plane: screen x = p . right, screen y = p . up."""
-
-    def __init__(self, right, up):
-        r = np.asarray(right, dtype=float)
-        u = np.asarray(up, dtype=float)
-        r = r / np.linalg.norm(r)
-        u = u - r * (u @ r)
-        self.right, self.up = r, u / np.linalg.norm(u)
-
-    @classmethod
-    def for_scene(cls, view: dict, gravity, points) -> Projection:
-        if "right" in view:
-            return cls(view["right"], view["up"])
-        plane = view.get("plane", "auto")
-        if plane == "auto":
-            pts = np.asarray(points, dtype=float).reshape(-1, 3)
-            ext = np.ptp(pts, axis=0) if len(pts) else np.ones(3)
-            g = np.asarray(gravity, dtype=float)
-            drop = int(np.argmin(ext + 1e-12 * np.arange(3)))  # ties: drop x last
-            keep = [k for k in range(3) if k != drop]
-            gk = int(np.argmax(np.abs(g))) if np.any(g) else None
-            if gk in keep:
-                up_axis = gk
-            else:
-                up_axis = keep[1]
-            right_axis = keep[0] if keep[0] != up_axis else keep[1]
-            plane = "xyz"[right_axis] + "xyz"[up_axis]
-        e = np.eye(3)
-        return cls(e[_AXIS[plane[0]]], e[_AXIS[plane[1]]])
-
-    def __call__(self, p) -> np.ndarray:
-        p = np.asarray(p, dtype=float)
-        return np.stack([p @ self.right, p @ self.up], axis=-1)
-
-    @property
-    def normal(self) -> np.ndarray:
-        return np.cross(self.right, self.up)
-
-
-def _frame_points(frame) -> np.ndarray:
-    pts = []
-    for c in frame["curves"]:
-        pts += [c["samples"], c["control"]]
-    for sf in frame.get("surfaces", []):
-        pts.append(sf["mesh"].reshape(-1, 3))
-    for m in frame["markers"]:
-        pts.append(m["pos"][None])
-    for p in frame["probes"]:
-        pts += [p["from"][None], p["to"][None]]
-    for it in frame["scenery"]:
-        pts.append(_scenery_points(it))
-    return np.concatenate(pts) if pts else np.zeros((1, 3))
-
-
-def _ring_points(center, radius, normal, k=64) -> np.ndarray:
-    n = np.asarray(normal, dtype=float)
-    n = n / np.linalg.norm(n)
-    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = a - n * (a @ n)
-    u /= np.linalg.norm(u)
-    v = np.cross(n, u)
-    t = np.linspace(0, 2 * np.pi, k)
-    return np.asarray(center) + radius * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
-
-
-def _scenery_points(it) -> np.ndarray:
-    t = it["type"]
-    if t == "ring":
-        return _ring_points(it["center"], it["radius"], it.get("normal", [0, 0, 1]))
-    if t == "sphere":
-        c = np.asarray(it["center"], dtype=float)
-        return np.stack([c - it["radius"], c + it["radius"]])
-    if t == "segment":
-        return np.array([it["start"], it["end"]], dtype=float)
-    if t == "stake":
-        base = np.asarray(it["base"], dtype=float)
-        return np.stack([base, base + [0.0, 0.0, it["height"]]])
-    return np.asarray(it["points"], dtype=float)
-
-
 def _limits(frames, proj: Projection, view: dict):
-    pts = proj(np.concatenate([_frame_points(f) for f in frames]))
+    pts = proj(np.concatenate([frame_points(f) for f in frames]))
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     span = max(float(np.max(hi - lo)), 1e-9)
     pad = 0.06 * span
@@ -318,7 +116,7 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
         if t == "stake":
             _draw_stake(ax, it, proj, span)
             continue
-        pts = proj(_scenery_points(it))
+        pts = proj(scenery_points(it))
         if t == "polyline" and it.get("closed"):
             pts = np.vstack([pts, pts[:1]])
         lw = it.get("width", 2.6 if t == "ring" else 3.0)
@@ -403,7 +201,7 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
         elif m["style"] == "link":
             ax.plot(*xy, marker="o", ms=3.5, mfc=LINK_COLOR, mec="none", ls="none", zorder=7)
         elif m["style"] == "hole":
-            _sphere(ax, xy, SLIDE_FACE, SLIDE_EDGE, 6.5, 8)
+            _sphere(ax, xy, HOLE_FACE, HOLE_EDGE, 6.5, 8)
         else:
             _sphere(ax, xy, SLIDE_FACE, SLIDE_EDGE, 8, 8)
     if title:
@@ -493,7 +291,7 @@ def _projection(scene_or_view, frames, gravity=None):
     view = scene_or_view if isinstance(scene_or_view, dict) else scene_or_view.view
     if gravity is None and not isinstance(scene_or_view, dict):
         gravity = scene_or_view.spec["world"]["gravity"]
-    pts = np.concatenate([_frame_points(f) for f in frames])
+    pts = np.concatenate([frame_points(f) for f in frames])
     return view, Projection.for_scene(view, gravity if gravity is not None else (0, 0, 0), pts)
 
 
