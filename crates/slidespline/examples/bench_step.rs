@@ -2,14 +2,14 @@
 //! `cargo run --release -p slidespline --example bench_step`. The Python benchmark
 //! (`bench/run.py`) is the reference table; this one isolates the engine.
 
-use slidespline::{Basis, CurveParams, LinearSolver, OnExit, SpringParams, World};
+use slidespline::{Axes, Basis, ConstraintId, ConstraintSpec, CurveParams, LinearSolver, OnExit, SpringParams, World};
 use std::time::Instant;
 
 /// 40 control points, 6 sliding points, one end dragged by a moving fixed point.
-fn shoelace(linear: LinearSolver) -> (World, usize) {
+fn shoelace(linear: LinearSolver) -> (World, ConstraintId) {
     let n = 40;
     let mut w = World::new(1e-3, [0.0, 0.0, -9.81]).expect("valid world");
-    w.set_linear_solver(linear);
+    w.settings_mut().linear = linear;
     let q: Vec<[f64; 3]> = (0..n)
         .map(|i| {
             let x = i as f64 / (n - 1) as f64;
@@ -20,9 +20,12 @@ fn shoelace(linear: LinearSolver) -> (World, usize) {
     let params = CurveParams { mass: 0.05, stretch: 0.0, bend: 1e-6, damping: 2.0 };
     let c = w.add_curve(Basis::bspline(n, 3).expect("basis"), q, params, springs).expect("curve");
     for k in 0..6 {
-        w.add_sliding_point(c, Some(0.2 + 0.6 * k as f64 / 5.0), None, OnExit::Release).expect("ring");
+        let s = Some(0.2 + 0.6 * k as f64 / 5.0);
+        w.add_constraint(&ConstraintSpec::SlidingPoint { body: c, s, target: None, on_exit: OnExit::Release })
+            .expect("ring");
     }
-    let end = w.add_fixed_point(c, 1.0, None, "xyz").expect("end");
+    let end =
+        w.add_constraint(&ConstraintSpec::FixedPoint { body: c, s: 1.0, target: None, axes: Axes::XYZ }).expect("end");
     (w, end)
 }
 

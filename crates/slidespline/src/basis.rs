@@ -39,6 +39,19 @@ impl CurveKind {
     }
 }
 
+impl std::str::FromStr for CurveKind {
+    type Err = Error;
+    /// `"bspline"`, `"uniform_bspline"` or `"catmull_rom"`.
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "bspline" => Ok(CurveKind::BSpline),
+            "uniform_bspline" => Ok(CurveKind::UniformBSpline),
+            "catmull_rom" => Ok(CurveKind::CatmullRom),
+            _ => Err(Error::arg("kind", format!("unknown curve kind {s:?}"))),
+        }
+    }
+}
+
 /// Values of the basis functions non-zero at one parameter and their derivatives.
 ///
 /// `d[k][j]` is `d^k b_{first + j} / ds^k` for `j < len`.
@@ -203,6 +216,17 @@ impl Basis {
         Ok(Basis { kind, degree: 3, n, knots: None, breaks, first: (0..spans).collect(), coef })
     }
 
+    /// A basis of `kind` with `n` functions: `degree` and `knots` are read by
+    /// [`CurveKind::BSpline`] only (uniform knots when `None`).
+    pub fn of_kind(kind: CurveKind, n: usize, degree: usize, knots: Option<&[f64]>) -> Result<Self> {
+        match (kind, knots) {
+            (CurveKind::BSpline, None) => Basis::bspline(n, degree),
+            (CurveKind::BSpline, Some(k)) => Basis::bspline_with_knots(n, degree, k),
+            (CurveKind::UniformBSpline, _) => Basis::uniform_bspline(n),
+            (CurveKind::CatmullRom, _) => Basis::catmull_rom(n),
+        }
+    }
+
     /// The kind of this basis.
     pub fn kind(&self) -> CurveKind {
         self.kind
@@ -278,9 +302,9 @@ impl Basis {
     }
 
     /// Gram matrix `G_ij = ∫₀¹ b_i^{(a)} b_j^{(b)} ds`, exact (Gauss–Legendre, `p + 1` points per span).
-    pub fn gram(&self, a: usize, b: usize) -> crate::band::Band {
+    pub fn gram(&self, a: usize, b: usize) -> crate::math::band::Band {
         let p = self.degree;
-        let mut g = crate::band::Band::zeros(self.n, p);
+        let mut g = crate::math::band::Band::zeros(self.n, p);
         let (nodes, weights) = gauss_legendre(p + 1);
         for span in 0..self.spans() {
             let (lo, hi) = (self.breaks[span], self.breaks[span + 1]);

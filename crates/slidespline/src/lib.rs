@@ -5,29 +5,31 @@
 //! variational modeling* (GRAPHITE 2004). A sliding constraint makes the curve
 //! pass through a point at a parameter `s(t)` that is itself a dynamic variable.
 //!
-//! The pieces, in the order a step uses them:
-//! [`basis`] (eq. 3) → [`curve`] (eq. 4–6, forces) → [`constraint`] (eq. 7,
-//! §6) → [`solver`] (eq. 8–13) → [`world`] (integrator, domain exit).
+//! The pieces, from the leaves up: [`term`] (ids, terms, free variables) → [`basis`]
+//! (eq. 3) → [`body`] (eq. 4–6) and [`force`] → [`constraint`] (eq. 7, §6) → [`solver`]
+//! (eq. 8–13) → [`integrator`] → [`pipeline`] (the step's stages) → [`world`] (the facade).
+//! `docs/architecture.md` is the map.
 
-pub mod band;
+pub mod arena;
 pub mod basis;
 pub mod body;
 pub mod constraint;
-pub mod curve;
 pub mod error;
-pub mod fpu;
-pub mod linalg;
-pub mod probe;
+pub mod force;
+pub mod integrator;
+pub mod math;
+pub mod pipeline;
+pub mod settings;
 pub mod solver;
-pub mod springs;
-pub mod surface;
+pub mod term;
 pub mod world;
 
 pub use basis::{Basis, CurveKind};
-pub use constraint::OnExit;
-pub use curve::CurveParams;
+pub use body::{ClothParams, CurveParams, SurfaceParams};
+pub use constraint::{Axes, ConstraintSpec};
 pub use error::{Error, Result};
+pub use force::springs::SpringParams;
+pub use settings::Settings;
 pub use solver::{LinearSolver, SolverKind};
-pub use springs::SpringParams;
-pub use surface::{ClothParams, SurfaceParams};
+pub use term::{BodyId, ConstraintId, FreeVarId, OnExit, ProbeId};
 pub use world::World;

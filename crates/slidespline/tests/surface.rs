@@ -3,7 +3,7 @@
 use slidespline::body::Body;
 use slidespline::constraint::link::Side;
 use slidespline::constraint::{Param, Term};
-use slidespline::{Basis, CurveParams, LinearSolver, OnExit, SurfaceParams, World};
+use slidespline::{Axes, Basis, BodyId, ConstraintSpec, CurveParams, LinearSolver, OnExit, SurfaceParams, World};
 
 fn grid(nu: usize, nv: usize) -> Vec<[f64; 3]> {
     let mut q = Vec::new();
@@ -16,7 +16,7 @@ fn grid(nu: usize, nv: usize) -> Vec<[f64; 3]> {
     q
 }
 
-fn patch(world: &mut World, nu: usize, nv: usize) -> usize {
+fn patch(world: &mut World, nu: usize, nv: usize) -> BodyId {
     let params = SurfaceParams { mass: 0.3, stretch: 1.0, bend: 0.01, damping: 5.0 };
     world
         .add_surface(Basis::bspline(nu, 3).unwrap(), Basis::bspline(nv, 2).unwrap(), grid(nu, nv), params, None)
@@ -24,7 +24,7 @@ fn patch(world: &mut World, nu: usize, nv: usize) -> usize {
 }
 
 /// The surface mass matrix `m ∫∫ b_i(u) b_j(v) b_k(u) b_l(v)` by brute-force quadrature.
-fn dense_mass(world: &World, id: usize) -> Vec<Vec<f64>> {
+fn dense_mass(world: &World, id: BodyId) -> Vec<Vec<f64>> {
     let s = world.surface(id).unwrap();
     let (nu, nv) = s.shape();
     let n = nu * nv;
@@ -95,7 +95,13 @@ fn kronecker_mass_solve_equals_a_dense_solve() {
 fn surface_term_derivatives_match_finite_differences() {
     let mut w = World::new(1e-3, [0.0; 3]).unwrap();
     let id = patch(&mut w, 7, 6);
-    let sp = w.add_surface_sliding_point(id, Some([0.37, 0.61]), None, OnExit::Release).unwrap();
+    let spec = ConstraintSpec::SurfaceSlidingPoint {
+        body: id,
+        uv: Some([0.37, 0.61]),
+        target: None,
+        on_exit: OnExit::Release,
+    };
+    let sp = w.add_constraint(&spec).unwrap();
     let free = w.constraint(sp).unwrap().free_vars();
     let body = w.body(id).unwrap();
     let state = w.state();
@@ -130,12 +136,19 @@ fn surface_term_derivatives_match_finite_differences() {
 fn patch_with_fixed_corners_and_a_stake_agrees_between_factorisations() {
     let run = |linear| {
         let mut w = World::new(1e-3, [0.0, 0.0, -9.81]).unwrap();
-        w.set_linear_solver(linear);
+        w.settings_mut().linear = linear;
         let id = patch(&mut w, 7, 7);
         for uv in [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]] {
-            w.add_surface_fixed_point(id, uv, None, "xyz").unwrap();
+            w.add_constraint(&ConstraintSpec::SurfaceFixedPoint { body: id, uv, target: None, axes: Axes::XYZ })
+                .unwrap();
         }
-        let sp = w.add_surface_sliding_point(id, Some([0.5, 0.5]), None, OnExit::Release).unwrap();
+        let spec = ConstraintSpec::SurfaceSlidingPoint {
+            body: id,
+            uv: Some([0.5, 0.5]),
+            target: None,
+            on_exit: OnExit::Release,
+        };
+        let sp = w.add_constraint(&spec).unwrap();
         w.step(400).unwrap();
         (w.surface(id).unwrap().control_points().to_vec(), w.constraint_free_vars(sp).unwrap(), w.max_residual())
     };
@@ -158,14 +171,14 @@ fn two_curves_linked_end_to_end_hang_together() {
     let line = |x0: f64| (0..8).map(|i| [x0 + 0.5 * i as f64 / 7.0, 0.0, 0.0]).collect::<Vec<_>>();
     let a = w.add_curve(Basis::bspline(8, 3).unwrap(), line(0.0), params, None).unwrap();
     let b = w.add_curve(Basis::bspline(8, 3).unwrap(), line(0.5), params, None).unwrap();
-    w.add_fixed_point(a, 0.0, None, "xyz").unwrap();
-    w.add_fixed_point(b, 1.0, None, "xyz").unwrap();
+    w.add_constraint(&ConstraintSpec::FixedPoint { body: a, s: 0.0, target: None, axes: Axes::XYZ }).unwrap();
+    w.add_constraint(&ConstraintSpec::FixedPoint { body: b, s: 1.0, target: None, axes: Axes::XYZ }).unwrap();
     let link = w
-        .add_link(
-            Side { body: a, at: [1.0, 0.0], free: false },
-            Side { body: b, at: [0.0, 0.0], free: false },
-            OnExit::Release,
-        )
+        .add_constraint(&ConstraintSpec::Link {
+            a: Side { body: a, at: [1.0, 0.0], free: false },
+            b: Side { body: b, at: [0.0, 0.0], free: false },
+            on_exit: OnExit::Release,
+        })
         .unwrap();
     w.step(4000).unwrap();
     let joint = w.curve(a).unwrap().eval(1.0, 0);

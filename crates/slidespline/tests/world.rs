@@ -1,20 +1,30 @@
 //! End-to-end invariants of the engine (no Python).
 
-use slidespline::{Basis, CurveParams, LinearSolver, OnExit, SolverKind, World};
+use slidespline::{
+    Axes, Basis, BodyId, ConstraintId, ConstraintSpec, CurveParams, LinearSolver, OnExit, SolverKind, World,
+};
 
 fn line(n: usize) -> Vec<[f64; 3]> {
     (0..n).map(|i| [i as f64 / (n - 1) as f64, 0.0, 0.0]).collect()
 }
 
-fn rope(solver: SolverKind, linear: LinearSolver) -> (World, usize, usize) {
+fn rope(solver: SolverKind, linear: LinearSolver) -> (World, BodyId, ConstraintId) {
     let mut w = World::new(1e-3, [0.0, 0.0, -9.81]).unwrap();
-    w.set_solver(solver);
-    w.set_linear_solver(linear);
+    w.settings_mut().solver = solver;
+    w.settings_mut().linear = linear;
     let params = CurveParams { mass: 0.1, stretch: 1.0, bend: 0.01, damping: 20.0 };
     let c = w.add_curve(Basis::bspline(12, 3).unwrap(), line(12), params, None).unwrap();
-    w.add_fixed_point(c, 0.0, None, "xyz").unwrap();
-    w.add_fixed_point(c, 1.0, Some([1.0, 0.0, 0.0]), "xyz").unwrap();
-    let ring = w.add_sliding_point(c, Some(0.4), Some([0.4, 0.0, 0.0]), OnExit::Release).unwrap();
+    w.add_constraint(&ConstraintSpec::FixedPoint { body: c, s: 0.0, target: None, axes: Axes::XYZ }).unwrap();
+    w.add_constraint(&ConstraintSpec::FixedPoint { body: c, s: 1.0, target: Some([1.0, 0.0, 0.0]), axes: Axes::XYZ })
+        .unwrap();
+    let ring = w
+        .add_constraint(&ConstraintSpec::SlidingPoint {
+            body: c,
+            s: Some(0.4),
+            target: Some([0.4, 0.0, 0.0]),
+            on_exit: OnExit::Release,
+        })
+        .unwrap();
     (w, c, ring)
 }
 

@@ -2,16 +2,16 @@
 //! existing sliding constraint (shared variable). Weights `b_i''(s)`,
 //! `∂g/∂s = P'''(s)`.
 
-use super::{xyz, Built, Kind, Param, Term};
+use super::{xyz, Built, Kind, Param, SharedFree, Term};
+use crate::body::BodySet;
 use crate::error::{self, Result};
-use crate::world::World;
 
-/// Constrain `P''` at the free parameter of constraint `of` to `curvature` (default: its value now).
-pub fn build(world: &World, of: usize, curvature: Option<[f64; 3]>) -> Result<Built> {
-    let (body, free) = world.shared_free_var(of, "sliding")?;
+/// Constrain `P''` at the shared free parameter to `curvature` (default: its value now).
+pub fn build(bodies: &BodySet, shared: SharedFree, curvature: Option<[f64; 3]>) -> Result<Built> {
+    let SharedFree { of, body, free, value } = shared;
     let target = match curvature {
         Some(c) => error::finite3("curvature", c)?,
-        None => world.curve(body)?.eval(world.free_var(free)?.value, 2),
+        None => bodies.curve(body)?.eval(value, 2),
     };
     Ok(Built {
         kind: Kind::CurvatureSliding { of },

@@ -3,12 +3,13 @@
 //! Weights `b_i(s1) − b_i(s2)`.
 
 use super::{xyz, Built, FreeVar, Kind, OnExit, Param, Term};
+use crate::body::BodySet;
 use crate::error::{self, Error, Result};
-use crate::world::World;
+use crate::term::BodyId;
 
 /// Hold the points at free `s1` and free `s2` of `body` together.
-pub fn build(world: &World, body: usize, s1: f64, s2: f64, on_exit: OnExit) -> Result<Built> {
-    world.curve(body)?;
+pub fn build(bodies: &BodySet, body: BodyId, s1: f64, s2: f64, on_exit: OnExit) -> Result<Built> {
+    bodies.curve(body)?;
     error::unit("s1", s1)?;
     error::unit("s2", s2)?;
     if s1 == s2 {

@@ -2,15 +2,16 @@
 //! (the paper's one- and two-coordinate forms). Weights `b_i(s0)`, no free variable.
 //! On a surface: `g = P(u0, v0) − A`, weights `b_i(u0) b_j(v0)`.
 
-use super::{axes_rows, Built, Kind, Param, Term};
+use super::{Axes, Built, Kind, Param, Term};
+use crate::body::BodySet;
 use crate::error::{self, Result};
-use crate::world::World;
+use crate::term::BodyId;
 
 /// Hold the point `P(s)` of `body` at `target` (default: where it is now) on `axes`.
-pub fn build(world: &World, body: usize, s: f64, target: Option<[f64; 3]>, axes: &str) -> Result<Built> {
+pub fn build(bodies: &BodySet, body: BodyId, s: f64, target: Option<[f64; 3]>, axes: Axes) -> Result<Built> {
     error::unit("s", s)?;
-    let dirs = axes_rows(axes)?;
-    let curve = world.curve(body)?;
+    let dirs = axes.rows();
+    let curve = bodies.curve(body)?;
     let target = match target {
         Some(t) => error::finite3("target", t)?,
         None => curve.eval(s, 0),
@@ -25,11 +26,17 @@ pub fn build(world: &World, body: usize, s: f64, target: Option<[f64; 3]>, axes:
 }
 
 /// Hold the point `P(u, v)` of surface `body` at `target` (default: where it is now) on `axes`.
-pub fn build_surface(world: &World, body: usize, uv: [f64; 2], target: Option<[f64; 3]>, axes: &str) -> Result<Built> {
+pub fn build_surface(
+    bodies: &BodySet,
+    body: BodyId,
+    uv: [f64; 2],
+    target: Option<[f64; 3]>,
+    axes: Axes,
+) -> Result<Built> {
     error::unit("uv[0]", uv[0])?;
     error::unit("uv[1]", uv[1])?;
-    let dirs = axes_rows(axes)?;
-    let surface = world.surface(body)?;
+    let dirs = axes.rows();
+    let surface = bodies.surface(body)?;
     let target = match target {
         Some(t) => error::finite3("target", t)?,
         None => surface.eval(uv[0], uv[1], 0, 0),

@@ -7,15 +7,15 @@
 //! Weights `w_a − w_b` on the two bodies' control points.
 
 use super::{xyz, Built, FreeVar, Kind, OnExit, Param, Term};
-use crate::body::Body;
+use crate::body::{Body, BodySet};
 use crate::error::{self, Error, Result};
-use crate::world::World;
+use crate::term::BodyId;
 
 /// One side of a link.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Side {
-    /// Body id.
-    pub body: usize,
+    /// The body.
+    pub body: BodyId,
     /// `[s, 0]` on a curve, `[u, v]` on a surface (the start values if `free`).
     pub at: [f64; 2],
     /// Whether the parameters slide.
@@ -23,11 +23,11 @@ pub struct Side {
 }
 
 /// Hold `P_a` on `P_b`.
-pub fn build(world: &World, a: Side, b: Side, on_exit: OnExit) -> Result<Built> {
+pub fn build(bodies: &BodySet, a: Side, b: Side, on_exit: OnExit) -> Result<Built> {
     let mut terms = Vec::new();
     let mut new_free = Vec::new();
     for (name, side, sign) in [("a", a, 1.0), ("b", b, -1.0)] {
-        let body = world.body(side.body)?;
+        let body = bodies.get(side.body)?;
         error::unit(&format!("at_{name}[0]"), side.at[0])?;
         let surface = matches!(body, Body::Surface(_));
         if surface {

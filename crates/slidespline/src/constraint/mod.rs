@@ -32,97 +32,12 @@ pub mod running_knot;
 pub mod sliding_point;
 pub mod tangent_sliding;
 
+pub mod set;
+
+use crate::body::BodySet;
 use crate::error::{Error, Result};
-
-/// Where a term is evaluated.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Param {
-    /// A fixed curve parameter `s0 ∈ [0, 1]`.
-    Fixed(f64),
-    /// A free variable `σ(t)` of the world (its id).
-    Free(usize),
-    /// A free variable created by the constraint being built (index into `Built::new_free`).
-    NewFree(usize),
-    /// A control point (weights `δ_ik`).
-    Control(usize),
-}
-
-/// One term `sign · ∂^order P_body(param)`: a curve at `s = param[0]`, or a surface at
-/// `(u, v) = (param[0], param[1])` with derivative orders `(order[0], order[1])`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Term {
-    /// Body id.
-    pub body: usize,
-    /// Derivative orders: 0 point, 1 tangent, 2 curvature (per direction for surfaces).
-    pub order: [usize; 2],
-    /// Where it is evaluated (`param[1]` is unused on curves).
-    pub param: [Param; 2],
-    /// `+1` or `−1`.
-    pub sign: f64,
-}
-
-impl Term {
-    /// A term on a curve.
-    pub fn curve(body: usize, order: usize, param: Param, sign: f64) -> Self {
-        Term { body, order: [order, 0], param: [param, Param::Fixed(0.0)], sign }
-    }
-    /// A term on a surface.
-    pub fn surface(body: usize, order: [usize; 2], param: [Param; 2], sign: f64) -> Self {
-        Term { body, order, param, sign }
-    }
-}
-
-/// What happens when a free parameter reaches an end of `[0, 1]`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum OnExit {
-    /// The constraint deactivates (the lace's end has passed through the eyelet).
-    Release,
-    /// The parameter stays at the end and the constraint stays active.
-    Clamp,
-}
-
-impl OnExit {
-    /// Parse `"release"` or `"clamp"`.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "release" => Ok(OnExit::Release),
-            "clamp" => Ok(OnExit::Clamp),
-            _ => Err(Error::arg("on_exit", format!("must be \"release\" or \"clamp\", got {s:?}"))),
-        }
-    }
-    /// The name of the policy.
-    pub fn name(self) -> &'static str {
-        match self {
-            OnExit::Release => "release",
-            OnExit::Clamp => "clamp",
-        }
-    }
-}
-
-/// A free variable `σ(t)`: a curve parameter that moves with the dynamics.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FreeVar {
-    /// The body whose parameter it is.
-    pub body: usize,
-    /// `σ`.
-    pub value: f64,
-    /// `σ̇`.
-    pub velocity: f64,
-    /// Policy at the ends of `[0, 1]`.
-    pub on_exit: OnExit,
-    /// True once it left `[0, 1]` under [`OnExit::Release`].
-    pub exited: bool,
-    /// True while it is held at an end under [`OnExit::Clamp`]: it then acts as a fixed
-    /// parameter, until the constraint force on it points back into `[0, 1]`.
-    pub pinned: bool,
-}
-
-impl FreeVar {
-    /// A free variable at rest at `value` on `body`.
-    pub fn new(body: usize, value: f64, on_exit: OnExit) -> Self {
-        FreeVar { body, value, velocity: 0.0, on_exit, exited: false, pinned: false }
-    }
-}
+pub use crate::term::{BodyId, ConstraintId, FreeVar, FreeVarId, OnExit, Param, Term};
+pub use set::{ConstraintSet, SharedFree};
 
 /// The kind of a constraint, with what the user gave that is not in the terms.
 #[derive(Clone, Debug, PartialEq)]
@@ -161,19 +76,19 @@ pub enum Kind {
     /// See [`tangent_sliding`].
     TangentSliding {
         /// The constraint whose free parameter is shared.
-        of: usize,
+        of: ConstraintId,
         /// `P' ∥ T` (two rows) instead of `P' = T`.
         direction_only: bool,
         /// The tangent `T` as given.
         tangent: [f64; 3],
         /// Align with the normal of this surface at these parameters, re-read every step
         /// (a suture: the thread leaves the tissue along its normal, as the tissue moves).
-        normal_of: Option<(usize, [f64; 2])>,
+        normal_of: Option<(BodyId, [f64; 2])>,
     },
     /// See [`curvature_sliding`].
     CurvatureSliding {
         /// The constraint whose free parameter is shared.
-        of: usize,
+        of: ConstraintId,
     },
 }
 
@@ -224,12 +139,12 @@ pub struct Constraint {
     /// Set by the user (`c.active = …`).
     pub enabled: bool,
     /// Free variables this constraint owns.
-    pub owns: Vec<usize>,
+    pub owns: Vec<FreeVarId>,
 }
 
 impl Constraint {
     /// Free variables this constraint's terms read (owned or shared), without repeats.
-    pub fn free_vars(&self) -> Vec<usize> {
+    pub fn free_vars(&self) -> Vec<FreeVarId> {
         let mut out = Vec::new();
         for t in &self.terms {
             for p in t.param {
@@ -276,27 +191,203 @@ impl Constraint {
     }
 }
 
-/// Parse an axes selection such as `"xyz"`, `"xz"` or `"y"` into unit rows.
-pub fn axes_rows(axes: &str) -> Result<Vec<[f64; 3]>> {
-    let mut rows = Vec::new();
-    for (k, name) in ['x', 'y', 'z'].iter().enumerate() {
-        let count = axes.chars().filter(|c| c == name).count();
-        if count > 1 {
-            return Err(Error::arg("axes", format!("repeats {name:?} in {axes:?}")));
+/// A selection of world axes for the rows of `D`, such as `xyz`, `xz` or `y` (the paper's
+/// one- and two-coordinate fixed points).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Axes([bool; 3]);
+
+impl Axes {
+    /// All three axes.
+    pub const XYZ: Axes = Axes([true; 3]);
+    /// The unit rows of the selected axes, in x, y, z order.
+    pub fn rows(self) -> Vec<[f64; 3]> {
+        let mut rows = Vec::new();
+        for k in 0..3 {
+            if self.0[k] {
+                let mut d = [0.0; 3];
+                d[k] = 1.0;
+                rows.push(d);
+            }
         }
-        if count == 1 {
-            let mut d = [0.0; 3];
-            d[k] = 1.0;
-            rows.push(d);
+        rows
+    }
+    /// The selection as a string (`"xz"`).
+    pub fn name(self) -> String {
+        ['x', 'y', 'z'].iter().zip(self.0).filter(|(_, on)| *on).map(|(c, _)| *c).collect()
+    }
+}
+
+impl std::str::FromStr for Axes {
+    type Err = Error;
+    /// A non-empty combination of `x`, `y`, `z`, each at most once.
+    fn from_str(axes: &str) -> Result<Self> {
+        let mut on = [false; 3];
+        for (k, name) in ['x', 'y', 'z'].iter().enumerate() {
+            let count = axes.chars().filter(|c| c == name).count();
+            if count > 1 {
+                return Err(Error::arg("axes", format!("repeats {name:?} in {axes:?}")));
+            }
+            on[k] = count == 1;
         }
+        if on == [false; 3] || axes.chars().any(|c| !"xyz".contains(c)) {
+            return Err(Error::arg("axes", format!("must be a non-empty combination of x, y, z, got {axes:?}")));
+        }
+        Ok(Axes(on))
     }
-    if rows.is_empty() || axes.chars().any(|c| !"xyz".contains(c)) {
-        return Err(Error::arg("axes", format!("must be a non-empty combination of x, y, z, got {axes:?}")));
-    }
-    Ok(rows)
 }
 
 /// The identity rows (all three axes).
 pub fn xyz() -> Vec<[f64; 3]> {
     vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+}
+
+/// What a user asks for: one variant per kind, with the kind's own arguments. This is the
+/// table of kinds (rapier's `GenericJoint` idea: every kind is data turned into one generic
+/// form, [`Built`]); a new kind adds a file, a variant and one line in [`ConstraintSpec::build`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConstraintSpec {
+    /// [`fixed_point::build`].
+    FixedPoint {
+        /// The curve.
+        body: BodyId,
+        /// The parameter held.
+        s: f64,
+        /// Where (default: where it is now).
+        target: Option<[f64; 3]>,
+        /// Which axes.
+        axes: Axes,
+    },
+    /// [`fixed_control_point::build`].
+    FixedControlPoint {
+        /// The curve.
+        body: BodyId,
+        /// The control point.
+        index: usize,
+        /// Where (default: where it is now).
+        target: Option<[f64; 3]>,
+        /// Which axes.
+        axes: Axes,
+    },
+    /// [`sliding_point::build`].
+    SlidingPoint {
+        /// The curve.
+        body: BodyId,
+        /// Start parameter (default: closest to the target).
+        s: Option<f64>,
+        /// The point the curve passes through (default: `P(s)`).
+        target: Option<[f64; 3]>,
+        /// Policy at the ends.
+        on_exit: OnExit,
+    },
+    /// [`running_knot::build`].
+    RunningKnot {
+        /// The curve.
+        body: BodyId,
+        /// Start of the free parameter.
+        s: f64,
+        /// The fixed parameter the loop closes on.
+        anchor: f64,
+        /// Policy at the ends.
+        on_exit: OnExit,
+    },
+    /// [`double_sliding::build`].
+    DoubleSliding {
+        /// The curve.
+        body: BodyId,
+        /// Start of the first free parameter.
+        s1: f64,
+        /// Start of the second.
+        s2: f64,
+        /// Policy at the ends.
+        on_exit: OnExit,
+    },
+    /// [`tangent_sliding::build`].
+    TangentSliding {
+        /// The constraint whose free parameter is shared.
+        of: ConstraintId,
+        /// `T` (default: the tangent now).
+        tangent: Option<[f64; 3]>,
+        /// `P' ∥ T` instead of `P' = T`.
+        direction_only: bool,
+    },
+    /// [`curvature_sliding::build`].
+    CurvatureSliding {
+        /// The constraint whose free parameter is shared.
+        of: ConstraintId,
+        /// `C` (default: `P''` now).
+        curvature: Option<[f64; 3]>,
+    },
+    /// [`fixed_point::build_surface`].
+    SurfaceFixedPoint {
+        /// The surface.
+        body: BodyId,
+        /// The parameters held.
+        uv: [f64; 2],
+        /// Where (default: where it is now).
+        target: Option<[f64; 3]>,
+        /// Which axes.
+        axes: Axes,
+    },
+    /// [`sliding_point::build_surface`].
+    SurfaceSlidingPoint {
+        /// The surface.
+        body: BodyId,
+        /// Start parameters (default: closest to the target).
+        uv: Option<[f64; 2]>,
+        /// The point the surface passes through (default: `P(u, v)`).
+        target: Option<[f64; 3]>,
+        /// Policy at the ends.
+        on_exit: OnExit,
+    },
+    /// [`link::build`].
+    Link {
+        /// First side.
+        a: link::Side,
+        /// Second side.
+        b: link::Side,
+        /// Policy at the ends (free sides).
+        on_exit: OnExit,
+    },
+    /// [`tangent_sliding::build_along_normal`].
+    TangentAlongNormal {
+        /// The constraint whose free parameter is shared.
+        of: ConstraintId,
+        /// The surface whose normal the tangent follows.
+        surface: BodyId,
+        /// Where on the surface.
+        uv: [f64; 2],
+    },
+}
+
+impl ConstraintSpec {
+    /// Validate the arguments (each error names its argument) and build the terms, reading
+    /// the bodies and, for kinds that share a free variable, the constraint set.
+    pub fn build(&self, bodies: &BodySet, set: &ConstraintSet) -> Result<Built> {
+        use ConstraintSpec as S;
+        match *self {
+            S::FixedPoint { body, s, target, axes } => fixed_point::build(bodies, body, s, target, axes),
+            S::FixedControlPoint { body, index, target, axes } => {
+                fixed_control_point::build(bodies, body, index, target, axes)
+            }
+            S::SlidingPoint { body, s, target, on_exit } => sliding_point::build(bodies, body, s, target, on_exit),
+            S::RunningKnot { body, s, anchor, on_exit } => running_knot::build(bodies, body, s, anchor, on_exit),
+            S::DoubleSliding { body, s1, s2, on_exit } => double_sliding::build(bodies, body, s1, s2, on_exit),
+            S::TangentSliding { of, tangent, direction_only } => {
+                tangent_sliding::build(bodies, set.shared_free_var(of, "sliding")?, tangent, direction_only)
+            }
+            S::CurvatureSliding { of, curvature } => {
+                curvature_sliding::build(bodies, set.shared_free_var(of, "sliding")?, curvature)
+            }
+            S::SurfaceFixedPoint { body, uv, target, axes } => {
+                fixed_point::build_surface(bodies, body, uv, target, axes)
+            }
+            S::SurfaceSlidingPoint { body, uv, target, on_exit } => {
+                sliding_point::build_surface(bodies, body, uv, target, on_exit)
+            }
+            S::Link { a, b, on_exit } => link::build(bodies, a, b, on_exit),
+            S::TangentAlongNormal { of, surface, uv } => {
+                tangent_sliding::build_along_normal(bodies, set.shared_free_var(of, "suture")?, surface, uv)
+            }
+        }
+    }
 }

@@ -4,12 +4,13 @@
 //! Weights `b_i(s) − b_i(s0)`.
 
 use super::{xyz, Built, FreeVar, Kind, OnExit, Param, Term};
+use crate::body::BodySet;
 use crate::error::{self, Error, Result};
-use crate::world::World;
+use crate::term::BodyId;
 
 /// A knot where the point at free `s` is held on the point at `anchor`.
-pub fn build(world: &World, body: usize, s: f64, anchor: f64, on_exit: OnExit) -> Result<Built> {
-    world.curve(body)?;
+pub fn build(bodies: &BodySet, body: BodyId, s: f64, anchor: f64, on_exit: OnExit) -> Result<Built> {
+    bodies.curve(body)?;
     error::unit("s", s)?;
     error::unit("anchor", anchor)?;
     if s == anchor {

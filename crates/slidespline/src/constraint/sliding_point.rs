@@ -6,14 +6,21 @@
 //! `b_i(u) b_j(v)`, `∂g/∂u = P_u`, `∂g/∂v = P_v` — a tissue sliding on a stake.
 
 use super::{xyz, Built, FreeVar, Kind, OnExit, Param, Term};
+use crate::body::BodySet;
 use crate::error::{self, Result};
-use crate::world::World;
+use crate::term::BodyId;
 
 /// Make `body` pass through `target` at a free parameter starting at `s`.
 ///
 /// `s = None` starts at the curve point closest to `target`; `target = None` uses `P(s)`.
-pub fn build(world: &World, body: usize, s: Option<f64>, target: Option<[f64; 3]>, on_exit: OnExit) -> Result<Built> {
-    let curve = world.curve(body)?;
+pub fn build(
+    bodies: &BodySet,
+    body: BodyId,
+    s: Option<f64>,
+    target: Option<[f64; 3]>,
+    on_exit: OnExit,
+) -> Result<Built> {
+    let curve = bodies.curve(body)?;
     let target = target.map(|t| error::finite3("target", t)).transpose()?;
     let s = match (s, target) {
         (Some(s), _) => error::unit("s", s)?,
@@ -35,13 +42,13 @@ pub fn build(world: &World, body: usize, s: Option<f64>, target: Option<[f64; 3]
 /// Make surface `body` pass through `target` at free parameters starting at `uv`
 /// (default: the closest surface point to `target`).
 pub fn build_surface(
-    world: &World,
-    body: usize,
+    bodies: &BodySet,
+    body: BodyId,
     uv: Option<[f64; 2]>,
     target: Option<[f64; 3]>,
     on_exit: OnExit,
 ) -> Result<Built> {
-    let surface = world.surface(body)?;
+    let surface = bodies.surface(body)?;
     let target = target.map(|t| error::finite3("target", t)).transpose()?;
     let uv = match (uv, target) {
         (Some(uv), _) => [error::unit("uv[0]", uv[0])?, error::unit("uv[1]", uv[1])?],

@@ -5,9 +5,10 @@
 //! thread leaves the tissue along the normal, whatever its speed of parameterisation).
 //! Weights `b_i'(s)`, `∂g/∂s = P''(s)`.
 
-use super::{xyz, Built, Kind, Param, Term};
+use super::{xyz, Built, Kind, Param, SharedFree, Term};
+use crate::body::BodySet;
 use crate::error::{self, Error, Result};
-use crate::world::World;
+use crate::term::BodyId;
 
 /// Two unit vectors perpendicular to `t` and to each other.
 pub fn perpendiculars(t: [f64; 3]) -> Result<[[f64; 3]; 2]> {
@@ -28,12 +29,12 @@ pub fn perpendiculars(t: [f64; 3]) -> Result<[[f64; 3]; 2]> {
     Ok([n1, cross(u, n1)])
 }
 
-/// Constrain the tangent at the free parameter of constraint `of`.
-pub fn build(world: &World, of: usize, tangent: Option<[f64; 3]>, direction_only: bool) -> Result<Built> {
-    let (body, free) = world.shared_free_var(of, "sliding")?;
+/// Constrain the tangent at the shared free parameter.
+pub fn build(bodies: &BodySet, shared: SharedFree, tangent: Option<[f64; 3]>, direction_only: bool) -> Result<Built> {
+    let SharedFree { of, body, free, value } = shared;
     let tangent = match tangent {
         Some(t) => error::finite3("tangent", t)?,
-        None => world.curve(body)?.eval(world.free_var(free)?.value, 1),
+        None => bodies.curve(body)?.eval(value, 1),
     };
     let (dirs, target) = if direction_only { (perpendiculars(tangent)?.to_vec(), [0.0; 3]) } else { (xyz(), tangent) };
     Ok(Built {
@@ -47,11 +48,11 @@ pub fn build(world: &World, of: usize, tangent: Option<[f64; 3]>, direction_only
 
 /// Hold the tangent at the free parameter of `of` along the normal of `surface` at `uv`
 /// (direction only; the two rows follow the surface as it moves).
-pub fn build_along_normal(world: &World, of: usize, surface: usize, uv: [f64; 2]) -> Result<Built> {
-    let (body, free) = world.shared_free_var(of, "suture")?;
+pub fn build_along_normal(bodies: &BodySet, shared: SharedFree, surface: BodyId, uv: [f64; 2]) -> Result<Built> {
+    let SharedFree { of, body, free, .. } = shared;
     error::unit("uv[0]", uv[0])?;
     error::unit("uv[1]", uv[1])?;
-    let n = world
+    let n = bodies
         .surface(surface)?
         .normal(uv[0], uv[1])
         .ok_or_else(|| Error::arg("uv", format!("the surface normal is degenerate at {uv:?}")))?;

@@ -6,7 +6,7 @@
 
 use super::{Rows, Solution};
 use crate::body::Body;
-use crate::linalg::{SparseLdlt, UpperCsc};
+use crate::math::sparse::{SparseLdlt, UpperCsc};
 
 /// Cached pattern and factorisation.
 #[derive(Default)]
@@ -34,7 +34,7 @@ fn pattern_key(curves: &[Body], rows: &Rows) -> Vec<usize> {
         key.push(g.nrows);
         for &t in &g.terms {
             let td = &rows.terms[t];
-            key.extend([td.body, td.idx[0], td.len]);
+            key.extend([td.body.index(), td.idx[0], td.len]);
         }
     }
     key
@@ -50,7 +50,7 @@ fn constraint_entries(rows: &Rows, offsets: &[usize], n_dof: usize, mut f: impl 
                 let td = &rows.terms[t];
                 for i in 0..td.len {
                     for a in 0..3 {
-                        let dof = 3 * (offsets[td.body] + td.idx[i]) + a;
+                        let dof = 3 * (offsets[td.body.index()] + td.idx[i]) + a;
                         f(dof, col, g.c[r * w3 + 3 * k + a] * td.w[i]);
                     }
                 }

@@ -37,8 +37,8 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
     let mut count = vec![3usize; nb];
     ws.col_of.clear();
     for t in &rows.terms {
-        ws.col_of.push(count[t.body]);
-        count[t.body] += 1;
+        ws.col_of.push(count[t.body.index()]);
+        count[t.body.index()] += 1;
     }
     // Rows padded to a multiple of 4 columns: the solve's inner loop is then whole SIMD lanes.
     count.iter_mut().for_each(|k| *k = k.div_ceil(4) * 4);
@@ -51,7 +51,7 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
             buf[i * k..i * k + 3].copy_from_slice(f);
         }
         for (t, td) in rows.terms.iter().enumerate() {
-            if td.body == b {
+            if td.body.index() == b {
                 let col = ws.col_of[t];
                 for i in 0..td.len {
                     buf[td.idx[i] * k + col] = td.w[i];
@@ -92,8 +92,8 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
         if tt.body != tu.body {
             return 0.0;
         }
-        let (k, col) = (ws.width[tt.body], ws.col_of[u]);
-        let buf = &ws.cols[tt.body];
+        let (k, col) = (ws.width[tt.body.index()], ws.col_of[u]);
+        let buf = &ws.cols[tt.body.index()];
         (0..tt.len).map(|i| tt.w[i] * buf[tt.idx[i] * k + col]).sum()
     };
     ws.s.clear();
@@ -178,8 +178,8 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
                 *fa += g.c[r * w3 + 3 * k + a] * l;
             }
         }
-        let (k, col) = (ws.width[td.body], ws.col_of[t]);
-        for (acc, row) in sol.acc[td.body].iter_mut().zip(ws.cols[td.body].chunks_exact(k)) {
+        let (k, col) = (ws.width[td.body.index()], ws.col_of[t]);
+        for (acc, row) in sol.acc[td.body.index()].iter_mut().zip(ws.cols[td.body.index()].chunks_exact(k)) {
             let u = row[col];
             acc[0] += u * f[0];
             acc[1] += u * f[1];

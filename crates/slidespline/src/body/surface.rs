@@ -15,9 +15,9 @@
 //! grid, then along `u` across rows. `M⁻¹` is the same with the two 1-D Cholesky
 //! factors: `O(nu nv p)` per solve.
 
-use crate::band::{Band, BandCholesky};
 use crate::basis::{Basis, BasisEval};
 use crate::error::{self, Error, Result};
+use crate::math::band::{Band, BandCholesky};
 
 /// Largest degree per direction of a surface (a term then has at most 36 weights).
 pub const MAX_SURFACE_DEGREE: usize = 5;

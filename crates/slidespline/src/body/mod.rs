@@ -2,10 +2,14 @@
 //! both: control points, forces, the mass matrix (solve, diagonal, entries) and the
 //! weights of a constraint term.
 
+pub mod curve;
+pub mod surface;
+
 use crate::basis::MAX_DERIV;
-use crate::constraint::{FreeVar, Param, Term};
-use crate::curve::Curve;
-use crate::surface::Surface;
+use crate::error::{Error, Result};
+use crate::term::{param_value, BodyId, FreeVarId, FreeVars, Param, Term};
+pub use curve::{Curve, CurveParams};
+pub use surface::{ClothParams, Surface, SurfaceParams};
 
 /// Most weights one term can have: a bi-quintic surface point (6 × 6).
 pub const MAX_TERM: usize = 36;
@@ -13,8 +17,8 @@ pub const MAX_TERM: usize = 36;
 /// The weights `w_i` of one term on control points `idx[..len]` of `body`.
 #[derive(Clone, Copy, Debug)]
 pub struct TermData {
-    /// Body id.
-    pub body: usize,
+    /// The body.
+    pub body: BodyId,
     /// Number of weights.
     pub len: usize,
     /// Control point indices.
@@ -33,7 +37,7 @@ pub struct TermEval {
     /// See above.
     pub vel: [f64; 3],
     /// Free variable of each parameter slot (`s`, or `u` and `v`).
-    pub free: [Option<usize>; 2],
+    pub free: [Option<FreeVarId>; 2],
     /// `∂V/∂σ_k`.
     pub dv: [[f64; 3]; 2],
     /// `Σ_i q̇_i ∂w_i/∂σ_k`.
@@ -55,14 +59,6 @@ pub enum Body {
     Curve(Box<Curve>),
     /// See [`Surface`] .
     Surface(Box<Surface>),
-}
-
-fn param_value(p: Param, free: &[Option<FreeVar>]) -> (f64, Option<usize>) {
-    match p {
-        Param::Fixed(s) => (s, None),
-        Param::Free(f) => (free[f].expect("live free variable").value, Some(f)),
-        Param::Control(_) | Param::NewFree(_) => (0.0, None),
-    }
 }
 
 impl Body {
@@ -150,7 +146,7 @@ impl Body {
     }
 
     /// The value `∂^order P` of a term at the current state (for residuals).
-    pub fn term_value(&self, t: &Term, free: &[Option<FreeVar>]) -> [f64; 3] {
+    pub fn term_value(&self, t: &Term, free: &FreeVars) -> [f64; 3] {
         if let Param::Control(i) = t.param[0] {
             return self.q()[i];
         }
@@ -162,7 +158,7 @@ impl Body {
     }
 
     /// Evaluate a term: weights, value and the derivatives along its free parameters (eq. 10).
-    pub fn eval_term(&self, t: &Term, free: &[Option<FreeVar>]) -> TermEval {
+    pub fn eval_term(&self, t: &Term, free: &FreeVars) -> TermEval {
         let mut out = TermEval {
             data: TermData { body: t.body, len: 0, idx: [0; MAX_TERM], w: [0.0; MAX_TERM] },
             value: [0.0; 3],
@@ -222,5 +218,83 @@ impl Body {
             }
         }
         out
+    }
+}
+
+/// The bodies of a world, addressed by [`BodyId`].
+#[derive(Default)]
+pub struct BodySet {
+    bodies: Vec<Body>,
+}
+
+impl BodySet {
+    /// Add a body; returns its id.
+    pub fn push(&mut self, body: Body) -> BodyId {
+        self.bodies.push(body);
+        BodyId::new(self.bodies.len() - 1)
+    }
+    /// Number of bodies.
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+    /// Whether there is no body.
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+    /// Every body, in id order.
+    pub fn as_slice(&self) -> &[Body] {
+        &self.bodies
+    }
+    pub(crate) fn as_mut_slice(&mut self) -> &mut [Body] {
+        &mut self.bodies
+    }
+    /// Total number of control points.
+    pub fn point_count(&self) -> usize {
+        self.bodies.iter().map(Body::len).sum()
+    }
+    /// A body by id.
+    pub fn get(&self, id: BodyId) -> Result<&Body> {
+        self.bodies.get(id.index()).ok_or_else(|| unknown(id))
+    }
+    /// A curve by id.
+    pub fn curve(&self, id: BodyId) -> Result<&Curve> {
+        match self.get(id)? {
+            Body::Curve(c) => Ok(c.as_ref()),
+            Body::Surface(_) => Err(Error::arg("curve", format!("body {id} is a surface, not a curve"))),
+        }
+    }
+    /// A curve by id, mutable.
+    pub fn curve_mut(&mut self, id: BodyId) -> Result<&mut Curve> {
+        match self.bodies.get_mut(id.index()) {
+            Some(Body::Curve(c)) => Ok(c.as_mut()),
+            Some(Body::Surface(_)) => Err(Error::arg("curve", format!("body {id} is a surface, not a curve"))),
+            None => Err(unknown(id)),
+        }
+    }
+    /// A surface by id.
+    pub fn surface(&self, id: BodyId) -> Result<&Surface> {
+        match self.get(id)? {
+            Body::Surface(s) => Ok(s.as_ref()),
+            Body::Curve(_) => Err(Error::arg("surface", format!("body {id} is a curve, not a surface"))),
+        }
+    }
+    /// A surface by id, mutable.
+    pub fn surface_mut(&mut self, id: BodyId) -> Result<&mut Surface> {
+        match self.bodies.get_mut(id.index()) {
+            Some(Body::Surface(s)) => Ok(s.as_mut()),
+            Some(Body::Curve(_)) => Err(Error::arg("surface", format!("body {id} is a curve, not a surface"))),
+            None => Err(unknown(id)),
+        }
+    }
+}
+
+fn unknown(id: BodyId) -> Error {
+    Error::UnknownHandle(format!("no body {id} in this world"))
+}
+
+impl std::ops::Index<BodyId> for BodySet {
+    type Output = Body;
+    fn index(&self, id: BodyId) -> &Body {
+        &self.bodies[id.index()]
     }
 }

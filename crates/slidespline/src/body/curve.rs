@@ -1,9 +1,9 @@
 //! A spline curve body: control points, velocities, mass and stiffness (paper §3.2).
 
-use crate::band::{Band, BandCholesky};
 use crate::basis::Basis;
 use crate::error::{self, Error, Result};
-use crate::springs::{SpringParams, Springs};
+use crate::force::springs::{SpringParams, Springs};
+use crate::math::band::{Band, BandCholesky};
 
 /// Physical parameters of a curve.
 #[derive(Clone, Copy, Debug, PartialEq)]

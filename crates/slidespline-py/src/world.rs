@@ -1,0 +1,376 @@
+//! The `World` class: one thin method per engine call. Bodies are in [`crate::bodies`],
+//! constraints and probes in [`crate::constraints`], conversions in [`crate::convert`].
+
+use crate::bodies::{self, CurveArgs, SurfaceArgs};
+use crate::constraints::{self as cons, on_exit, side, ProbeEdit};
+use crate::convert::{body, cid, cid_out, parse, pid, pid_out, py_err, to_array};
+use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use slidespline::world::State;
+use slidespline::{Axes, ConstraintSpec as S, CurveParams, SurfaceParams};
+
+/// A saved world state (opaque; pass it back to `World.restore`).
+#[pyclass(module = "slidespline._core", frozen)]
+pub struct Snapshot {
+    state: State,
+}
+
+#[pymethods]
+impl Snapshot {
+    /// Simulated time of the snapshot.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.state.time
+    }
+    fn __eq__(&self, other: &Snapshot) -> bool {
+        self.state == other.state
+    }
+}
+
+/// The engine's world. Use `slidespline.World`, which wraps this with handles.
+#[pyclass(module = "slidespline._core")]
+pub struct World {
+    inner: slidespline::World,
+}
+
+#[pymethods]
+impl World {
+    #[new]
+    #[pyo3(signature = (timestep, gravity, solver, epsilon, tau))]
+    fn new(timestep: f64, gravity: [f64; 3], solver: &str, epsilon: f64, tau: Option<f64>) -> PyResult<Self> {
+        let solver = parse(solver)?;
+        let mut inner = slidespline::World::new(timestep, gravity).map_err(py_err)?;
+        let s = inner.settings_mut();
+        s.set_epsilon(epsilon).map_err(py_err)?;
+        s.set_tau(tau).map_err(py_err)?;
+        s.solver = solver;
+        Ok(World { inner })
+    }
+
+    // ---- settings ----
+
+    #[getter]
+    fn timestep(&self) -> f64 {
+        self.inner.settings().timestep()
+    }
+    #[setter]
+    fn set_timestep(&mut self, h: f64) -> PyResult<()> {
+        self.inner.settings_mut().set_timestep(h).map_err(py_err)
+    }
+    #[getter]
+    fn gravity(&self) -> [f64; 3] {
+        self.inner.settings().gravity()
+    }
+    #[setter]
+    fn set_gravity(&mut self, g: [f64; 3]) -> PyResult<()> {
+        self.inner.settings_mut().set_gravity(g).map_err(py_err)
+    }
+    #[getter]
+    fn solver(&self) -> &'static str {
+        self.inner.settings().solver.name()
+    }
+    #[setter]
+    fn set_solver(&mut self, s: &str) -> PyResult<()> {
+        self.inner.settings_mut().solver = parse(s)?;
+        Ok(())
+    }
+    #[getter]
+    fn linear_solver(&self) -> &'static str {
+        self.inner.settings().linear.name()
+    }
+    #[setter]
+    fn set_linear_solver(&mut self, s: &str) -> PyResult<()> {
+        self.inner.settings_mut().linear = parse(s)?;
+        Ok(())
+    }
+    #[getter]
+    fn epsilon(&self) -> f64 {
+        self.inner.settings().epsilon()
+    }
+    #[setter]
+    fn set_epsilon(&mut self, e: f64) -> PyResult<()> {
+        self.inner.settings_mut().set_epsilon(e).map_err(py_err)
+    }
+    #[getter]
+    fn tau(&self) -> f64 {
+        self.inner.settings().tau()
+    }
+    fn set_tau(&mut self, tau: Option<f64>) -> PyResult<()> {
+        self.inner.settings_mut().set_tau(tau).map_err(py_err)
+    }
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    #[setter]
+    fn set_time(&mut self, t: f64) -> PyResult<()> {
+        self.inner.set_time(t).map_err(py_err)
+    }
+    #[getter]
+    fn conflicts(&self) -> Vec<usize> {
+        self.inner.conflicts().iter().copied().map(cid_out).collect()
+    }
+    #[getter]
+    fn max_residual(&self) -> f64 {
+        self.inner.max_residual()
+    }
+    #[getter]
+    fn kkt_analyses(&self) -> usize {
+        self.inner.kkt_analyses()
+    }
+
+    // ---- dynamics and state ----
+
+    /// Run `n` steps with the GIL released.
+    fn step(&mut self, py: Python<'_>, n: usize) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(n)).map_err(py_err)
+    }
+    fn energies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in ["kinetic", "gravity", "elastic", "springs", "probe"].iter().zip(self.inner.energies()) {
+            d.set_item(*k, v)?;
+        }
+        Ok(d)
+    }
+    fn energy(&self) -> f64 {
+        self.inner.energy()
+    }
+    fn snapshot(&self) -> Snapshot {
+        Snapshot { state: self.inner.state() }
+    }
+    fn restore(&mut self, snap: &Snapshot) -> PyResult<()> {
+        self.inner.restore(&snap.state).map_err(py_err)
+    }
+
+    // ---- bodies ----
+
+    #[pyo3(signature = (kind, points, degree, knots, mass, stretch, bend, damping, springs))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_curve(
+        &mut self,
+        kind: &str,
+        points: PyReadonlyArray2<'_, f64>,
+        degree: usize,
+        knots: Option<PyReadonlyArray1<'_, f64>>,
+        mass: f64,
+        stretch: f64,
+        bend: f64,
+        damping: f64,
+        springs: Option<(f64, f64, usize)>,
+    ) -> PyResult<usize> {
+        let params = CurveParams { mass, stretch, bend, damping };
+        bodies::add_curve(&mut self.inner, CurveArgs { kind, points, degree, knots, params, springs })
+    }
+    fn curve_points<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_array(py, self.inner.curve(body(id)).map_err(py_err)?.control_points())
+    }
+    fn curve_velocities<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_array(py, self.inner.curve(body(id)).map_err(py_err)?.velocities())
+    }
+    fn set_curve_state(&mut self, id: usize, which: &str, x: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        let v = crate::convert::points_of(which, &x)?;
+        self.inner.curve_mut(body(id)).map_err(py_err)?.set_state(which, &v).map_err(py_err)
+    }
+    fn curve_evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        id: usize,
+        s: PyReadonlyArray1<'_, f64>,
+        order: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        bodies::curve_evaluate(py, &self.inner, id, s, order)
+    }
+    fn curve_info<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyDict>> {
+        bodies::curve_info(py, &self.inner, id)
+    }
+    fn set_curve_params(&mut self, id: usize, stretch: f64, bend: f64, damping: f64) -> PyResult<()> {
+        self.inner.curve_mut(body(id)).map_err(py_err)?.set_params(stretch, bend, damping).map_err(py_err)
+    }
+    #[getter]
+    fn body_count(&self) -> usize {
+        self.inner.bodies().len()
+    }
+    fn body_kind(&self, id: usize) -> PyResult<&'static str> {
+        Ok(self.inner.body(body(id)).map_err(py_err)?.kind_name())
+    }
+    fn body_points<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_array(py, self.inner.body(body(id)).map_err(py_err)?.q())
+    }
+    fn body_velocities<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_array(py, self.inner.body(body(id)).map_err(py_err)?.qd())
+    }
+    #[pyo3(signature = (kinds, grid, nu, nv, degree, knots, mass, stretch, bend, damping, cloth))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_surface(
+        &mut self,
+        kinds: (String, String),
+        grid: PyReadonlyArray2<'_, f64>,
+        nu: usize,
+        nv: usize,
+        degree: (usize, usize),
+        knots: (Option<PyReadonlyArray1<'_, f64>>, Option<PyReadonlyArray1<'_, f64>>),
+        mass: f64,
+        stretch: f64,
+        bend: f64,
+        damping: f64,
+        cloth: Option<(f64, f64, f64, usize)>,
+    ) -> PyResult<usize> {
+        let params = SurfaceParams { mass, stretch, bend, damping };
+        bodies::add_surface(&mut self.inner, SurfaceArgs { kinds, grid, nu, nv, degree, knots, params, cloth })
+    }
+    fn set_body_state(&mut self, id: usize, which: &str, x: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        bodies::set_body_state(&mut self.inner, id, which, x)
+    }
+    #[pyo3(signature = (id, uv, du=0, dv=0))]
+    fn surface_evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        id: usize,
+        uv: PyReadonlyArray2<'_, f64>,
+        du: usize,
+        dv: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        bodies::surface_evaluate(py, &self.inner, id, uv, du, dv)
+    }
+    fn surface_normal<'py>(
+        &self,
+        py: Python<'py>,
+        id: usize,
+        uv: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        bodies::surface_normal(py, &self.inner, id, uv)
+    }
+    fn surface_info<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyDict>> {
+        bodies::surface_info(py, &self.inner, id)
+    }
+    fn set_surface_params(&mut self, id: usize, stretch: f64, bend: f64, damping: f64) -> PyResult<()> {
+        self.inner.surface_mut(body(id)).map_err(py_err)?.set_params(stretch, bend, damping).map_err(py_err)
+    }
+
+    // ---- constraints ----
+
+    fn add_fixed_point(&mut self, body: usize, s: f64, target: Option<[f64; 3]>, axes: &str) -> PyResult<usize> {
+        let axes: Axes = parse(axes)?;
+        cons::add(&mut self.inner, S::FixedPoint { body: crate::convert::body(body), s, target, axes })
+    }
+    fn add_fixed_control_point(
+        &mut self,
+        body: usize,
+        index: usize,
+        target: Option<[f64; 3]>,
+        axes: &str,
+    ) -> PyResult<usize> {
+        let axes: Axes = parse(axes)?;
+        cons::add(&mut self.inner, S::FixedControlPoint { body: crate::convert::body(body), index, target, axes })
+    }
+    fn add_sliding_point(
+        &mut self,
+        body: usize,
+        s: Option<f64>,
+        target: Option<[f64; 3]>,
+        on_exit: &str,
+    ) -> PyResult<usize> {
+        let on_exit = self::on_exit(on_exit)?;
+        cons::add(&mut self.inner, S::SlidingPoint { body: crate::convert::body(body), s, target, on_exit })
+    }
+    fn add_running_knot(&mut self, body: usize, s: f64, anchor: f64, on_exit: &str) -> PyResult<usize> {
+        let on_exit = self::on_exit(on_exit)?;
+        cons::add(&mut self.inner, S::RunningKnot { body: crate::convert::body(body), s, anchor, on_exit })
+    }
+    fn add_double_sliding(&mut self, body: usize, s1: f64, s2: f64, on_exit: &str) -> PyResult<usize> {
+        let on_exit = self::on_exit(on_exit)?;
+        cons::add(&mut self.inner, S::DoubleSliding { body: crate::convert::body(body), s1, s2, on_exit })
+    }
+    fn add_tangent_sliding(&mut self, of: usize, tangent: Option<[f64; 3]>, direction_only: bool) -> PyResult<usize> {
+        cons::add(&mut self.inner, S::TangentSliding { of: cid(of), tangent, direction_only })
+    }
+    fn add_curvature_sliding(&mut self, of: usize, curvature: Option<[f64; 3]>) -> PyResult<usize> {
+        cons::add(&mut self.inner, S::CurvatureSliding { of: cid(of), curvature })
+    }
+    fn add_surface_fixed_point(
+        &mut self,
+        body: usize,
+        uv: [f64; 2],
+        target: Option<[f64; 3]>,
+        axes: &str,
+    ) -> PyResult<usize> {
+        let axes: Axes = parse(axes)?;
+        cons::add(&mut self.inner, S::SurfaceFixedPoint { body: crate::convert::body(body), uv, target, axes })
+    }
+    fn add_surface_sliding_point(
+        &mut self,
+        body: usize,
+        uv: Option<[f64; 2]>,
+        target: Option<[f64; 3]>,
+        on_exit: &str,
+    ) -> PyResult<usize> {
+        let on_exit = self::on_exit(on_exit)?;
+        cons::add(&mut self.inner, S::SurfaceSlidingPoint { body: crate::convert::body(body), uv, target, on_exit })
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn add_link(
+        &mut self,
+        a: usize,
+        at_a: [f64; 2],
+        slide_a: bool,
+        b: usize,
+        at_b: [f64; 2],
+        slide_b: bool,
+        on_exit: &str,
+    ) -> PyResult<usize> {
+        let on_exit = self::on_exit(on_exit)?;
+        cons::add(&mut self.inner, S::Link { a: side(a, at_a, slide_a), b: side(b, at_b, slide_b), on_exit })
+    }
+    fn add_tangent_along_normal(&mut self, of: usize, surface: usize, uv: [f64; 2]) -> PyResult<usize> {
+        cons::add(&mut self.inner, S::TangentAlongNormal { of: cid(of), surface: body(surface), uv })
+    }
+    fn remove_constraint(&mut self, id: usize) -> PyResult<()> {
+        self.inner.remove_constraint(cid(id)).map_err(py_err)
+    }
+    fn set_active(&mut self, id: usize, active: bool) -> PyResult<()> {
+        self.inner.set_active(cid(id), active).map_err(py_err)
+    }
+    fn set_target(&mut self, id: usize, target: [f64; 3]) -> PyResult<()> {
+        self.inner.set_target(cid(id), target).map_err(py_err)
+    }
+    fn set_free_value(&mut self, id: usize, which: usize, value: f64) -> PyResult<()> {
+        self.inner.set_free_value(cid(id), which, value).map_err(py_err)
+    }
+    fn constraint_ids(&self) -> Vec<usize> {
+        self.inner.constraint_ids().into_iter().map(cid_out).collect()
+    }
+    /// Everything about one constraint, as a dict.
+    fn constraint_info<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyDict>> {
+        cons::info(py, &self.inner, id)
+    }
+
+    // ---- probes ----
+
+    fn add_probe(&mut self, body: usize, at: [f64; 2], target: Option<[f64; 3]>, stiffness: f64) -> PyResult<usize> {
+        let id = self.inner.add_probe(crate::convert::body(body), at, target, stiffness).map_err(py_err)?;
+        Ok(pid_out(id))
+    }
+    fn remove_probe(&mut self, id: usize) -> PyResult<()> {
+        self.inner.remove_probe(pid(id)).map_err(py_err)
+    }
+    fn probe_ids(&self) -> Vec<usize> {
+        self.inner.probe_ids().into_iter().map(pid_out).collect()
+    }
+    fn probe_info<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyDict>> {
+        cons::probe_info(py, &self.inner, id)
+    }
+    #[pyo3(signature = (id, target=None, stiffness=None, s=None, active=None, uv=None))]
+    fn set_probe(
+        &mut self,
+        id: usize,
+        target: Option<[f64; 3]>,
+        stiffness: Option<f64>,
+        s: Option<f64>,
+        active: Option<bool>,
+        uv: Option<[f64; 2]>,
+    ) -> PyResult<()> {
+        cons::set_probe(&mut self.inner, id, ProbeEdit { target, stiffness, s, active, uv })
+    }
+}

@@ -1,0 +1,285 @@
+//! The constraint set: constraints and free variables in generational arenas
+//! ([`crate::arena`]), which constraint owns which free variable, activity, targets,
+//! residuals and the grouping of active constraints by shared free variables.
+
+use super::{tangent_sliding, Built, Constraint, Kind};
+use crate::arena::Arena;
+use crate::body::{Body, BodySet};
+use crate::error::{self, Error, Result};
+use crate::term::{BodyId, ConstraintId, FreeVar, FreeVarId, FreeVars, Param};
+
+/// The free variable of a constraint with exactly one (a sliding point, a running knot), as
+/// a tangent or curvature constraint that shares it needs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SharedFree {
+    /// The constraint that owns it.
+    pub of: ConstraintId,
+    /// Its body.
+    pub body: BodyId,
+    /// The variable.
+    pub free: FreeVarId,
+    /// Its value now.
+    pub value: f64,
+}
+
+/// Constraints and their free variables.
+#[derive(Default, Clone)]
+pub struct ConstraintSet {
+    constraints: Arena<Constraint>,
+    free: FreeVars,
+}
+
+fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl ConstraintSet {
+    /// Insert a built constraint: its new free variables get ids, its terms point at them.
+    pub fn insert(&mut self, built: Built) -> ConstraintId {
+        let ids: Vec<FreeVarId> = built.new_free.iter().map(|fv| FreeVarId(self.free.insert(*fv))).collect();
+        let terms = built
+            .terms
+            .iter()
+            .map(|t| {
+                let mut t = *t;
+                for p in t.param.iter_mut() {
+                    if let Param::NewFree(k) = *p {
+                        *p = Param::Free(ids[k]);
+                    }
+                }
+                t
+            })
+            .collect();
+        ConstraintId(self.constraints.insert(Constraint {
+            kind: built.kind,
+            terms,
+            dirs: built.dirs,
+            target: built.target,
+            enabled: true,
+            owns: ids,
+        }))
+    }
+
+    /// Number of live constraints.
+    pub fn len(&self) -> usize {
+        self.constraints.len()
+    }
+    /// Whether there is no constraint.
+    pub fn is_empty(&self) -> bool {
+        self.constraints.is_empty()
+    }
+    /// Slots of the constraint and free-variable stores (live or vacant): what a step walks.
+    pub fn slot_counts(&self) -> (usize, usize) {
+        (self.constraints.slot_count(), self.free.slot_count())
+    }
+    /// Number of live free variables.
+    pub fn free_count(&self) -> usize {
+        self.free.len()
+    }
+
+    /// A constraint by id.
+    pub fn get(&self, id: ConstraintId) -> Result<&Constraint> {
+        self.constraints.get(id.0).ok_or_else(|| unknown(id))
+    }
+    fn get_mut(&mut self, id: ConstraintId) -> Result<&mut Constraint> {
+        self.constraints.get_mut(id.0).ok_or_else(|| unknown(id))
+    }
+    /// Live constraints with their ids.
+    pub fn iter(&self) -> impl Iterator<Item = (ConstraintId, &Constraint)> + '_ {
+        self.constraints.iter().map(|(k, c)| (ConstraintId(k), c))
+    }
+    /// Ids of the live constraints.
+    pub fn ids(&self) -> Vec<ConstraintId> {
+        self.iter().map(|(id, _)| id).collect()
+    }
+
+    /// The free variables.
+    pub fn free(&self) -> &FreeVars {
+        &self.free
+    }
+    pub(crate) fn free_mut(&mut self) -> &mut FreeVars {
+        &mut self.free
+    }
+    /// A free variable by id.
+    pub fn free_var(&self, id: FreeVarId) -> Result<&FreeVar> {
+        self.free.get(id.0).ok_or_else(|| Error::UnknownHandle(format!("no free variable {id}")))
+    }
+    /// Free variables of constraint `id` (owned or shared), with their values.
+    pub fn free_vars_of(&self, id: ConstraintId) -> Result<Vec<FreeVar>> {
+        self.get(id)?.free_vars().iter().map(|&f| self.free_var(f).copied()).collect()
+    }
+    /// The single free variable of constraint `of`, for a constraint that shares it (`arg`
+    /// names the argument in errors).
+    pub fn shared_free_var(&self, of: ConstraintId, arg: &str) -> Result<SharedFree> {
+        let c = self.get(of).map_err(|_| Error::arg(arg, format!("constraint {of} is not in this world")))?;
+        match c.owns.as_slice() {
+            [id] => {
+                let f = self.free_var(*id)?;
+                Ok(SharedFree { of, body: f.body, free: *id, value: f.value })
+            }
+            _ => Err(Error::arg(
+                arg,
+                format!(
+                    "must be a constraint with one free parameter (SlidingPoint or RunningKnot), got a {}",
+                    c.kind.name()
+                ),
+            )),
+        }
+    }
+
+    /// Remove a constraint and the free variables it owns; their slots are reused. Refused
+    /// while another constraint shares one of them.
+    pub fn remove(&mut self, id: ConstraintId) -> Result<()> {
+        let owns = self.get(id)?.owns.clone();
+        for (k, c) in self.iter() {
+            if k != id && c.free_vars().iter().any(|f| owns.contains(f)) {
+                return Err(Error::arg(
+                    "constraint",
+                    format!("constraint {k} ({}) uses its free parameter: remove that one first", c.kind.name()),
+                ));
+            }
+        }
+        for f in owns {
+            self.free.remove(f.0);
+        }
+        self.constraints.remove(id.0);
+        Ok(())
+    }
+
+    /// Whether `c` takes part in the solve: enabled, and none of its free variables left `[0, 1]`.
+    fn takes_part(&self, c: &Constraint) -> bool {
+        c.enabled
+            && c.terms.iter().flat_map(|t| t.param).all(|p| match p {
+                Param::Free(f) => self.free.get(f.0).is_some_and(|v| !v.exited),
+                _ => true,
+            })
+    }
+    /// Whether constraint `id` takes part in the solve.
+    pub fn is_active(&self, id: ConstraintId) -> Result<bool> {
+        Ok(self.takes_part(self.get(id)?))
+    }
+    /// Enable or disable a constraint; enabling clears the "exited" state of its free variables.
+    pub fn set_active(&mut self, id: ConstraintId, active: bool) -> Result<()> {
+        let free = self.get(id)?.free_vars();
+        self.get_mut(id)?.enabled = active;
+        if active {
+            for f in free {
+                if let Some(v) = self.free.get_mut(f.0) {
+                    v.exited = false;
+                    v.pinned = false;
+                }
+            }
+        }
+        Ok(())
+    }
+    /// Move a constraint's target.
+    pub fn set_target(&mut self, id: ConstraintId, target: [f64; 3]) -> Result<()> {
+        self.get_mut(id)?.set_target(target)
+    }
+    /// Set the value of one of a constraint's free variables (`which` = 0 or 1), at rest.
+    pub fn set_free_value(&mut self, id: ConstraintId, which: usize, value: f64) -> Result<()> {
+        error::unit("s", value)?;
+        let f = *self
+            .get(id)?
+            .free_vars()
+            .get(which)
+            .ok_or_else(|| Error::arg("s", "this constraint has no free parameter to set"))?;
+        let v = self.free.get_mut(f.0).expect("live free variable");
+        v.value = value;
+        v.velocity = 0.0;
+        Ok(())
+    }
+    /// Put back free-variable values from a copy of this set's store; false if the store's
+    /// slots changed since (constraints added or removed).
+    pub(crate) fn restore_free(&mut self, saved: &FreeVars) -> bool {
+        self.free.copy_values_from(saved)
+    }
+
+    /// `g` of a constraint now (per row).
+    pub fn residual_rows(&self, bodies: &BodySet, id: ConstraintId) -> Result<Vec<f64>> {
+        let c = self.get(id)?;
+        let mut v = [0.0; 3];
+        for t in &c.terms {
+            let p = bodies[t.body].term_value(t, &self.free);
+            for x in 0..3 {
+                v[x] += t.sign * p[x];
+            }
+        }
+        let d = [v[0] - c.target[0], v[1] - c.target[1], v[2] - c.target[2]];
+        Ok(c.dirs.iter().map(|r| dot3(*r, d)).collect())
+    }
+    /// `|g|` of a constraint now.
+    pub fn residual(&self, bodies: &BodySet, id: ConstraintId) -> Result<f64> {
+        Ok(self.residual_rows(bodies, id)?.iter().map(|x| x * x).sum::<f64>().sqrt())
+    }
+    /// Largest `|g|` over the active constraints.
+    pub fn max_residual(&self, bodies: &BodySet) -> f64 {
+        self.iter()
+            .filter(|(_, c)| self.takes_part(c))
+            .map(|(id, _)| self.residual(bodies, id).unwrap_or(0.0))
+            .fold(0.0, f64::max)
+    }
+
+    /// Re-orient the rows of constraints that follow a moving frame (a tangent held along a
+    /// surface normal): `D` is taken constant within a step.
+    pub(crate) fn update_moving_frames(&mut self, bodies: &BodySet) {
+        for (_, c) in self.constraints.iter_mut() {
+            if let Kind::TangentSliding { normal_of: Some((sb, uv)), tangent, .. } = &mut c.kind {
+                if let Ok(Body::Surface(s)) = bodies.get(*sb) {
+                    if let Some(n) = s.normal(uv[0], uv[1]) {
+                        if let Ok(rows) = tangent_sliding::perpendiculars(n) {
+                            c.dirs = rows.to_vec();
+                            *tangent = n;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Active constraints grouped by shared free variables (union–find), into `members`
+    /// (buffers reused); `owner` is scratch.
+    pub(crate) fn group_active(&self, members: &mut Vec<Vec<ConstraintId>>, owner: &mut Vec<usize>) {
+        let ids: Vec<ConstraintId> = self.iter().filter(|(_, c)| self.takes_part(c)).map(|(id, _)| id).collect();
+        let mut parent: Vec<usize> = (0..ids.len()).collect();
+        fn root(p: &mut [usize], mut i: usize) -> usize {
+            while p[i] != i {
+                p[i] = p[p[i]];
+                i = p[i];
+            }
+            i
+        }
+        owner.clear();
+        owner.resize(self.free.slot_count(), usize::MAX);
+        for (k, &id) in ids.iter().enumerate() {
+            for f in self.get(id).expect("live").free_vars() {
+                let o = &mut owner[f.slot()];
+                if *o == usize::MAX {
+                    *o = k;
+                } else {
+                    let (a, b) = (root(&mut parent, k), root(&mut parent, *o));
+                    parent[a] = b;
+                }
+            }
+        }
+        let mut slot = vec![usize::MAX; ids.len()];
+        members.iter_mut().for_each(Vec::clear);
+        let mut count = 0;
+        for k in 0..ids.len() {
+            let r = root(&mut parent, k);
+            if slot[r] == usize::MAX {
+                slot[r] = count;
+                count += 1;
+                if members.len() < count {
+                    members.push(Vec::new());
+                }
+            }
+            members[slot[r]].push(ids[k]);
+        }
+        members.truncate(count);
+    }
+}
+
+fn unknown(id: ConstraintId) -> Error {
+    Error::UnknownHandle(format!("no constraint {id} in this world (removed, or of another world)"))
+}

@@ -1,0 +1,102 @@
+//! The settings of a world's step, validated when set.
+
+use crate::error::{self, Error, Result};
+use crate::solver::{LinearSolver, SolverKind};
+
+/// The default Baumgarte time constant, in time steps: `τ = 2 h`.
+///
+/// With semi-implicit Euler the constraint error obeys a linear map with
+/// eigenvalues `λ² − (2 − 2r − r²) λ + (1 − 2r) = 0`, `r = h/τ`. The paper's
+/// `τ = h` (`r = 1`) gives `(−1 ± √5)/2` and diverges; the map is stable for
+/// `r < 0.83`. `r = ½` gives the eigenvalues `0` and `¾`: no oscillation, a
+/// quarter of the error removed per step, and a wide margin.
+pub const DEFAULT_TAU_STEPS: f64 = 2.0;
+/// Largest stable `h/τ` for the integrator (see [`DEFAULT_TAU_STEPS`]).
+pub const MAX_STABLE_RATIO: f64 = 0.83;
+/// Default dimensionless inertia of the free variables (paper eq. 13).
+pub const DEFAULT_EPSILON: f64 = 1e-3;
+
+/// Time step, gravity and the solver's choices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    h: f64,
+    gravity: [f64; 3],
+    /// The free variables' resolution (eq. 12 or 13).
+    pub solver: SolverKind,
+    epsilon: f64,
+    tau: Option<f64>,
+    /// How (*) is factored.
+    pub linear: LinearSolver,
+}
+
+impl Settings {
+    /// Time step `h` and gravity `g`; `epsilon` solver, default `ε` and `τ`, automatic factorisation.
+    pub fn new(h: f64, gravity: [f64; 3]) -> Result<Self> {
+        Ok(Settings {
+            h: error::positive("timestep", h)?,
+            gravity: error::finite3("gravity", gravity)?,
+            solver: SolverKind::Epsilon,
+            epsilon: DEFAULT_EPSILON,
+            tau: None,
+            linear: LinearSolver::Auto,
+        })
+    }
+    /// Time step `h`.
+    pub fn timestep(&self) -> f64 {
+        self.h
+    }
+    /// Change the time step (keeps an explicit `τ` stable or refuses).
+    pub fn set_timestep(&mut self, h: f64) -> Result<()> {
+        error::positive("timestep", h)?;
+        if let Some(tau) = self.tau {
+            check_tau(tau, h)?;
+        }
+        self.h = h;
+        Ok(())
+    }
+    /// Gravity.
+    pub fn gravity(&self) -> [f64; 3] {
+        self.gravity
+    }
+    /// Change gravity.
+    pub fn set_gravity(&mut self, g: [f64; 3]) -> Result<()> {
+        self.gravity = error::finite3("gravity", g)?;
+        Ok(())
+    }
+    /// Dimensionless `ε` of eq. 13.
+    pub fn epsilon(&self) -> f64 {
+        self.epsilon
+    }
+    /// Change `ε` (> 0).
+    pub fn set_epsilon(&mut self, e: f64) -> Result<()> {
+        self.epsilon = error::positive("epsilon", e)?;
+        Ok(())
+    }
+    /// Baumgarte time constant `τ` in seconds (default `2 h`).
+    pub fn tau(&self) -> f64 {
+        self.tau.unwrap_or(DEFAULT_TAU_STEPS * self.h)
+    }
+    /// Set `τ` (`None`: follow the time step, `2 h`).
+    pub fn set_tau(&mut self, tau: Option<f64>) -> Result<()> {
+        if let Some(t) = tau {
+            check_tau(t, self.h)?;
+        }
+        self.tau = tau;
+        Ok(())
+    }
+}
+
+fn check_tau(tau: f64, h: f64) -> Result<()> {
+    error::positive("tau", tau)?;
+    if h / tau >= MAX_STABLE_RATIO {
+        return Err(Error::arg(
+            "tau",
+            format!(
+                "{tau} is unstable with time step {h}: semi-implicit Euler needs timestep/tau < {MAX_STABLE_RATIO} \
+                 (tau > {:.3e}); the default is 2·timestep",
+                h / MAX_STABLE_RATIO
+            ),
+        ));
+    }
+    Ok(())
+}
