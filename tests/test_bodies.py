@@ -35,6 +35,7 @@ from tolerance import (
     MASS_SOLVE,
     RESIDUAL,
     ROUNDOFF,
+    SENSITIVITY_MARGIN,
     STATIONARY,
     assert_close,
     assert_less,
@@ -180,6 +181,16 @@ def test_step_uses_the_reference_mass(kind, degree, knots, n):
     world.step(1)
     v1 = H * np.linalg.solve(model.M, -model.K @ q0)
     assert_less(relative_error(curve.velocities, v1), MASS_SOLVE, f"{kind}: qdot_1 (relative)")
+    # Sensitivity: a 1 % change of M that keeps its row sums (M' = M + e sum_i (e_i - e_i+1)
+    # (e_i - e_i+1)^T, so M' 1 = M 1 and free fall is unchanged) moves qdot_1 by far more than
+    # the tolerance: this comparison would catch it.
+    bump = sum(np.outer(d, d) for d in (np.eye(n)[i] - np.eye(n)[i + 1] for i in range(n - 1)))
+    m_bad = model.M + 0.01 * np.abs(model.M).max() / np.abs(bump).max() * bump
+    assert_close(m_bad.sum(axis=1), model.M.sum(axis=1), ROUNDOFF, "perturbed M keeps row sums")
+    v_bad = H * np.linalg.solve(m_bad, -model.K @ q0)
+    margin = relative_error(v_bad, v1) / MASS_SOLVE
+    print(f"{kind}: a 1 % row-sum-preserving change of M moves qdot_1 by {margin:.1e} x tol")
+    assert_less(SENSITIVITY_MARGIN, margin, "the qdot_1 comparison resolves a 1 % change of M")
     world.step(399)
     q, v, _ = ref.symplectic_euler(model, q0, np.zeros_like(q0), H, 400, 400)
     assert_close(curve.control_points, q, DISCRETE_EXACT, f"{kind}: q after 400 steps")

@@ -247,3 +247,6 @@ SUTURE_ANGLE_DEG = 0.5
 #: Relative change of a thread's arc length while it is pulled through a moving hole
 #: (discrete springs, stiffness 1e3; measured ~1 %).
 THREAD_LENGTH_CHANGE = 5e-2
+#: A comparison "would catch" a defect when the defect moves the compared quantity by at least
+#: this many tolerances (tests/test_bodies.py: a 1 % row-sum-preserving change of the mass).
+SENSITIVITY_MARGIN = 1e6
