@@ -12,6 +12,7 @@ import slidespline as ss
 from slidespline import scene as scn
 from slidespline.scene import Scene, SceneError, list_scenes, load_scene, save_scene
 from tolerance import (
+    FIXED_VS_SLIDING_RATIO,
     HANGING_KNOT_TIGHTEN,
     MOVED,
     PATCH_RESIDUAL,
@@ -269,18 +270,19 @@ def test_engine_errors_become_scene_errors(tmp_path, monkeypatch):
 def test_minimal_scene_script(tmp_path):
     sc = load_scene(write(tmp_path, MINIMAL))
     assert isinstance(sc, Scene)
-    assert sc.name == "scene" and sc.duration == pytest.approx(0.05)
+    assert sc.name == "scene"
+    assert_close(sc.duration, 0.05, ROUNDOFF, "script duration")
     pull = sc.objects["pull"]
     assert pull.active
     n = sc.run()
     assert n == 50
-    assert sc.time == pytest.approx(0.05)
+    assert_close(sc.time, 0.05, ROUNDOFF, "time after the script")
     assert not pull.active  # the event fired at t = 0.02
     np.testing.assert_allclose(sc.objects["slide"].target, [0.5, 0.0, 0.2], atol=ROUNDOFF)
     with pytest.raises(TypeError):
         sc.advance()
     sc.advance(steps=3)
-    assert sc.time == pytest.approx(0.053)
+    assert_close(sc.time, 0.053, ROUNDOFF, "time after 3 more steps")
 
 
 # --------------------------------------------------------------------------------------------
@@ -322,7 +324,7 @@ def test_round_trip(tmp_path, name):
     assert sc2.duration == sc.duration
     sc.advance(0.05)
     sc2.advance(0.05)
-    assert sc2.time == pytest.approx(sc.time)
+    assert_close(sc2.time, sc.time, ROUNDOFF, "time of the reloaded scene")
     np.testing.assert_allclose(sc2.objects["hand"].target, sc.objects["hand"].target, atol=ROUNDOFF)
 
 
@@ -342,7 +344,7 @@ def test_round_trip_inactive_and_world(tmp_path):
     np.testing.assert_allclose(
         w.world.curves[0].control_points, sc.world.curves[0].control_points, atol=ROUNDOFF
     )
-    assert w.time == pytest.approx(sc.time)
+    assert_close(w.time, sc.time, ROUNDOFF, "time of the reloaded world")
 
 
 # --------------------------------------------------------------------------------------------
@@ -446,7 +448,7 @@ def test_fixed_vs_sliding_spacing():
     assert _finite(sc)
     fixed = _spacing(sc.bodies["fixed"])
     sliding = _spacing(sc.bodies["sliding"])
-    assert sliding < 0.4 * fixed, (fixed, sliding)  # measured: 0.31 vs 0.09
+    assert_less(sliding, FIXED_VS_SLIDING_RATIO * fixed, "spacing CV sliding vs fixed")
     # both curves pass through their (identical, offset) targets
     for name in ("fixed-pull", "sliding-pull"):
         assert_less(sc.objects[name].residual, SCENE_RESIDUAL_TIGHT, f"{name} residual")
@@ -474,8 +476,10 @@ def test_double_sliding_ring_slides_down():
     assert bead.active
     assert_less(bead.residual, SCENE_RESIDUAL_TIGHT, "bead residual")
     # both free parameters moved toward each other: the loop under the ring closed
-    assert bead.s1 > s1 + 0.2 and bead.s2 < s2 - 0.2 and abs(bead.s1 - bead.s2) < 0.02
-    assert z1 < z0 - 0.05  # the ring slid down the strands
+    assert_less(s1 + 20 * MOVED, bead.s1, "s1 moved toward s2")
+    assert_less(bead.s2, s2 - 20 * MOVED, "s2 moved toward s1")
+    assert_less(abs(bead.s1 - bead.s2), 2 * MOVED, "the loop under the ring closed")
+    assert_less(z1, z0 - 5 * MOVED, "the ring slid down the strands")
 
 
 def test_suture_keeps_directions():
@@ -499,7 +503,7 @@ def test_suture_keeps_directions():
         assert_less(direction.residual, SCENE_RESIDUAL, f"hole{k} direction residual")
         assert_less(sine, SCENE_RESIDUAL / speed, f"hole{k}: sin(angle to the hole direction)")
         assert_less(0.0, float(d @ want), f"hole{k}: the thread crosses forward")
-    assert sc.objects["hole1"].s < s0 - 0.15  # the thread slid through toward the needle
+    assert_less(sc.objects["hole1"].s, s0 - 15 * MOVED, "the thread slid toward the needle")
 
 
 def test_spiral_lace_releases_in_order():
@@ -637,7 +641,7 @@ def test_surface_scene_script_and_round_trip(tmp_path):
     sc = scn.scene_from_text(textwrap.dedent(SURFACE))
     assert list(sc.surfaces) == ["sheet"]
     sc.run()
-    assert np.allclose(sc.objects["pin"].target, [0.0, 0.0, 0.05])
+    assert_close(sc.objects["pin"].target, [0.0, 0.0, 0.05], ROUNDOFF, "scripted pin target")
     p = save_scene(sc, tmp_path / "saved.toml")
     sc2 = load_scene(p)
     a, b = sc.bodies["sheet"], sc2.bodies["sheet"]
@@ -647,7 +651,7 @@ def test_surface_scene_script_and_round_trip(tmp_path):
     f1, f2 = sc.free_parameters(), sc2.free_parameters()
     assert set(f1) == {"pin.u", "pin.v"}
     assert f1 == pytest.approx(f2, abs=ROUNDOFF)
-    assert sc2.time == pytest.approx(sc.time)
+    assert_close(sc2.time, sc.time, ROUNDOFF, "time of the reloaded scene")
 
 
 def test_suture_tissue_round_trip(tmp_path):
@@ -674,7 +678,7 @@ def test_patch_sliding_pins_slide():
     assert all(sc.objects[n].active for n in ("centre", "pin1", "pin2", "pin3"))
     assert_less(sc.world.max_residual, PATCH_RESIDUAL, "max residual")
     moved = max(abs(sc.free_parameters()[k] - start[k]) for k in start)
-    assert moved > 0.05  # the patch slid over its pins
+    assert_less(5 * MOVED, moved, "the patch slid over its pins")
     for n in ("pin1", "pin2", "pin3"):
         p = sc.bodies["patch"].evaluate(np.array(sc.objects[n].uv))
         assert_less(float(np.linalg.norm(p - sc.objects[n].target)), SCENE_RESIDUAL_TIGHT, n)
@@ -715,7 +719,8 @@ def test_suture_tissue_thread_holds_and_tissue_moves():
         assert_less(h.residual, SCENE_RESIDUAL_LOOSE, f"{n} residual")
     s = [sc.objects[n].s for n in ("hole1", "hole2", "hole3")]
     assert s[0] < s[1] < s[2]
-    assert sc.bodies["tissue"].control_points[..., 2].max() > z0 + 0.03  # pulled up
+    z1 = sc.bodies["tissue"].control_points[..., 2].max()
+    assert_less(z0 + 3 * MOVED, z1, "the tissue is pulled up")
 
 
 def test_two_patches_seam_stays_closed():

@@ -250,3 +250,6 @@ THREAD_LENGTH_CHANGE = 5e-2
 #: A comparison "would catch" a defect when the defect moves the compared quantity by at least
 #: this many tolerances (tests/test_bodies.py: a 1 % row-sum-preserving change of the mass).
 SENSITIVITY_MARGIN = 1e6
+#: fixed-vs-sliding scene: spacing CV of the sliding curve below this fraction of the fixed
+#: one's (measured 0.09 vs 0.31, i.e. 0.29; paper fig. 2's claim, scene version).
+FIXED_VS_SLIDING_RATIO = 0.4
