@@ -117,11 +117,12 @@ FORCE_MATCH = FINITE_DIFFERENCE
 
 # --- issue 13: sliding in motion against the dense reference (tests/dense_dynamics.py) ------
 #: Engine vs the dense NumPy reference integrator, control points (m) and free parameters,
-#: at every step of runs of 1500-3000 steps. Both integrate the same equations with the same
+#: at every step of runs of 1000-3000 steps. Both integrate the same equations with the same
 #: step; only round-off differs (banded/Schur or sparse LDL^T vs one dense LU per step), about
-#: 1e-16 per step, amplified by the step map: measured 1e-15 to 1e-12 on the scenes of
-#: tests/test_dynamics_reference.py, so 1e-9 leaves three orders of margin while the three
-#: mutations of issue 13 move the trajectories by 1e-4 to 1e-1.
+#: 1e-16 per step, amplified by the step map: measured 1e-15 to 3e-12 on the scenes of
+#: tests/test_dynamics_reference.py, so 1e-9 leaves two to six orders of margin, while the
+#: three mutations of issue 13 move the trajectories by 8e-4 to 1e1 and leaving out the
+#: documented regularisation delta = 1e-8 s_bar by 1e-8.
 TRAJECTORY = 1e-9
 #: A free parameter or a coordinate "moved" (a scene is not trivially at its start): 1e4 x
 #: EQUILIBRIUM, so that an agreement with the reference to EQUILIBRIUM cannot come from the
