@@ -224,6 +224,22 @@ class DenseConstraint:
     free: list[int] = field(default_factory=list)
 
 
+@dataclass
+class Rows:
+    """The active rows of one step (see :meth:`DenseWorld.rows`)."""
+
+    active: list[int]
+    fids: list[int]
+    owner: np.ndarray
+    L: np.ndarray
+    Ls: np.ndarray
+    E: np.ndarray
+    quad: np.ndarray
+    g: np.ndarray
+    gdot: np.ndarray
+    s_terms: list
+
+
 class DenseWorld:
     """Bodies, constraints and free variables stepped as the engine documents (see module doc)."""
 
@@ -383,27 +399,26 @@ class DenseWorld:
             self._mass_cache = (key, Mg, Minv_diag)
         return self._mass_cache[1], self._mass_cache[2]
 
-    # ---- the step -----------------------------------------------------------------------
-    def step(self, nsteps: int = 1) -> None:
-        for _ in range(nsteps):
-            self._step_once()
+    def rows(self, off=None, n3=None, Minv_diag=None) -> Rows:
+        """``g``, ``gdot``, ``L``, ``Ls`` and ``E`` of every active constraint (eq. 8-10).
 
-    def _step_once(self) -> None:
-        h, inv_tau = self.h, 1.0 / self.tau
-        off = self._offsets()
-        n3 = off[-1] + 3 * self.bodies[-1].n
-        # 1. B and M_g (eq. 12, first block rows).
-        Bv = np.concatenate([b.forces(self.gravity).ravel() for b in self.bodies])
-        Mg, Minv_diag = self._mass(off, n3)
-        self._memo = {}
+        ``quad`` holds the velocity-product terms of eq. 10, ``D sum_t sign_t (2 (sum_i
+        qdot_i dw_i/dsigma) sigmadot + (sum_i q_i d2w_i/dsigma2) sigmadot^2)``, so that along
+        any motion ``gdd = L A + Ls sigmadd + quad``.
+        """
+        if off is None:
+            off = self._offsets()
+            n3 = off[-1] + 3 * self.bodies[-1].n
+            Minv_diag = self._mass(off, n3)[1]
+        inv_tau = 1.0 / self.tau
         q = np.concatenate([b.q.ravel() for b in self.bodies])
         qd = np.concatenate([b.qd.ravel() for b in self.bodies])
-        # 2. Rows of the active constraints (eq. 8-10).
         active = [i for i in range(len(self.constraints)) if self.is_active(i)]
         fids = sorted({f for i in active for f in self.constraints[i].free})
         col = {f: j for j, f in enumerate(fids)}
         sdot = np.array([self.free[f].velocity for f in fids])
         Lrows, LsRows, Erows, owner, s_terms = [], [], [], [], []
+        Qrows, Grows, GDrows = [], [], []
         for i in active:
             c = self.constraints[i]
             Lc = np.zeros((3, n3))
@@ -434,6 +449,9 @@ class DenseWorld:
             gd = Ld @ qd + Lsd @ sdot
             # eq. 8-10: gdd + (2/tau) gd + g / tau^2 = 0
             Erows.append(-(c.dirs @ quad) - 2.0 * inv_tau * gd - inv_tau * inv_tau * g)
+            Qrows.append(c.dirs @ quad)
+            Grows.append(g)
+            GDrows.append(gd)
             Lrows.append(Ld)
             LsRows.append(Lsd)
             owner += [i] * len(c.dirs)
@@ -441,7 +459,39 @@ class DenseWorld:
         L = np.vstack(Lrows) if rows else np.zeros((0, n3))
         Ls_true = np.vstack(LsRows) if rows else np.zeros((0, len(fids)))
         E = np.concatenate(Erows) if rows else np.zeros(0)
-        owner = np.array(owner, dtype=int)
+        cat = lambda x: np.concatenate(x) if rows else np.zeros(0)  # noqa: E731
+        return Rows(
+            active,
+            fids,
+            np.array(owner, dtype=int),
+            L,
+            Ls_true,
+            E,
+            cat(Qrows),
+            cat(Grows),
+            cat(GDrows),
+            s_terms,
+        )
+
+    # ---- the step -----------------------------------------------------------------------
+    def step(self, nsteps: int = 1) -> None:
+        for _ in range(nsteps):
+            self._step_once()
+
+    def _step_once(self) -> None:
+        h = self.h
+        off = self._offsets()
+        n3 = off[-1] + 3 * self.bodies[-1].n
+        # 1. B and M_g (eq. 12, first block rows).
+        Bv = np.concatenate([b.forces(self.gravity).ravel() for b in self.bodies])
+        Mg, Minv_diag = self._mass(off, n3)
+        self._memo = {}
+        q = np.concatenate([b.q.ravel() for b in self.bodies])
+        qd = np.concatenate([b.qd.ravel() for b in self.bodies])
+        # 2. Rows of the active constraints (eq. 8-10).
+        R = self.rows(off, n3, Minv_diag)
+        active, fids, owner, rows = R.active, R.fids, R.owner, len(R.E)
+        L, Ls_true, E, s_terms = R.L, R.Ls, R.E, R.s_terms
         # Groups (constraints sharing free variables): sbar, delta and eps_j per group.
         group = {i: i for i in active}
 

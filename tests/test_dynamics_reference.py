@@ -28,7 +28,7 @@ import pytest
 import slidespline as ss
 from dense_dynamics import DenseCurve, DenseWorld
 from scipy import optimize
-from tolerance import ROUNDOFF, TRAJECTORY, assert_close, assert_less
+from tolerance import FINITE_DIFFERENCE, ROUNDOFF, TRAJECTORY, assert_close, assert_less
 
 H = 1e-3
 SOLVERS = ("epsilon", "exact")
@@ -459,3 +459,57 @@ def test_reference_mutations_are_detected(mutation):
     p = sc.run()
     print(f"mutation {mutation}: max error q {p.err_q:.2e}, s {p.err_s:.2e}")
     assert_less(MUTATION_MARGIN * TRAJECTORY, p.error, f"{mutation}: engine vs mutated reference")
+
+
+def test_reference_eq10_against_finite_differences():
+    """The reference's own eq. 10, without the engine: along q(t) = q + t qdot + t^2 A / 2,
+    sigma(t) = sigma + t sigmadot + t^2 sigmadd / 2, central differences of g give
+    ``gdot = L qdot + Ls sigmadot`` and ``gdd = L A + Ls sigmadd + quad`` (the velocity
+    products ``2 Pdot'(s) sdot + P''(s) sdot^2``) for every constraint kind at once: point,
+    tangent (both forms), curvature, running knot, double sliding, sliding link, fixed
+    point on two axes, fixed control point."""
+    rng = np.random.default_rng(13)
+    r = DenseWorld(H)
+    a = r.add_curve(DenseCurve(arc(10) + 0.02 * rng.standard_normal((10, 3))))
+    b = r.add_curve(DenseCurve(arc(12, sag=0.1)[:, [1, 0, 2]]))
+    ring = r.add_sliding_point(a, 0.3, target=(0.3, 0.0, -0.2))
+    r.add_tangent(ring, (1.0, 0.1, 0.0))
+    r.add_curvature(ring, (0.0, 0.0, 1.0))
+    r.add_running_knot(a, 0.75, 0.1)
+    knot = r.add_sliding_point(b, 0.2)
+    r.add_tangent(knot, (0.2, 1.0, 0.3), direction_only=True)
+    r.add_double_sliding(b, 0.35, 0.8)
+    r.add_link(a, 0.55, True, b, 0.6, True)
+    r.add_fixed_point(a, 0.9, target=(1.0, 0.0, 0.0), axes="xz")
+    r.add_fixed_control_point(b, 4)
+    q0 = [c.q.copy() for c in r.bodies]
+    qd = [rng.standard_normal(c.q.shape) for c in r.bodies]
+    A = [rng.standard_normal(c.q.shape) for c in r.bodies]
+    s0 = np.array([f.value for f in r.free])
+    sd = rng.uniform(-2.0, 2.0, len(s0))
+    sdd = rng.uniform(-20.0, 20.0, len(s0))
+
+    def g_at(t):
+        for c, q, v, acc in zip(r.bodies, q0, qd, A):
+            c.q, c.qd = q + t * v + 0.5 * t * t * acc, v + t * acc
+        for f, x, v, acc in zip(r.free, s0, sd, sdd):
+            f.value, f.velocity = x + t * v + 0.5 * t * t * acc, v + t * acc
+        return r.rows()
+
+    def differences(d):
+        gp, g0, gm = g_at(d).g, g_at(0.0).g, g_at(-d).g
+        return (gp - gm) / (2 * d), (gp - 2 * g0 + gm) / (d * d)
+
+    # central differences at d and d/2, Richardson-extrapolated: error O(d^4)
+    (d1, dd1), (d2, dd2) = differences(2e-4), differences(1e-4)
+    gdot_fd, gdd_fd = (4 * d2 - d1) / 3, (4 * dd2 - dd1) / 3
+    R = g_at(0.0)
+    Avec = np.concatenate([x.ravel() for x in A])
+    qdvec = np.concatenate([x.ravel() for x in qd])
+    assert R.fids == list(range(len(s0)))
+    gdd = R.L @ Avec + R.Ls @ sdd + R.quad
+    assert_close(R.gdot, R.L @ qdvec + R.Ls @ sd, ROUNDOFF, "gdot = L qdot + Ls sdot")
+    assert_close(gdot_fd, R.gdot, FINITE_DIFFERENCE, "gdot by central differences", relative=True)
+    assert_close(gdd_fd, gdd, FINITE_DIFFERENCE, "gdd by central differences", relative=True)
+    # and the velocity products are not negligible here (the check would see them missing)
+    assert_less(1e3 * FINITE_DIFFERENCE, np.abs(R.quad).max() / np.abs(gdd).max(), "|quad|/|gdd|")
