@@ -113,3 +113,40 @@ def test_scene_file_accepts_exactly_the_declared_fields(tmp_path, kind):
     assert set(entry) <= {f.key for f in KINDS[kind].fields}
     required = {f.key for f in KINDS[kind].fields if f.required}
     assert required <= set(entry)
+
+
+# --------------------------------------------------------------------------------------------
+# validation once: physical ranges are the engine's, reported at the scene key
+
+
+BASE = """
+[world]
+timestep = 1e-3
+[[bodies]]
+name = "c"
+kind = "bspline"
+mass = 1.0
+generator = { type = "line", n = 6 }
+[[probes]]
+body = "c"
+s = 0.5
+"""
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "words"),
+    [
+        ("timestep = 1e-3", "timestep = 0.0", "world.timestep", "> 0"),
+        ("timestep = 1e-3", "epsilon = -1.0", "world.epsilon", "> 0"),
+        ("mass = 1.0", "mass = -1.0", "bodies[0].mass", "> 0"),
+        ("mass = 1.0", "mass = 1.0\nbend = -2.0", "bodies[0].bend", ">= 0"),
+        ("mass = 1.0", "mass = 1.0\nsprings = { samples = 0 }", "bodies[0].springs.samples", "1.."),
+        ("s = 0.5", "s = 0.5\nstiffness = -3.0", "probes[0].stiffness", ">= 0"),
+    ],
+)
+def test_engine_range_errors_name_the_scene_key(old, new, key, words):
+    assert old in BASE
+    with pytest.raises(ss.SceneError) as e:
+        ss.scene.scene_from_text(BASE.replace(old, new), "t.toml")
+    assert str(e.value).startswith(f"t.toml: {key}: "), str(e.value)
+    assert words in str(e.value)

@@ -144,8 +144,10 @@ def _axes(axes: Any) -> str:
 
 
 def _on_exit(value: Any) -> str:
-    if value not in ("release", "clamp"):
-        raise ValueError(f'on_exit: must be "release" or "clamp", got {value!r}')
+    """The type only: the engine parses the value when the constraint joins a world (its error
+    names ``on_exit``; nothing is allocated before)."""
+    if not isinstance(value, str):
+        raise TypeError(f"on_exit: expected 'release' or 'clamp', got {type(value).__name__}")
     return value
 
 
@@ -431,7 +433,7 @@ class Suture(Link):
         if not isinstance(tissue, Surface):
             raise TypeError(f"tissue: expected a Surface, got {type(tissue).__name__}")
         hole = _at("uv", tissue, uv)
-        if not all(0.0 <= x <= 1.0 for x in hole):
+        if not all(0.0 <= x <= 1.0 for x in hole):  # the engine would name it at_b (a Link's)
             raise ValueError(f"uv: must be in [0, 1]², got {hole}")
         if s is None:
             # start at the thread point closest to the hole (a convenience of the handle)

@@ -105,15 +105,15 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
                 f"a {kind} curve needs at least 4 control points, got {n}",
             )
     out["points"] = pts
-    out["mass"] = ck.number(b["mass"], path + ".mass", gt=0.0)
+    out["mass"] = ck.number(b["mass"], path + ".mass")
     for k in ("stretch", "bend", "damping"):
-        out[k] = ck.number(b.get(k, 0.0), _join(path, k), ge=0.0)
+        out[k] = ck.number(b.get(k, 0.0), _join(path, k))
     if "springs" in b:
         sp = ck.table(b["springs"], path + ".springs", _SPRINGS_KEYS)
         out["springs"] = {
-            "stretch": ck.number(sp.get("stretch", 0.0), path + ".springs.stretch", ge=0.0),
-            "bend": ck.number(sp.get("bend", 0.0), path + ".springs.bend", ge=0.0),
-            "samples": ck.integer(sp.get("samples", 4), path + ".springs.samples", ge=1),
+            "stretch": ck.number(sp.get("stretch", 0.0), path + ".springs.stretch"),
+            "bend": ck.number(sp.get("bend", 0.0), path + ".springs.bend"),
+            "samples": ck.integer(sp.get("samples", 4), path + ".springs.samples"),
         }
     if "color" in b:
         out["color"] = ck.string(b["color"], path + ".color")
@@ -207,16 +207,15 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
         if nu < 4 or nv < 4:
             ck.fail(where, f"a {kind} needs at least 4 x 4 control points, got {nu} x {nv}")
     out["grid"] = grid
-    out["mass"] = ck.number(b["mass"], path + ".mass", gt=0.0)
+    out["mass"] = ck.number(b["mass"], path + ".mass")
     for k in ("stretch", "bend", "damping"):
-        out[k] = ck.number(b.get(k, 0.0), _join(path, k), ge=0.0)
+        out[k] = ck.number(b.get(k, 0.0), _join(path, k))
     if "cloth" in b:
         cl = ck.table(b["cloth"], path + ".cloth", _CLOTH_KEYS)
         out["cloth"] = {
-            k: ck.number(cl.get(k, 0.0), f"{path}.cloth.{k}", ge=0.0)
-            for k in ("stretch", "shear", "bend")
+            k: ck.number(cl.get(k, 0.0), f"{path}.cloth.{k}") for k in ("stretch", "shear", "bend")
         }
-        out["cloth"]["samples"] = ck.integer(cl.get("samples", 2), path + ".cloth.samples", ge=1)
+        out["cloth"]["samples"] = ck.integer(cl.get("samples", 2), path + ".cloth.samples")
     if "color" in b:
         out["color"] = ck.string(b["color"], path + ".color")
     if "state" in b:

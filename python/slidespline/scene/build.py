@@ -3,6 +3,8 @@ error the engine raises becomes a SceneError naming the scene key it came from."
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from ..registry import KINDS
@@ -16,20 +18,28 @@ def _api():
     return ss
 
 
+_ARGUMENT = re.compile(r"([A-Za-z_]\w*(?:\.[A-Za-z_]\w*|\[\d+\])*): (.*)$", re.S)
+
+
 def _build(spec: dict, source: str):
     """Build the world from a validated spec; engine errors become SceneError with a key path."""
     ss = _api()
     ck = _Checker(source)
 
-    def call(path, fn, *args, **kw):
+    def call(path, fn, *args, _entry=None, **kw):
+        """``fn(*args, **kw)``; an error naming an argument that is a key of the scene table
+        ``_entry`` (``stretch``, ``springs.samples``, ``uv``...) is reported at that key."""
         try:
             return fn(*args, **kw)
         except (ValueError, TypeError, OverflowError) as e:
+            m = _ARGUMENT.match(str(e))
+            if m and _entry is not None and re.split(r"[.\[]", m[1])[0] in _entry:
+                ck.fail(f"{path}.{m[1]}", m[2])
             ck.fail(path, f"rejected by the engine: {e}")
 
     w = spec["world"]
     kw = {k: w[k] for k in ("timestep", "solver", "epsilon", "tau") if k in w}
-    world = call("world", ss.World, gravity=tuple(w["gravity"]), **kw)
+    world = call("world", ss.World, gravity=tuple(w["gravity"]), _entry=w, **kw)
     if "linear_solver" in w:
         call("world.linear_solver", setattr, world, "linear_solver", w["linear_solver"])
 
@@ -60,6 +70,7 @@ def _build(spec: dict, source: str):
             path,
             world.add_curve,
             shape,
+            _entry=b,
             mass=b["mass"],
             stretch=b["stretch"],
             bend=b["bend"],
@@ -89,8 +100,8 @@ def _build(spec: dict, source: str):
     for i in order:
         c = spec["constraints"][i]
         path = f"constraints[{i}]"
-        obj = call(path, KINDS[c["type"]].build, c, curves, handles)
-        obj = call(path, world.add, obj)
+        obj = call(path, KINDS[c["type"]].build, c, curves, handles, _entry=c)
+        obj = call(path, world.add, obj, _entry=c)
         if not c["active"]:
             call(path + ".active", setattr, obj, "active", False)
         handles[c["name"]] = obj
@@ -104,7 +115,8 @@ def _build(spec: dict, source: str):
             opt["uv"] = tuple(p["uv"])
         else:
             opt["s"] = p["s"]
-        obj = call(path, world.add, call(path, ss.Probe, curves[p["body"]], **opt))
+        obj = call(path, ss.Probe, curves[p["body"]], _entry=p, **opt)
+        obj = call(path, world.add, obj, _entry=p)
         if not p["active"]:
             call(path + ".active", setattr, obj, "active", False)
         handles[p["name"]] = obj
@@ -147,6 +159,7 @@ def _build_surface(world, b, path, call):
         path,
         world.add_surface,
         shape,
+        _entry=b,
         mass=b["mass"],
         stretch=b["stretch"],
         bend=b["bend"],

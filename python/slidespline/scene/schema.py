@@ -1,9 +1,13 @@
 """The scene-file schema: key tables and the checker that turns a parsed TOML document into a
 normalised spec (plain dicts), naming the file, the key path and what was expected on failure.
 
-Constraint tables are checked as their registry entry (``slidespline.registry``) declares; the
-engine re-validates every value when the world is built (``scene.build``), so the checks here are
-those that need the file's context: types, counts, names and references between tables.
+Validation happens once per value. The schema checks what needs the file: keys, types, counts
+(control points per degree, knots, indices), names and references between tables, and what the
+engine does not own (script, scenery, view). Physical ranges (timestep, epsilon, tau > 0;
+mass > 0; stiffnesses >= 0; spring samples) are the engine's: ``scene.build`` turns its error,
+which names the argument, into ``file: key.path: message``. Constraint tables are checked as
+their registry entry (``slidespline.registry``) declares; curve parameters keep their
+``[0, 1]`` check here for its message (``expected a number <= 1``).
 """
 
 from __future__ import annotations
@@ -173,7 +177,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
     w = ck.table(data.get("world", {}), "world", _WORLD_KEYS)
     world = {"timestep": 1e-3, "gravity": [0.0, 0.0, -9.81], "solver": "epsilon"}
     if "timestep" in w:
-        world["timestep"] = ck.number(w["timestep"], "world.timestep", gt=0.0)
+        world["timestep"] = ck.number(w["timestep"], "world.timestep")
     if "gravity" in w:
         world["gravity"] = ck.vector(w["gravity"], "world.gravity")
     if "solver" in w:
@@ -183,9 +187,9 @@ def _validate(data: dict, ck: _Checker) -> dict:
             w["linear_solver"], "world.linear_solver", LINEAR_SOLVERS
         )
     if "epsilon" in w:
-        world["epsilon"] = ck.number(w["epsilon"], "world.epsilon", gt=0.0)
+        world["epsilon"] = ck.number(w["epsilon"], "world.epsilon")
     if "tau" in w:
-        world["tau"] = ck.number(w["tau"], "world.tau", gt=0.0)
+        world["tau"] = ck.number(w["tau"], "world.tau")
     if "time" in w:
         world["time"] = ck.number(w["time"], "world.time", ge=0.0)
     spec["world"] = world
@@ -237,7 +241,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
         pr.update(_where(p, path, ck, body_n, pr["body"], required=True))
         if "target" in p:
             pr["target"] = ck.vector(p["target"], path + ".target")
-        pr["stiffness"] = ck.number(p.get("stiffness", 100.0), path + ".stiffness", ge=0.0)
+        pr["stiffness"] = ck.number(p.get("stiffness", 100.0), path + ".stiffness")
         pr["active"] = ck.boolean(p.get("active", True), path + ".active")
         if pr["name"] in names:
             ck.fail(
