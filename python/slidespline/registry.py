@@ -62,9 +62,6 @@ class Kind:
     # extra checks of a validated entry: (entry, body is a surface) -> (key, message) or None
     check: Callable[[dict, bool], tuple[str, str] | None] = lambda c, surface: None
 
-    def field(self, key: str) -> Field | None:
-        return next((f for f in self.fields if f.key == key), None)
-
 
 KINDS: dict[str, Kind] = {}
 

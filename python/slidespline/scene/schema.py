@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..registry import AXES_CHOICES, KINDS
+from ..registry import AXES_CHOICES, KINDS, ON_EXIT
 from .body_schema import _validate_body
 from .checker import _Checker, _describe, _join
 
@@ -484,7 +484,7 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
         elif f.check == "axes":
             out[f.key] = ck.string(v, kp, AXES_CHOICES)
         elif f.check == "on_exit":
-            out[f.key] = ck.string(v, kp, ("release", "clamp"))
+            out[f.key] = ck.string(v, kp, ON_EXIT)
         elif f.check == "bool":
             out[f.key] = ck.boolean(v, kp)
         elif f.check == "ref":
