@@ -411,7 +411,6 @@ class DenseWorld:
             n3 = off[-1] + 3 * self.bodies[-1].n
             Minv_diag = self._mass(off, n3)[1]
         inv_tau = 1.0 / self.tau
-        q = np.concatenate([b.q.ravel() for b in self.bodies])
         qd = np.concatenate([b.qd.ravel() for b in self.bodies])
         active = [i for i in range(len(self.constraints)) if self.is_active(i)]
         fids = sorted({f for i in active for f in self.constraints[i].free})
@@ -421,31 +420,29 @@ class DenseWorld:
         Qrows, Grows, GDrows = [], [], []
         for i in active:
             c = self.constraints[i]
-            Lc = np.zeros((3, n3))
-            Lsc = np.zeros((3, len(fids)))
-            quad = np.zeros(3)
+            nr = len(c.dirs)
+            Ld = np.zeros((nr, n3))  # L = dg/dq = D (sum_t sign_t w_t (x) I_3)
+            Lsd = np.zeros((nr, len(fids)))  # Ls = dg/dsigma = D P_t^(k+1)
+            value, quad, s_t = -c.target, np.zeros(3), 0.0
             for t in c.terms:
-                b = self.bodies[t.body]
+                b, o = self.bodies[t.body], off[t.body]
                 w = self._weights(t, 0)
-                for a in range(3):  # L = dg/dq: w_i on axis a of control point i
-                    Lc[a, off[t.body] + a : off[t.body] + 3 * b.n : 3] += t.sign * w
+                value = value + t.sign * (w @ b.q)
+                Ld[:, o : o + 3 * b.n] += t.sign * (c.dirs[:, None, :] * w[None, :, None]).reshape(
+                    nr, 3 * b.n
+                )
+                # sum_t sign_t^2 sum_i w_ti^2 / M_ii: the row's diag estimate, term by term
+                s_t += float(w**2 @ Minv_diag[o : o + 3 * b.n : 3])
                 if t.param[0] == "free":
                     f = t.param[1]
                     dw, d2w = self._weights(t, 1), self._weights(t, 2)
                     sd = self.free[f].velocity
-                    Lsc[:, col[f]] += t.sign * (dw @ b.q)  # Ls = dg/dsigma = P^(k+1)
+                    Lsd[:, col[f]] += t.sign * (c.dirs @ (dw @ b.q))
                     # eq. 10: 2 Pdot'(s) sdot + P''(s) sdot^2 (velocity-product terms)
                     if self.sigma_dot_terms:
                         quad += t.sign * (2.0 * (dw @ b.qd) * sd + (d2w @ b.q) * sd * sd)
-            # sum_t sign_t^2 |D_r|^2 sum_i w_ti^2 / M_ii: the row's diag estimate term by term
-            s_t = 0.0
-            for t in c.terms:
-                w = self._weights(t, 0)
-                o = off[t.body]
-                s_t += float(w**2 @ Minv_diag[o : o + 3 * len(w) : 3])
             s_terms.append(s_t * np.sum(c.dirs**2, axis=1))
-            g = c.dirs @ (Lc @ q - c.target)
-            Ld, Lsd = c.dirs @ Lc, c.dirs @ Lsc
+            g = c.dirs @ value
             gd = Ld @ qd + Lsd @ sdot
             # eq. 8-10: gdd + (2/tau) gd + g / tau^2 = 0
             Erows.append(-(c.dirs @ quad) - 2.0 * inv_tau * gd - inv_tau * inv_tau * g)
@@ -454,7 +451,7 @@ class DenseWorld:
             GDrows.append(gd)
             Lrows.append(Ld)
             LsRows.append(Lsd)
-            owner += [i] * len(c.dirs)
+            owner += [i] * nr
         rows = sum(len(e) for e in Erows)
         L = np.vstack(Lrows) if rows else np.zeros((0, n3))
         Ls_true = np.vstack(LsRows) if rows else np.zeros((0, len(fids)))

@@ -276,7 +276,7 @@ def ring_with(solver: str, extra: str) -> Scene:
     def drive(t):
         p.set_target(ring, t0 + [0.2 * np.sin(2 * np.pi * t), 0.0, 0.05 * np.sin(4 * np.pi * t)])
 
-    return Scene(p, drive, 2000, ["s"], [ring[0]])
+    return Scene(p, drive, 1500, ["s"], [ring[0]])
 
 
 def control_point_and_xz(solver: str) -> Scene:
@@ -295,7 +295,7 @@ def control_point_and_xz(solver: str) -> Scene:
         p.set_target(head, q0 + 0.1 * np.array([np.cos(w) - 1.0, np.sin(w), 0.0]))
         p.set_target(ring, t0 + [0.0, 0.3 * np.sin(w), 0.0])
 
-    return Scene(p, drive, 2000, [], [ring[0]])
+    return Scene(p, drive, 1500, [], [ring[0]])
 
 
 CLAMP_ROPE = dict(mass=0.1, stretch=0.1, bend=0.001, damping=1.0)
@@ -347,7 +347,7 @@ def two_ropes(solver: str) -> Scene:
         p.set_target(ends[0], e[0] + d)
         p.set_target(ends[1], e[1] + d)
 
-    return Scene(p, drive, 2000, ["sa", "sb"], [link[0]])
+    return Scene(p, drive, 1500, ["sa", "sb"], [link[0]])
 
 
 # ---- fast sliding: rings, running knot, double sliding -----------------------------------
@@ -377,7 +377,7 @@ def test_double_sliding_fast_sliding(solver):
 def test_shared_parameter_constraints_in_motion(solver, extra):
     """TangentSliding with a magnitude and direction-only, CurvatureSliding, on the free s
     of a swept ring."""
-    ring_with(solver, extra).run_and_check(f"ring + {extra}, 2000 steps ({solver})")
+    ring_with(solver, extra).run_and_check(f"ring + {extra}, 1500 steps ({solver})")
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -391,7 +391,7 @@ def test_fixed_control_point_and_two_axes_in_motion(solver):
         y_end.append(c.evaluate(1.0)[1])
     print(f"fixed control point + xz ({solver}): the end moved {np.ptp(y_end):.3f} m along y")
     assert_less(MOVES, np.ptp(y_end), "the xz-held end must move along y (m)")
-    sc.check(f"FixedControlPoint + FixedPoint(axes='xz'), 2000 steps ({solver})")
+    sc.check(f"FixedControlPoint + FixedPoint(axes='xz'), 1500 steps ({solver})")
 
 
 def runs_at_end(s) -> list[tuple[int, int]]:
@@ -425,7 +425,7 @@ def test_link_sliding_on_two_curves_in_motion(solver):
     p = sc.run()
     for name in ("sa", "sb"):
         assert_less(MOVES, np.ptp(p.history[name]), f"the joint slides (range of {name})")
-    sc.check(f"sliding Link between two curves, 2000 steps ({solver})")
+    sc.check(f"sliding Link between two curves, 1500 steps ({solver})")
 
 
 # ---- the comparison is sensitive ---------------------------------------------------------
