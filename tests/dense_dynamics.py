@@ -1,10 +1,10 @@
 """Dense NumPy reference integrator of the paper's dynamics (never imports slidespline).
 
 Written from Lenoir et al. 2004 (eq. 3-13, text in /work/shared/paper/) and DESIGN.md
-sections 1-2, with the engine's *documented* choices (docs/python-api.md, the module docs of
-``crates/slidespline/src/world.rs`` and ``solver/mod.rs``, the doc comments of
-``springs.rs``), not from its code. Everything is dense: one ``(3N, 3N)`` mass matrix, dense
-constraint Jacobians, one dense KKT system per step solved by ``numpy.linalg.solve``.
+sections 1-2, with the engine's *documented* choices (docs/python-api.md, the module docs
+of the engine's world (``world.rs``) and solver (``solver/mod.rs``), the doc comments of its
+springs and curve modules), not from its code. Everything is dense: one ``(3N, 3N)`` mass
+matrix, dense constraint Jacobians, one dense KKT system per step (``numpy.linalg.solve``).
 
 Model
 -----
@@ -16,8 +16,8 @@ Model
   ``K2 = int b_i'' b_j''``; gravity ``m g int b_i``; all by Gauss-Legendre quadrature per
   knot span (``p + 1`` nodes: exact for the degree-``2p`` integrands).
 * Forces ``B = m g int b - (alpha K1 + beta K2) q + F_springs - gamma M qdot``
-  (DESIGN section 1; damping ``-gamma M qdot`` as documented in curve.rs).
-* Discrete springs (springs.rs docs, the paper's section 3.2): samples ``s_k`` at
+  (DESIGN section 1; damping ``-gamma M qdot`` as documented for the curve body).
+* Discrete springs (the springs module's docs, the paper's section 3.2): samples ``s_k`` at
   ``samples`` equal steps in every knot span plus ``s = 1``; stretch springs between
   neighbours, bending springs between ``k`` and ``k + 2``, energy ``1/2 k (|d| - l0)^2``
   with ``l0`` from the initial shape, forces mapped back by ``b_i(s_k)``.

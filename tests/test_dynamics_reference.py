@@ -28,7 +28,14 @@ import pytest
 import slidespline as ss
 from dense_dynamics import DenseCurve, DenseWorld
 from scipy import optimize
-from tolerance import FINITE_DIFFERENCE, ROUNDOFF, TRAJECTORY, assert_close, assert_less
+from tolerance import (
+    ACCELERATION_MATCH,
+    FINITE_DIFFERENCE,
+    ROUNDOFF,
+    TRAJECTORY,
+    assert_close,
+    assert_less,
+)
 
 H = 1e-3
 SOLVERS = ("epsilon", "exact")
@@ -426,6 +433,65 @@ def test_link_sliding_on_two_curves_in_motion(solver):
     for name in ("sa", "sb"):
         assert_less(MOVES, np.ptp(p.history[name]), f"the joint slides (range of {name})")
     sc.check(f"sliding Link between two curves, 1500 steps ({solver})")
+
+
+# ---- both factorisations of the engine, one step -------------------------------------------
+def held_loop(solver: str, knot: str) -> Scene:
+    """The loop rope held at s = 0, 0.3, 0.7 and 1 (four fixed points) with a running knot or
+    a double sliding at its crossing: rows far apart along the curve (the knot's two terms)
+    next to local ones."""
+    p = Pair(solver)
+    pts, s, a = loop_rope()
+    c, i = p.curve(pts, springs=LOOP_SPRINGS, **LOOP)
+    for h in (0.0, 0.3, 0.7, 1.0):
+        p.add(ss.FixedPoint(c, s=h), p.r.add_fixed_point(i, h))
+    if knot == "running":
+        p.add(ss.RunningKnot(c, s, a), p.r.add_running_knot(i, s, a))
+    else:
+        p.add(ss.DoubleSliding(c, s, a), p.r.add_double_sliding(i, s, a))
+    return Scene(p, lambda t: None, 1)
+
+
+ONE_STEP_SCENES = {
+    "one_ring": one_ring,
+    "three_rings": three_rings,
+    "tangent": lambda s: ring_with(s, "tangent"),
+    "direction": lambda s: ring_with(s, "direction"),
+    "curvature": lambda s: ring_with(s, "curvature"),
+    "control_point_xz": control_point_and_xz,
+    "link": two_ropes,
+    "held_running_knot": lambda s: held_loop(s, "running"),
+    "held_double_sliding": lambda s: held_loop(s, "double"),
+}
+
+
+@pytest.mark.parametrize("linear", ["schur", "kkt"])
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("scene", list(ONE_STEP_SCENES))
+def test_one_step_acceleration_both_factorisations(scene, solver, linear):
+    """The accelerations of one step, with the Schur path or the sparse KKT path forced
+    (``world.linear_solver``), against the reference's dense solve of the same system (*)
+    (solver/mod.rs: both paths factor the same quasi-definite matrix).
+
+    Fails for the KKT path with the epsilon solver on the held loops (measured 9.8e-9 and
+    9.5e-9 relative, Schur path 2e-14 and 1.5e-15): an LDL^T of
+    ``[[M, L^T], [L, -(Ls Ls^T / eps + delta I)]]`` that eliminates the constraint rows
+    before the control points reproduces that error (6e-9, 1e-8; control points first:
+    5e-15): the rank-deficient ``Ls Ls^T / eps`` block cancels down to ``delta``. DESIGN
+    section 3's matrix ``[[M, 0, L^T], [0, eps I, Ls^T], [L, Ls, -delta I]]`` keeps ``sdd``
+    as unknowns and has no such block."""
+    sc = ONE_STEP_SCENES[scene](solver)
+    p = sc.pair
+    p.w.linear_solver = linear
+    v0 = [c.velocities.copy() for c, _ in p.curves]
+    sc.drive(0.0)
+    p.step()
+    A = np.concatenate([(c.velocities - v).ravel() / H for (c, _), v in zip(p.curves, v0)])
+    Ar = np.concatenate([(p.r.bodies[i].qd - v).ravel() / H for (_, i), v in zip(p.curves, v0)])
+    err = assert_close(
+        A, Ar, ACCELERATION_MATCH, f"A of one step, {scene} ({solver}, {linear})", relative=True
+    )
+    print(f"one step {scene} ({solver}, {linear}): relative error of A {err:.1e}")
 
 
 # ---- the comparison is sensitive ---------------------------------------------------------
