@@ -254,6 +254,8 @@ SENSITIVITY_MARGIN = 1e6
 #: fixed-vs-sliding scene: spacing CV of the sliding curve below this fraction of the fixed
 #: one's (measured 0.09 vs 0.31, i.e. 0.29; paper fig. 2's claim, scene version).
 FIXED_VS_SLIDING_RATIO = 0.4
+
+# --- issue 13: one step against the dense reference (tests/test_dynamics_reference.py) ------
 #: One step's acceleration A = (qdot_1 - qdot_0) / h, engine vs the dense reference, relative
 #: to max |A|: the same linear system solved by a banded/Schur or sparse LDL^T factorisation
 #: vs one dense LU; round-off 1e-16 times condition numbers up to ~1e3 (measured 6e-16 to
