@@ -20,7 +20,7 @@ import numpy as np
 
 import slidespline as ss
 
-from ..render import capture
+from ..frame import capture
 from ..scene import Scene, SceneError, load_scene, save_scene, scene_from_text
 from .edits import add_constraint, movable_targets, new_name, remove_constraint
 from .gui import CLICK_MODES, Panel

@@ -4,18 +4,13 @@ the counts the readouts show."""
 
 from __future__ import annotations
 
+from ..registry import KINDS, free_names
+
 
 def free_variables(scene) -> int:
-    """Number of free parameters (curve s, surface (u, v), link sides) of the active
-    constraints: the entries of ``scene.free_parameters()`` (one definition, the scene's),
-    counted for the constraints that are active."""
-    count = 0
-    for key in scene.free_parameters():
-        owner = key.rsplit(".", 1)[0]
-        h = scene.objects.get(owner)
-        if h is not None and bool(h.active):
-            count += 1
-    return count
+    """Number of free parameters (curve s, surface (u, v), sliding link sides) owned by the
+    active constraints of the world, as the registry names them (``registry.free_names``)."""
+    return sum(len(free_names(h)) for h in scene.world.constraints if bool(h.active))
 
 
 def spec_entry(scene, name: str) -> dict | None:
@@ -59,6 +54,8 @@ def remove_constraint(scene, name: str) -> list[str]:
 
 
 def movable_targets(scene) -> tuple[str, ...]:
-    """Names of the constraints whose ``target`` the user may move (gizmo, numeric edit)."""
-    kinds = ("FixedPoint", "FixedControlPoint", "SlidingPoint")
-    return tuple(c["name"] for c in scene.spec["constraints"] if c["type"] in kinds)
+    """Names of the constraints whose ``target`` (a position) the user may move with a gizmo
+    or the numeric edit: the kinds whose registry path property is ``target``."""
+    return tuple(
+        c["name"] for c in scene.spec["constraints"] if KINDS[c["type"]].path_property == "target"
+    )

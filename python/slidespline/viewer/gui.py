@@ -342,13 +342,13 @@ class Panel:
                 text = f"readouts unavailable: {type(e).__name__}: {e}"
             actives = {n: bool(h.active) for n, h in sc.objects.items() if n in self._list_handles}
             hist = np.array(st.history) if len(st.history) > 1 else None
-            status = self.status_line()
-        self.g["numbers"].content = text
-        self.g["status"].content = status
-        if hist is not None:
-            self.g["plot"].data = (hist[:, 0], hist[:, 1], hist[:, 2])
-        for name, value in actives.items():
-            self._list_handles[name].value = value
+            # set under the lock too: a frame's numbers never land after a newer scene's
+            self.g["numbers"].content = text
+            self.g["status"].content = self.status_line()
+            if hist is not None:
+                self.g["plot"].data = (hist[:, 0], hist[:, 1], hist[:, 2])
+            for name, value in actives.items():
+                self._list_handles[name].value = value
 
     def status_line(self) -> str:
         st = self.viewer.state

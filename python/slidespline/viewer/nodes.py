@@ -15,41 +15,35 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..render import Projection
+from ..geometry import Projection, bounds, frame_points, ring_points
+from ..style import MARKER_COLORS, readable_on_dark, rgb255
 
-# colours (RGB 0-255)
-FIXED_RGB = (40, 200, 90)
-SLIDING_RGB = (255, 255, 255)
-KNOT_RGB = (255, 200, 60)
-INACTIVE_RGB = (110, 110, 110)
-PROBE_RGB = (255, 140, 30)
-POLYGON_RGB = (120, 160, 255)
-CURVE_RGB = ((230, 80, 60), (170, 120, 240), (70, 170, 230), (220, 160, 90), (120, 200, 120))
-SURFACE_RGB = ((233, 184, 165), (140, 190, 230), (200, 170, 230), (170, 215, 160))
 GRAB = "__grab__"  # gizmo name of the user's grab (probe or held control point)
+
+
+def on_dark(color) -> tuple[int, int, int]:
+    """A palette colour (``slidespline.style``) as RGB 0-255, lifted to show on the viewer's
+    dark background."""
+    return readable_on_dark(rgb255(color))
+
+
+# marker colours by the registry's marker style (``frame`` markers carry it): the palette's
+# face colours, lifted for the dark background
+STYLE_RGB = {
+    "fixed": on_dark(MARKER_COLORS["fixed"][0]),
+    "sliding": on_dark(MARKER_COLORS["sliding"][0]),
+    "hole": on_dark(MARKER_COLORS["hole"][0]),
+    "link": on_dark(MARKER_COLORS["link"]),
+}
+INACTIVE_RGB = (110, 110, 110)  # the palette's inactive grey is for a white page
+PROBE_RGB = on_dark(MARKER_COLORS["probe"])
+ARROW_RGB = on_dark(MARKER_COLORS["arrow"])
+POLYGON_RGB = (120, 160, 255)
+SCENERY_RGB = (190, 190, 200)
 
 
 # --------------------------------------------------------------------------------------------
 # geometry for drawing
-
-
-def rgb(color: Any, default=(200, 200, 200)) -> tuple[int, int, int]:
-    """A matplotlib colour string (or RGB tuple) as 0-255 integers."""
-    if color is None:
-        return default
-    try:
-        from matplotlib.colors import to_rgb
-
-        return tuple(int(round(255 * c)) for c in to_rgb(color))
-    except (ImportError, ValueError):
-        return default
-
-
-def bright(color, fallback) -> tuple[int, int, int]:
-    """``color`` if it shows on the dark background (luma >= 100 of 255), else ``fallback``."""
-    if color is None or (0.3 * color[0] + 0.6 * color[1] + 0.1 * color[2]) < 100:
-        return fallback
-    return color
 
 
 def segments(points: np.ndarray, closed: bool = False) -> np.ndarray:
@@ -58,18 +52,6 @@ def segments(points: np.ndarray, closed: bool = False) -> np.ndarray:
     if closed:
         p = np.vstack([p, p[:1]])
     return np.stack([p[:-1], p[1:]], axis=1)
-
-
-def ring(radius: float, normal, k: int = 48) -> np.ndarray:
-    """A circle of ``radius`` around the origin, perpendicular to ``normal``, as points."""
-    n = np.asarray(normal, dtype=float)
-    n = n / np.linalg.norm(n)
-    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = a - n * (a @ n)
-    u /= np.linalg.norm(u)
-    v = np.cross(n, u)
-    t = np.linspace(0.0, 2.0 * np.pi, k, endpoint=False)
-    return radius * (np.cos(t)[:, None] * u + np.sin(t)[:, None] * v)
 
 
 def grid_faces(m: int, n: int) -> np.ndarray:
@@ -104,37 +86,9 @@ def cylinder(base, height: float, radius: float, k: int = 24) -> tuple[np.ndarra
     return verts.astype(np.float32), np.concatenate([side, caps]).astype(np.uint32)
 
 
-def body_points(frame: dict) -> list[np.ndarray]:
-    """Curve samples and control points, surface meshes and control nets, as (k, 3) arrays."""
-    pts = [c["samples"] for c in frame["curves"]] + [c["control"] for c in frame["curves"]]
-    for sf in frame.get("surfaces", []):
-        pts += [sf["mesh"].reshape(-1, 3), sf["control"].reshape(-1, 3)]
-    return pts
-
-
-def scene_bounds(frame: dict) -> tuple[np.ndarray, float]:
-    """Centre and size (largest extent, at least 1 mm) of what a captured frame shows."""
-    pts = body_points(frame) + [m["pos"][None] for m in frame["markers"]]
-    for it in frame["scenery"]:
-        for k in ("center", "start", "end", "base", "tip"):
-            if k in it:
-                pts.append(np.asarray(it[k], dtype=float).reshape(1, 3))
-        if "points" in it:
-            pts.append(np.asarray(it["points"], dtype=float))
-    allp = np.concatenate(pts) if pts else np.zeros((1, 3))
-    lo, hi = allp.min(axis=0), allp.max(axis=0)
-    return 0.5 * (lo + hi), float(max(np.max(hi - lo), 1e-3))
-
-
 def frame_min_z(frame: dict) -> float:
     """Lowest z of what a frame shows (curves, surfaces, markers, scenery), for the grid."""
-    pts = body_points(frame) + [m["pos"][None] for m in frame["markers"]]
-    pts += [np.asarray(it["base"], dtype=float)[None] for it in frame["scenery"] if "base" in it]
-    return float(min(np.min(np.asarray(p)[..., 2]) for p in pts)) if pts else 0.0
-
-
-def _is_surface(body_spec: dict) -> bool:
-    return str(body_spec.get("kind", "")).endswith("_surface")
+    return float(frame_points(frame)[:, 2].min())
 
 
 # --------------------------------------------------------------------------------------------
@@ -152,8 +106,8 @@ class SceneGraph:
         self.center = np.zeros(3)
         self.size = 1.0
         self.camera: tuple = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
-        self.curve_colors: list = [CURVE_RGB[0]]
-        self.surface_colors: list = [SURFACE_RGB[0]]
+        self.curve_colors: list = []  # RGB of each curve of the frame, in frame order
+        self.surface_colors: list = []
         self.generation = 0  # bumped by every build: viser names are never reused
         self._root = None  # the frame /scene<generation> every node of the scene hangs from
 
@@ -182,18 +136,10 @@ class SceneGraph:
         self.clear()
         self.generation += 1
         self._root = self.server.scene.add_frame(self.path(""), show_axes=False)
-        self.center, self.size = scene_bounds(frame)
-        bodies = scene.spec["bodies"]
-        curves = [b for b in bodies if not _is_surface(b)]
-        surfaces = [b for b in bodies if _is_surface(b)]
-        self.curve_colors = [
-            bright(rgb(b.get("color"), None), CURVE_RGB[i % len(CURVE_RGB)])
-            for i, b in enumerate(curves)
-        ] or [CURVE_RGB[0]]
-        self.surface_colors = [
-            bright(rgb(b.get("color"), None), SURFACE_RGB[i % len(SURFACE_RGB)])
-            for i, b in enumerate(surfaces)
-        ] or [SURFACE_RGB[0]]
+        self.center, self.size = bounds(frame)
+        # the frame carries the palette's colour of every body (one order, render's too)
+        self.curve_colors = [on_dark(c["color"]) for c in frame["curves"]]
+        self.surface_colors = [on_dark(sf["color"]) for sf in frame.get("surfaces", [])]
         self.add_static(frame, grid_visible=grid_visible)
         self.set_camera(scene, frame)
 
@@ -203,10 +149,11 @@ class SceneGraph:
         nodes = self.nodes
         w = self.size * 0.004
         for i, it in enumerate(frame["scenery"]):
-            color = bright(rgb(it.get("color"), None), (190, 190, 200))
+            color = on_dark(it["color"]) if it.get("color") else SCENERY_RGB
             name = f"/scenery/{i}"
             if it["type"] == "ring":
-                pts = segments(ring(it["radius"], it.get("normal", [0, 0, 1])), closed=True)
+                rim = ring_points((0.0, 0.0, 0.0), it["radius"], it.get("normal", [0, 0, 1]), 48)
+                pts = segments(rim)
                 nodes[name] = sc.add_line_segments(
                     self.path(name), pts, color, thickness=w, position=tuple(it["center"])
                 )
@@ -279,8 +226,8 @@ class SceneGraph:
 
     def set_camera(self, scene, frame: dict) -> None:
         """Look at the scene along the normal of its [view] plane, from 1.15 sizes away."""
-        pts = np.concatenate(body_points(frame) or [np.zeros((1, 3))])
-        proj = Projection.for_scene(scene.view, scene.world.gravity, pts)
+        # the plane render's pictures use: chosen from every point the frame shows
+        proj = Projection.for_scene(scene.view, scene.world.gravity, frame_points(frame))
         position = tuple(float(x) for x in self.center + proj.normal * self.size * 1.15)
         look_at = tuple(float(x) for x in self.center)
         up = tuple(float(x) for x in proj.up)
@@ -300,18 +247,19 @@ class SceneGraph:
         """Send the current shapes: curves, control polygons, markers, scenery, probes."""
         with self.server.atomic():
             for i, c in enumerate(frame["curves"]):
-                color = self.curve_colors[i % len(self.curve_colors)]
+                color = on_dark(c["color"])
                 self._lines(f"/curve/{i}", segments(c["samples"]), color, 0.008)
                 self._lines(f"/polygon/{i}", segments(c["control"]), POLYGON_RGB, 0.002, show_poly)
                 self._points(f"/cpoints/{i}", c["control"], POLYGON_RGB, 0.012, show_poly)
             for i, sf in enumerate(frame.get("surfaces", [])):
-                color = self.surface_colors[i % len(self.surface_colors)]
+                color = on_dark(sf["color"])
                 self._mesh(f"/surface/{i}", sf["mesh"], color)
                 net = net_segments(sf["control"])
                 self._lines(f"/net/{i}", net, POLYGON_RGB, 0.002, show_poly)
                 cp = sf["control"].reshape(-1, 3)
                 self._points(f"/netpoints/{i}", cp, POLYGON_RGB, 0.012, show_poly)
             self._draw_markers(frame)
+            self._draw_arrows(frame)
             self._draw_probes(frame)
             self._move_attached(frame)
             self._sync_gizmos(frame)
@@ -372,13 +320,11 @@ class SceneGraph:
             h.visible = visible
 
     def _draw_markers(self, frame: dict) -> None:
-        """Fixed points green, sliding points white, knots yellow, inactive grey."""
+        """One sphere per marker, coloured by its registry style; inactive ones grey."""
         sc, nodes = self.server.scene, self.nodes
         for m in frame["markers"]:
             name = f"/marker/{m['name']}"
-            color = {"fixed": FIXED_RGB, "sliding": SLIDING_RGB}.get(m["style"], SLIDING_RGB)
-            if m["kind"] in ("RunningKnot", "DoubleSliding"):
-                color = KNOT_RGB
+            color = STYLE_RGB.get(m["style"], STYLE_RGB["sliding"])
             if not m["active"]:
                 color = INACTIVE_RGB
             h = nodes.get(name)
@@ -394,6 +340,26 @@ class SceneGraph:
                 )
             else:
                 h.position = tuple(m["pos"])
+
+    def _draw_arrows(self, frame: dict) -> None:
+        """Tangent / normal constraints: from the constrained point, the target direction
+        (orange, grey when inactive) and the current one (thin, white), 6 % of the scene size
+        long."""
+        for i, a in enumerate(frame.get("arrows", [])):
+            p = np.asarray(a["pos"], dtype=float)
+            for key, color, width in (
+                ("dir", ARROW_RGB, 0.003),
+                ("actual", STYLE_RGB["sliding"], 0.0015),
+            ):
+                d = np.asarray(a[key], dtype=float)
+                d = d / max(float(np.linalg.norm(d)), 1e-300)
+                seg = segments(np.array([p, p + 0.06 * self.size * d]))
+                on, off = (f"/arrow/{i}/{key}/on", f"/arrow/{i}/{key}/off")
+                if not a["active"]:
+                    on, off, color = off, on, INACTIVE_RGB
+                if off in self.nodes:  # activity toggled: the colour changes with the node
+                    self.nodes.pop(off).remove()
+                self._lines(on, seg, color, width)
 
     def _draw_probes(self, frame: dict) -> None:
         """Each probe (and the grab): a line from the held point to its target."""
