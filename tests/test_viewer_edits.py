@@ -11,7 +11,9 @@ from __future__ import annotations
 import time
 
 import pytest
+from slidespline.scene import load_scene
 from slidespline.viewer import run_viewer
+from tolerance import ROUNDOFF, assert_close
 
 TIMEOUT = 20.0  # seconds for the simulated clock to move on a loaded 2-core machine
 
@@ -104,8 +106,9 @@ def test_viewer_free_variables_count_sliding_links(viewer):
     viewer.set_active("tie", True)
 
 
-def test_viewer_click_point_then_delete(viewer):
+def test_viewer_click_point_then_delete(viewer, tmp_path):
     viewer.open("direct-edit")
+    viewer.state.paused = True  # the saved state must be the one read back below
     base = free_readout(viewer)
     h = viewer.add_sliding_point("curve", 0.25)
     assert viewer.read(lambda sc: "slide1" in sc.objects and h in sc.world.constraints)
@@ -113,11 +116,18 @@ def test_viewer_click_point_then_delete(viewer):
     assert "slide1" in viewer.panel.g["edit_which"].options
     assert free_readout(viewer) == base + 1
     wait_for(lambda: "/marker/slide1" in viewer.graph.nodes, "the new point's marker")
+    # the added point is part of the scene: saved, it loads back as a SlidingPoint on the curve
+    saved = load_scene(viewer.save(tmp_path / "with-slide.toml"))
+    entry = next(c for c in saved.spec["constraints"] if c["name"] == "slide1")
+    assert entry["type"] == "SlidingPoint" and entry["body"] == "curve"
+    s_now = viewer.read(lambda sc: sc.objects["slide1"].s)
+    assert_close(saved.objects["slide1"].s, s_now, ROUNDOFF, "saved s of the added point")
     viewer.delete("slide1")
     assert viewer.read(lambda sc: "slide1" not in sc.objects and h not in sc.world.constraints)
     assert "slide1" not in viewer.graph.gizmos and "/marker/slide1" not in viewer.graph.nodes
     assert free_readout(viewer) == base
     # deleting a scripted object drops its script path too; the loop keeps running
+    viewer.play()
     viewer.delete("edit")
     paths = viewer.read(lambda sc: [p["object"] for p in sc.spec["script"]["paths"]])
     assert "edit" not in paths

@@ -21,6 +21,7 @@ import numpy as np
 import slidespline as ss
 
 from ..frame import capture
+from ..registry import kind_of
 from ..scene import Scene, SceneError, load_scene, save_scene, scene_from_text
 from .edits import add_constraint, movable_targets, new_name, remove_constraint
 from .gui import CLICK_MODES, Panel
@@ -286,14 +287,11 @@ class Viewer:
             target = np.asarray(curve.evaluate(float(s)), dtype=float).reshape(3)
             name = new_name(self.scene, "slide")
             h = self.scene.world.add(ss.SlidingPoint(curve, target=target, s=float(s)))
-            entry = {
-                "type": "SlidingPoint",
-                "name": name,
-                "active": True,
-                "body": body,
-                "target": target.tolist(),
-                "s": float(s),
-            }
+            # the scene entry as the registry writes it (the kind's ``save``, as save_scene)
+            names = {id(b): n for n, b in self.scene.bodies.items()}
+            kind = kind_of(h)
+            entry = {"type": kind.name, "name": name, **kind.save(h, lambda b: names[id(b)])}
+            entry["active"] = True
             add_constraint(self.scene, name, entry, h)
             self._add_gizmo(name, target, self._target_setter(h))
             self.state.version += 1
