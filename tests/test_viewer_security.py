@@ -209,3 +209,19 @@ def test_viewer_load_refuses_path_outside_root(viewer, root, tmp_path_factory):
 def test_viewer_root_must_be_a_directory(tmp_path):
     with pytest.raises(ViewerError, match="not a directory"):
         run_viewer(None, port=0, block=False, verbose=False, root=tmp_path / "missing")
+
+
+def test_viewer_refuses_to_start_when_the_hook_misses(monkeypatch, root):
+    # fail closed: if viser ever stops starting its server through websockets' serve(), the
+    # checks are not in front of it and the viewer must not serve at all
+    import contextlib
+
+    import slidespline.viewer.launch as launch
+
+    @contextlib.contextmanager
+    def missed(policy):
+        yield []  # as if viser's serve() call had not gone through the hook
+
+    monkeypatch.setattr(launch, "secured_serve", missed)
+    with pytest.raises(ViewerError, match="cannot secure"):
+        run_viewer("direct-edit", port=0, block=False, verbose=False, root=root)
