@@ -309,21 +309,26 @@ CLAMP_ROPE = dict(mass=0.1, stretch=0.1, bend=0.001, damping=1.0)
 CLAMP_SPRINGS = (50.0, 1.0, 2)
 
 
-def clamp(solver: str) -> Scene:
-    """A rope with discrete springs held at s = 0, through a clamping ring at s = 0.8 that
-    moves away along x at 1 m/s for 0.4 s, then back: the rope's end reaches the ring and is
-    held there (``on_exit="clamp"``) while the ring drags it, and is released when the ring
-    pushes it back; three times."""
+def clamp(solver: str, end: float = 1.0, on_exit: str = "clamp") -> Scene:
+    """A rope with discrete springs held at one end, through a ring 0.2 from its other end
+    (``end``) that moves away along the rope at 1 m/s for 0.4 s, then back: the rope's end
+    reaches the ring; with ``on_exit="clamp"`` it is held there while the ring drags it and
+    released when the ring pushes it back, three times; with ``"release"`` the ring lets the
+    rope go. ``end = 0`` is the mirror image (control points reversed, P(s) -> P(1 - s))."""
     p = Pair(solver)
-    c, i = p.curve(arc(10, sag=0.2), springs=CLAMP_SPRINGS, **CLAMP_ROPE)
-    p.add(ss.FixedPoint(c, s=0.0), p.r.add_fixed_point(i, 0.0))
-    ring, t0 = ring_on(p, c, i, 0.8, "s", on_exit="clamp")
+    pts = arc(10, sag=0.2)
+    if end == 0.0:
+        pts = pts[::-1].copy()
+    c, i = p.curve(pts, springs=CLAMP_SPRINGS, **CLAMP_ROPE)
+    p.add(ss.FixedPoint(c, s=1.0 - end), p.r.add_fixed_point(i, 1.0 - end))
+    s0 = 0.8 if end == 1.0 else 0.2
+    ring, t0 = ring_on(p, c, i, s0, "s", on_exit=on_exit)
 
-    def drive(t):
+    def drive(t):  # the same motion in space for both ends
         d = t if t < 0.4 else 0.8 - t
         p.set_target(ring, t0 + [d, 0.0, 0.0])
 
-    return Scene(p, drive, 1000, [], [ring[0]])
+    return Scene(p, drive, 1000, [], [ring[0]] if on_exit == "clamp" else [])
 
 
 def two_ropes(solver: str) -> Scene:
@@ -409,21 +414,41 @@ def runs_at_end(s) -> list[tuple[int, int]]:
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
-def test_clamp_holds_then_releases_in_motion(solver):
+@pytest.mark.parametrize("end", [1.0, 0.0])
+def test_clamp_holds_then_releases_in_motion(solver, end):
     """The documented clamp rule (world.rs): a free parameter that reaches an end is held
     there (the constraint stays active, s does not move) until ``Ls_j^T lambda`` points back
     into [0, 1]; then it slides again. The reference implements that rule; the engine must
-    hold and release at the same steps."""
-    sc = clamp(solver)
+    hold and release at the same steps, at s = 1 and (mirrored scene) at s = 0."""
+    sc = clamp(solver, end)
     p = sc.run()
-    runs = runs_at_end(p.history["s"])
-    print(f"clamp ({solver}): held at s = 1 during steps {runs}")
-    assert_less(100, max(b - a for a, b in runs), "steps held at s = 1 while dragged")
-    assert_less(2, len(runs), "number of clamp/release cycles")
     s = np.array(p.history["s"])
-    assert_less(s[runs[0][1] :].min(), 1.0 - RELEASED, "s after the first release")
-    assert runs == runs_at_end(p.ref_history["s"])
-    sc.check(f"clamp and release, 1000 steps ({solver})")
+    runs = runs_at_end(s if end == 1.0 else 1.0 - s)
+    print(f"clamp ({solver}): held at s = {end:g} during steps {runs}")
+    assert_less(100, max(b - a for a, b in runs), f"steps held at s = {end:g} while dragged")
+    assert_less(2, len(runs), "number of clamp/release cycles")
+    inside = np.abs(s[runs[0][1] :] - end).max()
+    assert_less(RELEASED, inside, "distance from the end after the first release")
+    ref = np.array(p.ref_history["s"])
+    assert runs == runs_at_end(ref if end == 1.0 else 1.0 - ref)
+    sc.check(f"clamp at s = {end:g}, 1000 steps ({solver})")
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_release_at_the_end_in_motion(solver):
+    """``on_exit="release"``: when s leaves [0, 1] the ring's constraint deactivates (paper
+    section 8, the lace's end through the eyelet), at the same step as in the reference; the
+    rope then moves free of it."""
+    sc = clamp(solver, 1.0, on_exit="release")
+    p = sc.run()
+    ring = p.w.constraints[-1]
+    assert not ring.active
+    exit_engine = int(np.argmax(np.array(p.history["s"]) == 1.0))
+    exit_ref = int(np.argmax(np.array(p.ref_history["s"]) == 1.0))
+    print(f"release ({solver}): the ring let the rope go at step {exit_engine}")
+    assert exit_engine == exit_ref
+    assert_less(exit_engine, sc.steps - 100, "step of the release (it must leave time after)")
+    sc.check(f"release at s = 1, 1000 steps ({solver})")
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
