@@ -6,6 +6,8 @@ Prints a Markdown table (paste it into bench/RESULTS.md): per-step medians for
   moving fixed point) — the paper's fig. 1, 12 ms per step on a Pentium IV;
 * a sweep of the number of control points n with 10 sliding points;
 * a sweep of the number of sliding points on n = 10 000;
+* a soak (issue 9 §3): ``step(100)`` on the shoelace before and after 10⁵ cycles of adding and
+  removing a sliding point and a probe (removed slots are reused, so the step must not slow down);
 
 with the exponents fitted on log–log axes. Each case warms up, snapshots the state,
 then times ``repeats`` runs of ``steps`` steps (restoring the snapshot before each).
@@ -112,6 +114,30 @@ def time_steps(
     return statistics.median(runs)
 
 
+def soak(cycles: int, repeats: int) -> tuple[float, float, int]:
+    """Median seconds of ``step(100)`` on the shoelace before and after ``cycles`` add/remove
+    cycles of a sliding point and a probe, and the constraint count at the end."""
+    world, _ = shoelace()
+    lace = world.curves[0]
+
+    def step100() -> float:
+        runs = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            world.step(100)
+            runs.append(time.perf_counter() - t0)
+        return statistics.median(runs)
+
+    world.step(50)
+    before = step100()
+    for _ in range(cycles):
+        ring = world.add(ss.SlidingPoint(lace, s=0.5))
+        probe = world.add(ss.Probe(lace, s=0.5))
+        world.remove(probe)
+        world.remove(ring)
+    return before, step100(), len(world.constraints)
+
+
 def fit_exponent(xs: list[float], ts: list[float]) -> float:
     """Slope of log t against log x (least squares)."""
     return float(np.polyfit(np.log(xs), np.log(ts), 1)[0])
@@ -202,6 +228,12 @@ def main() -> None:
         print(f"| {n} × {n} | {n * n:,} | {fmt(t)} |")
     slope = fit_exponent([n * n for n in sides], ts)
     print(f"\nFitted exponent in control points: **{slope:.2f}** (target ≤ 1.15)")
+
+    cycles = 20_000 if args.quick else 100_000
+    before, after, live = soak(cycles, reps)
+    print("\n| soak (issue 9 §3), shoelace | add/remove cycles | step(100) before | after | live constraints |")
+    print("|---|---|---|---|---|")
+    print(f"| sliding point + probe, added and removed | {cycles:,} | {fmt(before)} | {fmt(after)} | {live} |")
 
 
 if __name__ == "__main__":

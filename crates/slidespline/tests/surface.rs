@@ -5,6 +5,29 @@ use slidespline::constraint::link::Side;
 use slidespline::constraint::{Param, Term};
 use slidespline::{Axes, Basis, BodyId, ConstraintSpec, CurveParams, LinearSolver, OnExit, SurfaceParams, World};
 
+/// Relative gap between the brute-force mass quadrature and the Kronecker form: both are exact
+/// Gauss quadratures of the same polynomials, so only summation round-off (about 1e-14) differs.
+const QUADRATURE_REL: f64 = 1e-12;
+/// One free-fall step gives `v = h g` exactly in exact arithmetic (`M⁻¹ (m g ∫∫ b) = g`); the
+/// banded solves add round-off of about 1e-16 on `|v| ≈ 1e-2`.
+const FREE_FALL_TOL: f64 = 1e-12;
+/// Central-difference step in `(u, v)`: truncation `O(h²) ≈ 1e-12`, round-off `ε/h ≈ 1e-10`.
+const FD_STEP: f64 = 1e-6;
+/// First derivatives against [`FD_STEP`] differences: four orders above their error budget.
+const FD_TOL: f64 = 1e-6;
+/// Second derivatives (differences of first derivatives, which are larger): one order looser.
+const FD2_TOL: f64 = 1e-5;
+/// Schur and KKT paths after 400 steps: the same system in different orders, round-off only.
+const SAME_PATH_TOL: f64 = 1e-9;
+/// Link residual after 4000 steps of Baumgarte decay: round-off level (see `tests/world.rs`).
+const RESIDUAL_TOL: f64 = 1e-9;
+/// The linked pair must sag visibly under gravity: its measured sag is centimetres, 1 mm is a
+/// floor that a rope held straight (a broken link) would not pass.
+const MIN_SAG: f64 = 1e-3;
+/// The pair is mirror-symmetric about x = 0.5: the joint is there up to the residual motion of
+/// the damped settling after 4 s, with a margin.
+const SYMMETRY_TOL: f64 = 1e-6;
+
 fn grid(nu: usize, nv: usize) -> Vec<[f64; 3]> {
     let mut q = Vec::new();
     for i in 0..nu {
@@ -78,7 +101,7 @@ fn kronecker_mass_solve_equals_a_dense_solve() {
         .sum::<f64>()
         * 0.5;
     let kron = w.surface(id).unwrap().kinetic_energy();
-    assert!((dense - kron).abs() < 1e-12 * dense.abs().max(1.0), "{dense} vs {kron}");
+    assert!((dense - kron).abs() < QUADRATURE_REL * dense.abs().max(1.0), "{dense} vs {kron}");
     // Solve: free fall under gravity only gives A = g exactly (M⁻¹ (m g ∫∫ b) = g).
     let mut free = World::new(1e-3, [0.0, 0.0, -9.81]).unwrap();
     let params = SurfaceParams { mass: 0.3, stretch: 0.0, bend: 0.0, damping: 0.0 };
@@ -87,7 +110,10 @@ fn kronecker_mass_solve_equals_a_dense_solve() {
         .unwrap();
     free.step(1).unwrap();
     for v in free.surface(id).unwrap().velocities() {
-        assert!((v[2] + 9.81e-3).abs() < 1e-12 && v[0].abs() < 1e-12 && v[1].abs() < 1e-12, "{v:?}");
+        assert!(
+            (v[2] + 9.81e-3).abs() < FREE_FALL_TOL && v[0].abs() < FREE_FALL_TOL && v[1].abs() < FREE_FALL_TOL,
+            "{v:?}"
+        );
     }
 }
 
@@ -107,7 +133,7 @@ fn surface_term_derivatives_match_finite_differences() {
     let state = w.state();
     let term = Term::surface(id, [0, 0], [Param::Free(free[0]), Param::Free(free[1])], 1.0);
     let te = body.eval_term(&term, &state.free);
-    let h = 1e-6;
+    let h = FD_STEP;
     let Body::Surface(s) = body else { panic!("a surface") };
     for k in 0..2 {
         let (mut up, mut dn) = ([0.37, 0.61], [0.37, 0.61]);
@@ -116,7 +142,7 @@ fn surface_term_derivatives_match_finite_differences() {
         let (pu, pd) = (s.eval(up[0], up[1], 0, 0), s.eval(dn[0], dn[1], 0, 0));
         for a in 0..3 {
             let fd = (pu[a] - pd[a]) / (2.0 * h);
-            assert!((fd - te.dv[k][a]).abs() < 1e-6, "dV/dσ{k}[{a}]: {fd} vs {}", te.dv[k][a]);
+            assert!((fd - te.dv[k][a]).abs() < FD_TOL, "dV/dσ{k}[{a}]: {fd} vs {}", te.dv[k][a]);
         }
         for l in 0..2 {
             let (mut up2, mut dn2) = ([0.37, 0.61], [0.37, 0.61]);
@@ -126,7 +152,7 @@ fn surface_term_derivatives_match_finite_differences() {
             let (a1, a2) = (d(up2), d(dn2));
             for a in 0..3 {
                 let fd = (a1[a] - a2[a]) / (2.0 * h);
-                assert!((fd - te.d2v[k][l][a]).abs() < 1e-5, "d2V/dσ{k}dσ{l}: {fd} vs {}", te.d2v[k][l][a]);
+                assert!((fd - te.d2v[k][l][a]).abs() < FD2_TOL, "d2V/dσ{k}dσ{l}: {fd} vs {}", te.d2v[k][l][a]);
             }
         }
     }
@@ -155,8 +181,8 @@ fn patch_with_fixed_corners_and_a_stake_agrees_between_factorisations() {
     let (qa, fa, ra) = run(LinearSolver::Schur);
     let (qb, fb, rb) = run(LinearSolver::Kkt);
     let diff = qa.iter().zip(&qb).flat_map(|(x, y)| (0..3).map(move |k| (x[k] - y[k]).abs())).fold(0.0, f64::max);
-    assert!(diff < 1e-9, "control points differ by {diff}");
-    assert!((fa[0].value - fb[0].value).abs() < 1e-9 && (fa[1].value - fb[1].value).abs() < 1e-9);
+    assert!(diff < SAME_PATH_TOL, "control points differ by {diff}");
+    assert!((fa[0].value - fb[0].value).abs() < SAME_PATH_TOL && (fa[1].value - fb[1].value).abs() < SAME_PATH_TOL);
     // While the patch still sags, Baumgarte stabilisation lags by about τ² |g| (τ = 2 ms).
     let lag = (2e-3f64).powi(2) * 9.81;
     assert!(ra < lag && rb < lag, "residuals {ra} {rb} (bound {lag})");
@@ -182,8 +208,8 @@ fn two_curves_linked_end_to_end_hang_together() {
         .unwrap();
     w.step(4000).unwrap();
     let joint = w.curve(a).unwrap().eval(1.0, 0);
-    assert!(w.residual(link).unwrap() < 1e-9, "joint residual {}", w.residual(link).unwrap());
-    assert!(joint[2] < -1e-3, "the joint did not sag: {joint:?}");
+    assert!(w.residual(link).unwrap() < RESIDUAL_TOL, "joint residual {}", w.residual(link).unwrap());
+    assert!(joint[2] < -MIN_SAG, "the joint did not sag: {joint:?}");
     // Symmetric pair: the joint sits at the middle, x = 0.5.
-    assert!((joint[0] - 0.5).abs() < 1e-6, "{joint:?}");
+    assert!((joint[0] - 0.5).abs() < SYMMETRY_TOL, "{joint:?}");
 }

@@ -4,6 +4,14 @@ use slidespline::{
     Axes, Basis, BodyId, ConstraintId, ConstraintSpec, CurveParams, LinearSolver, OnExit, SolverKind, World,
 };
 
+/// Residual left after 3000 steps of Baumgarte decay at `τ = 2h` (a quarter of the error
+/// removed per step, DESIGN §2): what remains is round-off, about 1e-12 m; 1e-9 m is three
+/// orders above it and six below the rope's sag.
+const RESIDUAL_TOL: f64 = 1e-9;
+/// Schur and KKT solve the same system (*) in different orders: after 500 steps their
+/// round-off differences stay near 1e-12; 1e-9 (m, or parameter units) leaves a margin of 10³.
+const SAME_PATH_TOL: f64 = 1e-9;
+
 fn line(n: usize) -> Vec<[f64; 3]> {
     (0..n).map(|i| [i as f64 / (n - 1) as f64, 0.0, 0.0]).collect()
 }
@@ -36,7 +44,7 @@ fn residuals_decay_for_both_solvers_and_both_factorisations() {
             w.step(2000).unwrap();
             w.set_target(ring, [0.35, 0.0, -0.1]).unwrap();
             w.step(3000).unwrap();
-            assert!(w.max_residual() < 1e-9, "{solver:?} {linear:?}: {}", w.max_residual());
+            assert!(w.max_residual() < RESIDUAL_TOL, "{solver:?} {linear:?}: {}", w.max_residual());
             assert!(w.is_active(ring).unwrap());
         }
     }
@@ -53,8 +61,8 @@ fn schur_and_kkt_give_the_same_trajectory() {
         b.step(500).unwrap();
         let (qa, qb) = (a.curve(ca).unwrap().control_points(), b.curve(cb).unwrap().control_points());
         let diff = qa.iter().zip(qb).flat_map(|(x, y)| (0..3).map(move |k| (x[k] - y[k]).abs())).fold(0.0, f64::max);
-        assert!(diff < 1e-9, "{solver:?}: {diff}");
+        assert!(diff < SAME_PATH_TOL, "{solver:?}: {diff}");
         let (sa, sb) = (a.constraint_free_vars(ra).unwrap()[0].value, b.constraint_free_vars(rb).unwrap()[0].value);
-        assert!((sa - sb).abs() < 1e-9);
+        assert!((sa - sb).abs() < SAME_PATH_TOL);
     }
 }

@@ -391,3 +391,6 @@ impl ConstraintSpec {
         }
     }
 }
+
+#[cfg(test)]
+pub(crate) mod tests;

@@ -7,6 +7,7 @@
 //! Across bodies: probes ([`probe`]). A new force goes here: a file with its force (and
 //! energy), one call in [`accumulate`].
 
+pub mod cloth;
 pub mod probe;
 pub mod springs;
 

@@ -178,6 +178,10 @@ impl BandCholesky {
 mod tests {
     use super::*;
 
+    /// `M⁻¹ (M x) = x` for the well-conditioned cubic Gram matrix (condition below 10³):
+    /// round-off about 1e-13 on `|x| ≤ 1`.
+    const SOLVE_TOL: f64 = 1e-10;
+
     #[test]
     fn band_cholesky_solves_like_the_matrix() {
         let basis = crate::basis::Basis::bspline(30, 3).unwrap();
@@ -190,7 +194,7 @@ mod tests {
         f.solve_rows_in_place(&mut rows, 3);
         for i in 0..30 {
             for a in 0..3 {
-                assert!((rows[i * 3 + a] - x[i][a]).abs() < 1e-10);
+                assert!((rows[i * 3 + a] - x[i][a]).abs() < SOLVE_TOL);
             }
         }
         let mut bad = Band::zeros(3, 1);

@@ -183,3 +183,6 @@ pub fn apply_row(coef: &[f64], terms: &[usize], all: &[TermData], x: &[Vec<[f64;
     }
     acc
 }
+
+#[cfg(test)]
+mod tests;
