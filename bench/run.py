@@ -231,9 +231,15 @@ def main() -> None:
 
     cycles = 20_000 if args.quick else 100_000
     before, after, live = soak(cycles, reps)
-    print("\n| soak (issue 9 §3), shoelace | add/remove cycles | step(100) before | after | live constraints |")
+    print(
+        "\n| soak (issue 9 §3), shoelace | add/remove cycles | step(100) before | after "
+        "| live constraints |"
+    )
     print("|---|---|---|---|---|")
-    print(f"| sliding point + probe, added and removed | {cycles:,} | {fmt(before)} | {fmt(after)} | {live} |")
+    print(
+        f"| sliding point + probe, added and removed | {cycles:,} | {fmt(before)} "
+        f"| {fmt(after)} | {live} |"
+    )
 
 
 if __name__ == "__main__":
