@@ -199,20 +199,8 @@ impl World {
         target: Option<[f64; 3]>,
         stiffness: f64,
     ) -> Result<ProbeId> {
-        let b = self.bodies.get(body)?;
-        if matches!(b, Body::Surface(_)) {
-            error::unit("uv[0]", at[0])?;
-            error::unit("uv[1]", at[1])?;
-        } else {
-            error::unit("s", at[0])?;
-        }
-        error::non_negative("stiffness", stiffness)?;
-        let probe = Probe { body, at, target: [0.0; 3], stiffness, enabled: true };
-        let target = match target {
-            Some(t) => error::finite3("target", t)?,
-            None => b.term_value(&probe.term(), self.constraints.free()),
-        };
-        Ok(ProbeId(self.probes.insert(Probe { target, ..probe })))
+        let probe = Probe::new(&self.bodies, self.constraints.free(), body, at, target, stiffness)?;
+        Ok(ProbeId(self.probes.insert(probe)))
     }
     /// A probe by id.
     pub fn probe(&self, id: ProbeId) -> Result<&Probe> {

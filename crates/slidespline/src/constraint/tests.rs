@@ -236,3 +236,49 @@ fn a_shared_free_variable_must_belong_to_a_one_parameter_constraint() {
     let e = set.shared_free_var(two, "sliding").unwrap_err().to_string();
     assert_eq!(e, format!("sliding: constraint {two} is not in this world"));
 }
+
+#[test]
+fn a_shared_free_variable_keeps_its_owner_until_the_sharer_is_removed() {
+    let (bodies, c, _) = fixture();
+    let mut set = ConstraintSet::default();
+    let ring = S::SlidingPoint { body: c, s: Some(0.5), target: None, on_exit: OnExit::Release };
+    let ring = set.insert(ring.build(&bodies, &set).expect("ring"));
+    let tangent = S::TangentSliding { of: ring, tangent: None, direction_only: false };
+    let tangent = set.insert(tangent.build(&bodies, &set).expect("tangent"));
+    let e = set.remove(ring).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        format!("constraint: constraint {tangent} (TangentSliding) uses its free parameter: remove that one first")
+    );
+    assert_eq!((set.len(), set.free_count()), (2, 1), "a refused remove changes nothing");
+    set.remove(tangent).expect("the sharer first");
+    set.remove(ring).expect("then the owner");
+    assert_eq!((set.len(), set.free_count()), (0, 0));
+    // The next constraint takes the vacant slots, under new generations.
+    let again = S::SlidingPoint { body: c, s: Some(0.3), target: None, on_exit: OnExit::Release };
+    let again = set.insert(again.build(&bodies, &set).expect("ring"));
+    assert_eq!(set.slot_counts(), (2, 1));
+    assert!(set.get(ring).is_err() && set.get(tangent).is_err());
+    assert_eq!(set.free_vars_of(again).expect("live")[0].value, 0.3);
+}
+
+#[test]
+fn an_exited_free_variable_takes_its_constraint_out_of_the_groups() {
+    let (bodies, c, _) = fixture();
+    let mut set = ConstraintSet::default();
+    let fixed = S::FixedPoint { body: c, s: 0.0, target: None, axes: Axes::XYZ };
+    let fixed = set.insert(fixed.build(&bodies, &set).expect("fixed"));
+    let ring = S::SlidingPoint { body: c, s: Some(0.5), target: None, on_exit: OnExit::Release };
+    let ring = set.insert(ring.build(&bodies, &set).expect("ring"));
+    let (mut members, mut owner) = (Vec::new(), Vec::new());
+    set.group_active(&mut members, &mut owner);
+    assert_eq!(members, vec![vec![fixed], vec![ring]]);
+    for (_, f) in set.free_mut().iter_mut() {
+        f.exited = true;
+    }
+    assert_eq!(set.is_active(ring), Ok(false));
+    set.group_active(&mut members, &mut owner);
+    assert_eq!(members, vec![vec![fixed]]);
+    set.set_active(ring, true).expect("re-enable");
+    assert_eq!(set.is_active(ring), Ok(true), "enabling clears the exit");
+}

@@ -1,7 +1,8 @@
 //! A probe: a spring pulling the body point `P(s)` (or `P(u, v)`) toward a target the user moves.
 //! Force on the control points `k w_i (target − P)`, energy `½ k |P − target|²`.
 
-use crate::body::BodySet;
+use crate::body::{Body, BodySet};
+use crate::error::{self, Result};
 use crate::term::{BodyId, FreeVars, Param, Term};
 
 /// A spring of stiffness `k` between `P_body(s)` and `target`.
@@ -20,6 +21,32 @@ pub struct Probe {
 }
 
 impl Probe {
+    /// A probe on `body` at `at` (`[s, 0]` on a curve, `[u, v]` on a surface) pulling toward
+    /// `target` (default: where the point is now); every argument checked, named in errors.
+    pub fn new(
+        bodies: &BodySet,
+        free: &FreeVars,
+        body: BodyId,
+        at: [f64; 2],
+        target: Option<[f64; 3]>,
+        stiffness: f64,
+    ) -> Result<Self> {
+        let b = bodies.get(body)?;
+        if matches!(b, Body::Surface(_)) {
+            error::unit("uv[0]", at[0])?;
+            error::unit("uv[1]", at[1])?;
+        } else {
+            error::unit("s", at[0])?;
+        }
+        error::non_negative("stiffness", stiffness)?;
+        let probe = Probe { body, at, target: [0.0; 3], stiffness, enabled: true };
+        let target = match target {
+            Some(t) => error::finite3("target", t)?,
+            None => b.term_value(&probe.term(), free),
+        };
+        Ok(Probe { target, ..probe })
+    }
+
     /// The point the probe holds, as a constraint term.
     pub fn term(&self) -> Term {
         Term::surface(self.body, [0, 0], [Param::Fixed(self.at[0]), Param::Fixed(self.at[1])], 1.0)

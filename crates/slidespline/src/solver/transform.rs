@@ -9,6 +9,13 @@
 use super::{apply_row, Group, Rows, Solution, SolverKind, CONFLICT_REL, CONFLICT_RESIDUAL, DELTA_REL};
 use crate::term::{FreeVarId, FreeVars};
 
+/// A column of `Ls` whose part orthogonal to the previous ones is below this fraction of its
+/// norm is dependent (a repeated free variable's column); it gets no `σ̈` of its own.
+const RANK_REL: f64 = 1e-10;
+/// A unit vector `e_k` whose part orthogonal to `range(Ls)` and to the basis so far is below
+/// this is already spanned: `N` needs no column for it (the vectors are of unit length).
+const NULL_BASIS_MIN: f64 = 1e-8;
+
 /// Transform every group for `solver` and lay their rows out one after the other in `λ`.
 pub fn apply(rows: &mut Rows, solver: SolverKind, epsilon: f64) {
     rows.nrows = 0;
@@ -147,7 +154,7 @@ impl Group {
                         rc.push(dot);
                     }
                     let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-                    if norm > 1e-10 * norm0 && norm > 0.0 {
+                    if norm > RANK_REL * norm0 && norm > 0.0 {
                         v.iter_mut().for_each(|x| *x /= norm);
                         rc.push(norm);
                         q.push(v);
@@ -168,7 +175,7 @@ impl Group {
                         v.iter_mut().zip(b).for_each(|(x, y)| *x -= dot * y);
                     }
                     let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-                    if norm > 1e-8 {
+                    if norm > NULL_BASIS_MIN {
                         v.iter_mut().for_each(|x| *x /= norm);
                         n.push(v);
                     }
