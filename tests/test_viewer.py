@@ -2,7 +2,8 @@
 
 Needs Debian's chromium at /usr/bin/chromium (``apt-get install -y chromium``) and the Python
 ``playwright`` package; the browser bundled by ``playwright install`` is never used.  Each test
-talks to a viewer served in this process on a free loopback port and checks the server's state.
+talks to a viewer served in this process on a free loopback port, opened with the URL it prints
+(with its per-launch token), and checks the server's state.
 """
 
 from __future__ import annotations
