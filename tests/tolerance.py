@@ -261,3 +261,9 @@ FIXED_VS_SLIDING_RATIO = 0.4
 #: vs one dense LU; round-off 1e-16 times condition numbers up to ~1e3 (measured 6e-16 to
 #: 5e-14 on the scenes of tests/test_dynamics_reference.py with the Schur path).
 ACCELERATION_MATCH = 1e-12
+
+# --- issue 9 §4-§5: bounded scene files (tests/test_hardening.py) ----------------------------
+#: Peak resident memory (MB) of a fresh CLI process that refuses an oversized scene (a
+#: 10^7-point generator, subdivide = 10^7, a 2000 x 2000 grid): the interpreter with NumPy and
+#: the engine takes ~60 MB (measured 62 MB); before the limits these inputs took 2.3-2.7 GB.
+REFUSAL_PEAK_RSS_MB = 300.0

@@ -44,6 +44,13 @@ def _number(name: str, value: Any) -> float:
     return float(value)
 
 
+def _bool(name: str, value: Any) -> bool:
+    """A Python or NumPy bool, else TypeError (``bool('no')`` is True: no implicit truth)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name}: expected a bool, got {type(value).__name__}")
+    return bool(value)
+
+
 def _opt_number(name: str, value: Any) -> float | None:
     return None if value is None else _number(name, value)
 

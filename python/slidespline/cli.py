@@ -7,7 +7,12 @@
     slidespline plot FILE.npz [--png out.png]
 
 SCENE is a shipped scene name (see ``slidespline scenes``) or a path to a scene file.
-Errors exit with status 2 and one message on stderr.
+
+Exit status: 0 on success; 2 on any error, with one line ``slidespline: error: ...`` on stderr
+and no traceback: a bad argument, an invalid scene file (its key path named), a run that failed
+(the engine refused a step: a non-finite or diverged state, reported with the simulated time),
+a file that cannot be written, and an internal error (a bug: ``--debug`` shows its traceback);
+130 when interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -19,6 +24,10 @@ import time as _time
 from pathlib import Path
 
 __all__ = ["main"]
+
+MAX_STEPS = 10**12
+"""``--steps`` at most 1e12 (with the smallest time step and the longest duration of a scene
+file, a run is at most 1e15 steps; nobody waits for 1e12)."""
 
 
 class CliError(Exception):
@@ -76,6 +85,21 @@ def _load(name, duration=None):
     from .scene import load_scene
 
     return load_scene(name, duration=duration)
+
+
+def _echo(value) -> str:
+    from .scene.limits import echo
+
+    return echo(value)
+
+
+def _in_range(opt: str, value, lo: float, hi: float, what: str) -> float:
+    """``value`` of option ``opt`` in [lo, hi] (finite), else CliError naming the option."""
+    if value is None:
+        return None
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise CliError(f"{opt}: expected {what} in [{lo:g}, {hi:g}], got {_echo(value)}")
+    return value
 
 
 def cmd_scenes(args) -> int:
@@ -207,13 +231,18 @@ def cmd_run(args) -> int:
     for opt, ext in (("png", ".png"), ("gif", ".gif"), ("record", ".npz"), ("save", ".toml")):
         val = getattr(args, opt)
         if val is not None and Path(val).suffix.lower() != ext:
-            raise CliError(f"--{opt}: expected a file name ending in {ext}, got {val!r}")
+            raise CliError(f"--{opt}: expected a file name ending in {ext}, got {_echo(val)}")
     if args.strip is not None and args.png is None:
         raise CliError("--strip needs --png FILE")
-    if args.duration is not None and not (args.duration >= 0 and math.isfinite(args.duration)):
-        raise CliError(f"--duration: expected a time >= 0, got {args.duration}")
-    if args.steps is not None and args.steps < 0:
-        raise CliError(f"--steps: expected a number >= 0, got {args.steps}")
+    from .scene import limits as L
+
+    _in_range("--duration", args.duration, 0.0, L.MAX_TIME, "a time (s)")
+    _in_range("--fps", args.fps, L.MIN_FPS, L.MAX_FPS, "frames per simulated second")
+    _in_range(
+        "--record-rate", args.record_rate, L.MIN_RECORD_RATE, L.MAX_RECORD_RATE, "a rate (Hz)"
+    )
+    if args.steps is not None and not 0 <= args.steps <= MAX_STEPS:
+        raise CliError(f"--steps: expected a number of steps in [0, {MAX_STEPS}], got {args.steps}")
 
     sc = _load(args.scene)
     world = sc.world
@@ -282,12 +311,9 @@ def cmd_run(args) -> int:
     try:
         while done < steps:
             nxt = min([k for k in stops if k > done] + [steps, done + tick])
-            done += sc.advance(steps=nxt - done)
+            done += _advance(sc, nxt - done, args, progress, done)
             visit()
             progress.update(sc.time, done)
-    except RuntimeError as e:
-        progress.close(sc.time, done)
-        raise CliError(f"simulation failed at t = {sc.time:.4g} s: {e}") from None
     except KeyboardInterrupt:
         progress.close(sc.time, done)
         print(f"interrupted at t = {sc.time:.4g} s", file=sys.stderr)
@@ -323,6 +349,22 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _advance(sc, n: int, args, progress, done: int) -> int:
+    """``sc.advance(steps=n)``; any engine error (a non-finite or diverged state, a script value
+    it refuses) ends the run with one line naming the simulated time (the world is left at the
+    last state the engine accepted). ``--debug`` lets it through with its traceback."""
+    try:
+        return sc.advance(steps=n)
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except Exception as e:
+        if getattr(args, "debug", False):
+            raise
+        progress.close(sc.time, done)
+        kind = "" if isinstance(e, (RuntimeError, ValueError)) else f"{type(e).__name__}: "
+        raise CliError(f"simulation failed at t = {sc.time:.4g} s: {kind}{e}") from None
+
+
 def cmd_plot(args) -> int:
     from .record import load_record
     from .render import plot_record
@@ -343,9 +385,16 @@ def cmd_plot(args) -> int:
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, status 2 (argparse's default also prints usage)
-        self.print_usage(sys.stderr)
-        self.exit(2, f"{self.prog}: error: {message}\n")
+    def error(self, message):  # one line, status 2 (argparse's default also prints the usage)
+        msg = _one_line(message)
+        self.exit(2, f"{self.prog}: error: {msg} (see {self.prog} --help)\n")
+
+
+def _one_line(text: str, limit: int = 500) -> str:
+    """A message on one line of at most ``limit`` characters (inputs in it are already cut)."""
+    from .scene.limits import clip
+
+    return clip(" ".join(str(text).split()), limit)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -353,15 +402,20 @@ def build_parser() -> argparse.ArgumentParser:
         prog="slidespline",
         description="Dynamic spline curves with sliding constraints: run scenes, draw pictures.",
     )
+    p.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    # also accepted after the command; SUPPRESS: the command's parser keeps a --debug given first
+    debug = dict(action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
     s = sub.add_parser("scenes", help="list the shipped scenes")
     s.set_defaults(func=cmd_scenes)
+    s.add_argument("--debug", **debug)
 
     s = sub.add_parser("info", help="bodies, DOFs, constraints and free variables of a scene")
     s.add_argument("scene", metavar="SCENE", help="shipped scene name or scene file")
     s.set_defaults(func=cmd_info)
+    s.add_argument("--debug", **debug)
 
     s = sub.add_parser("run", help="run a scene headless; optionally draw or record it")
     s.add_argument("scene", metavar="SCENE", help="shipped scene name or scene file")
@@ -399,11 +453,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--save", metavar="FILE.toml", help="save the final state as a scene file")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_run)
+    s.add_argument("--debug", **debug)
 
     s = sub.add_parser("plot", help="draw residuals and energy over time from a --record file")
     s.add_argument("record", metavar="FILE.npz")
     s.add_argument("--png", metavar="FILE", help="output picture (default: FILE.png)")
     s.set_defaults(func=cmd_plot)
+    s.add_argument("--debug", **debug)
 
     from .viewer import add_view_parser  # the browser viewer (viser), docs/viewer.md
 
@@ -427,21 +483,36 @@ def main(argv=None) -> int:
 
 
 def _main(argv) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "record_rate", 1.0) is not None and getattr(args, "record_rate", 1.0) <= 0:
-        parser.error("--record-rate: expected a rate > 0")
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
         return int(args.func(args) or 0)
+    except SystemExit:
+        raise
+    except KeyboardInterrupt:
+        print("slidespline: interrupted", file=sys.stderr)
+        return 130
     except CliError as e:
         msg = str(e)
     except ValueError as e:  # SceneError is a ValueError
         msg = str(e)
-    except (OSError, RuntimeError) as e:
-        msg = f"{type(e).__name__}: {e}"
+    except OSError as e:
+        msg = f"{e.strerror or type(e).__name__}: {e.filename}" if e.filename else f"{e}"
     except ImportError as e:
+        if debug:
+            raise
         msg = f"cannot import the engine ({e}); is slidespline installed?"
-    print(f"slidespline: error: {msg}", file=sys.stderr)
+    except MemoryError:
+        if debug:
+            raise
+        msg = "out of memory (the scene or the options ask for more than this machine has)"
+    except Exception as e:  # a bug: one line here, the traceback with --debug
+        if debug:
+            raise
+        msg = f"internal error ({type(e).__name__}: {e}); rerun with --debug for the traceback"
+    print(f"slidespline: error: {_one_line(msg)}", file=sys.stderr)
     return 2
 
 

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._convert import ArrayLike, _array, _index, _number, _vec3
+from ._convert import ArrayLike, _array, _bool, _index, _number, _vec3
 from .bodies import Curve, Surface, _body, _curve, _uv
 
 if TYPE_CHECKING:
@@ -65,10 +65,9 @@ class Constraint(ABC):
 
     @active.setter
     def active(self, value: bool) -> None:
-        if not isinstance(value, (bool, np.bool_)):
-            raise TypeError(f"active: expected a bool, got {type(value).__name__}")
+        value = _bool("active", value)
         self._require_world("active")
-        self._world._core.set_active(self._id, bool(value))
+        self._world._core.set_active(self._id, value)
 
     @property
     def residual(self) -> float:

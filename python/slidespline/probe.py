@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._convert import ArrayLike, _number, _vec3
+from ._convert import ArrayLike, _bool, _number, _vec3
 from .bodies import Curve, Surface, _body, _uv
 
 if TYPE_CHECKING:
@@ -88,8 +88,8 @@ class Probe:
     )
     active = property(
         lambda self: bool(self._info()["active"]),
-        lambda self, v: self._set(active=bool(v)),
-        doc="Whether it pulls.",
+        lambda self, v: self._set(active=_bool("active", v)),
+        doc="Whether it pulls (a bool; anything else is a TypeError, as for constraints).",
     )
 
     def __repr__(self) -> str:

@@ -26,21 +26,40 @@ def bspline(points: ArrayLike, degree: int = 3, knots: ArrayLike | None = None) 
 
     ``knots`` (length ``n + degree + 1``, non-decreasing) gives a non-uniform
     curve; it is rescaled so that the domain is ``s ∈ [0, 1]``.
+
+    Refused at once (ValueError naming the argument, the engine's wording): fewer than
+    ``degree + 1`` points, a knot vector of another length. The degree's range (2..9) and the
+    knots' order are the engine's checks, when the curve is added.
     """
     pts = _array("points", points, (None, 3))
     deg = _index("degree", degree)
     k = None if knots is None else _array("knots", knots, (None,))
+    n = len(pts)
+    if n < deg + 1:
+        raise ValueError(
+            f"points: a degree-{deg} B-spline needs at least {deg + 1} control points, got {n}"
+        )
+    if k is not None and len(k) != n + deg + 1:
+        raise ValueError(f"knots: must have n + degree + 1 = {n + deg + 1} values, got {len(k)}")
     return CurveShape("bspline", pts, deg, k)
+
+
+def _uniform_points(kind: str, points: ArrayLike) -> np.ndarray:
+    """Control points of a uniform cubic curve: at least 4 (one span), checked at once."""
+    pts = _array("points", points, (None, 3))
+    if len(pts) < 4:
+        raise ValueError(f"points: a {kind} curve needs at least 4 points, got {len(pts)}")
+    return pts
 
 
 def uniform_bspline(points: ArrayLike) -> CurveShape:
     """Unclamped uniform cubic B-spline on control ``points`` ``(n >= 4, 3)``."""
-    return CurveShape("uniform_bspline", _array("points", points, (None, 3)), 3)
+    return CurveShape("uniform_bspline", _uniform_points("uniform_bspline", points), 3)
 
 
 def catmull_rom(points: ArrayLike) -> CurveShape:
     """Uniform Catmull–Rom spline: passes through ``points[1:-1]``; the ends are handles."""
-    return CurveShape("catmull_rom", _array("points", points, (None, 3)), 3)
+    return CurveShape("catmull_rom", _uniform_points("catmull_rom", points), 3)
 
 
 @dataclass(frozen=True)
@@ -70,6 +89,12 @@ def bspline_surface(
     if len(deg) != 2:
         raise ValueError(f"degree: expected an int or a pair (du, dv), got {degree!r}")
     du, dv = _index("degree[0]", deg[0]), _index("degree[1]", deg[1])
+    for n, d, along in ((g.shape[0], du, "u"), (g.shape[1], dv, "v")):
+        if n < d + 1:
+            raise ValueError(
+                f"grid: a degree-{d} B-spline needs at least {d + 1} control points, got {n} "
+                f"(along {along})"
+            )
     ku, kv = (None, None) if knots is None else knots
     ku = None if ku is None else _array("knots[0]", ku, (None,))
     kv = None if kv is None else _array("knots[1]", kv, (None,))

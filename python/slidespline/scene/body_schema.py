@@ -3,8 +3,9 @@
 
 from __future__ import annotations
 
+from . import limits as L
 from .checker import _Checker, _describe, _join
-from .generators import _generate, _generate_surface
+from .generators import _generate, _generate_surface, _points_word
 
 CURVE_KINDS = ("bspline", "uniform_bspline", "catmull_rom")
 SURFACE_KINDS = ("bspline_surface", "uniform_bspline_surface", "catmull_rom_surface")
@@ -39,14 +40,15 @@ _STATE_KEYS = {
 }
 
 
-def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
+def _validate_body(b, path, ck: _Checker, body_n: dict, budget: int = L.MAX_CONTROL_POINTS) -> dict:
+    """One [[bodies]] table; ``budget``: control points the scene's earlier bodies left over."""
     ck.table(b, path, _BODY_KEYS, ("name", "kind", "mass"))
     out: dict = {"name": ck.name(b["name"], path + ".name")}
     if out["name"] in body_n:
         ck.fail(path + ".name", f"duplicate body name {out['name']!r}")
     kind = out["kind"] = ck.string(b["kind"], path + ".kind", BODY_KINDS)
     if kind in SURFACE_KINDS:
-        return _validate_surface(b, path, ck, body_n, out)
+        return _validate_surface(b, path, ck, body_n, out, budget)
     for k in ("grid", "cloth"):
         if k in b:
             ck.fail(
@@ -60,12 +62,16 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
             "give exactly one of points or generator",
         )
     if "points" in b:
-        pts = ck.points(b["points"], path + ".points", min_count=2)
+        pts = ck.points(
+            b["points"], path + ".points", min_count=2, max_count=budget, what=_points_word(budget)
+        )
     else:
-        pts = _generate(b["generator"], path + ".generator", ck)
+        pts = _generate(b["generator"], path + ".generator", ck, budget)
     n = len(pts)
     if kind == "bspline":
-        deg = ck.integer(b.get("degree", 3), path + ".degree", ge=1)
+        deg = ck.integer(
+            b.get("degree", 3), path + ".degree", ge=1, le=L.MAX_DEGREE, what="(the largest degree)"
+        )
         if n < deg + 1:
             ck.fail(
                 path + (".points" if "points" in b else ".generator.n"),
@@ -73,7 +79,7 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
             )
         out["degree"] = deg
         if "knots" in b:
-            kn = ck.numbers(b["knots"], path + ".knots")
+            kn = ck.numbers(b["knots"], path + ".knots", max_count=n + deg + 1, what="knots")
             if len(kn) != n + deg + 1:
                 ck.fail(
                     path + ".knots",
@@ -113,7 +119,7 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
         out["springs"] = {
             "stretch": ck.number(sp.get("stretch", 0.0), path + ".springs.stretch"),
             "bend": ck.number(sp.get("bend", 0.0), path + ".springs.bend"),
-            "samples": ck.integer(sp.get("samples", 4), path + ".springs.samples"),
+            "samples": _samples(sp.get("samples", 4), path + ".springs.samples", ck, n, 1),
         }
     if "color" in b:
         out["color"] = ck.string(b["color"], path + ".color")
@@ -122,7 +128,9 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
         state = {}
         for k in _STATE_KEYS:
             if k in st:
-                arr = ck.points(st[k], f"{path}.state.{k}")
+                arr = ck.points(
+                    st[k], f"{path}.state.{k}", max_count=n, what="rows (one per control point)"
+                )
                 if len(arr) != n:
                     ck.fail(
                         f"{path}.state.{k}",
@@ -134,7 +142,7 @@ def _validate_body(b, path, ck: _Checker, body_n: dict) -> dict:
     return out
 
 
-def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
+def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict, budget: int) -> dict:
     kind = out["kind"]
     for k in ("points", "springs"):
         if k in b:
@@ -146,9 +154,9 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
             "give exactly one of grid or generator",
         )
     if "grid" in b:
-        grid = _grid(b["grid"], path + ".grid", ck)
+        grid = _grid(b["grid"], path + ".grid", ck, budget)
     else:
-        grid = _generate_surface(b["generator"], path + ".generator", ck)
+        grid = _generate_surface(b["generator"], path + ".generator", ck, budget)
     nu, nv = len(grid), len(grid[0])
     where = path + (".grid" if "grid" in b else ".generator.n")
     if kind == "bspline_surface":
@@ -156,9 +164,16 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
         if isinstance(d, list):
             if len(d) != 2:
                 ck.fail(path + ".degree", f"expected an integer or [du, dv], got {_describe(d)}")
-            deg = [ck.integer(x, f"{path}.degree[{k}]", ge=1) for k, x in enumerate(d)]
+            deg = [
+                ck.integer(
+                    x, f"{path}.degree[{k}]", ge=1, le=L.MAX_DEGREE, what="(the largest degree)"
+                )
+                for k, x in enumerate(d)
+            ]
         else:
-            deg = [ck.integer(d, path + ".degree", ge=1)] * 2
+            deg = [
+                ck.integer(d, path + ".degree", ge=1, le=L.MAX_DEGREE, what="(the largest degree)")
+            ] * 2
         for k, (n, dk) in enumerate(zip((nu, nv), deg)):
             if n < dk + 1:
                 ck.fail(
@@ -177,7 +192,7 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
             pair = []
             for k, (n, dk) in enumerate(zip((nu, nv), deg)):
                 kp = f"{path}.knots[{k}]"
-                vals = ck.numbers(kn[k], kp)
+                vals = ck.numbers(kn[k], kp, max_count=n + dk + 1, what="knots")
                 if len(vals) != n + dk + 1:
                     ck.fail(
                         kp,
@@ -215,7 +230,9 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
         out["cloth"] = {
             k: ck.number(cl.get(k, 0.0), f"{path}.cloth.{k}") for k in ("stretch", "shear", "bend")
         }
-        out["cloth"]["samples"] = ck.integer(cl.get("samples", 2), path + ".cloth.samples")
+        out["cloth"]["samples"] = _samples(
+            cl.get("samples", 2), path + ".cloth.samples", ck, nu * nv, 2
+        )
     if "color" in b:
         out["color"] = ck.string(b["color"], path + ".color")
     if "state" in b:
@@ -223,7 +240,7 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
         state = {}
         for k in _STATE_KEYS:
             if k in st:
-                arr = _grid(st[k], f"{path}.state.{k}", ck)
+                arr = _grid(st[k], f"{path}.state.{k}", ck, nu * nv)
                 if (len(arr), len(arr[0])) != (nu, nv):
                     ck.fail(
                         f"{path}.state.{k}",
@@ -236,10 +253,27 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict) -> dict:
     return out
 
 
-def _grid(v, path, ck: _Checker) -> list:
-    """An array of nu rows of nv [x, y, z] points (all rows the same length)."""
+def _samples(v, path, ck: _Checker, points: int, power: int) -> int:
+    """Spring samples per span: at most MAX_SAMPLES, and ``samples**power * points`` (the
+    engine's spring count, ``power`` 1 on a curve, 2 on a surface) at most MAX_SPRING_SAMPLES."""
+    k = ck.integer(v, path, le=L.MAX_SAMPLES, what="samples per span")
+    if k > 0 and k**power * points > L.MAX_SPRING_SAMPLES:
+        ck.fail(
+            path,
+            f"at most {L.MAX_SPRING_SAMPLES} spring samples per body (samples"
+            f"{'' if power == 1 else '**2'} x {points} control points), got {k**power * points}",
+        )
+    return k
+
+
+def _grid(v, path, ck: _Checker, budget: int = L.MAX_CONTROL_POINTS) -> list:
+    """An array of nu rows of nv [x, y, z] points (all rows the same length), at most
+    ``budget`` points in all (counted before the points are converted)."""
     if not isinstance(v, list) or not v or not all(isinstance(r, list) for r in v):
         ck.fail(path, f"expected an array of rows of [x, y, z] points, got {_describe(v)}")
+    total = sum(len(r) for r in v[: budget + 1])
+    if len(v) > budget or total > budget:
+        ck.fail(path, f"at most {budget} {_points_word(budget)}, got {max(total, len(v))} or more")
     rows = [ck.points(r, _join(path, i)) for i, r in enumerate(v)]
     for i, r in enumerate(rows):
         if len(r) != len(rows[0]):

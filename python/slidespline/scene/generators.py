@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import limits as L
 from .checker import _Checker, _describe, _join
 
 _GENERATORS = {
@@ -60,7 +61,22 @@ _SURFACE_GENERATORS = {
 }
 
 
-def _generate_surface(g, path, ck: _Checker) -> list:
+def _points_word(budget: int) -> str:
+    """'control points', saying when earlier bodies took part of the scene's budget."""
+    if budget >= L.MAX_CONTROL_POINTS:
+        return "control points"
+    used = L.MAX_CONTROL_POINTS - budget
+    return f"control points (the scene's earlier bodies have {used} of {L.MAX_CONTROL_POINTS})"
+
+
+def _within(pts: np.ndarray, path: str, ck: _Checker) -> list:
+    """Generated points as lists, each coordinate at most MAX_COORDINATE in magnitude."""
+    if not np.all(np.abs(pts) <= L.MAX_COORDINATE):
+        ck.fail(path, f"the generated points exceed {L.MAX_COORDINATE:g} m in magnitude")
+    return pts.tolist()
+
+
+def _generate_surface(g, path, ck: _Checker, budget: int = L.MAX_CONTROL_POINTS) -> list:
     if not isinstance(g, dict):
         ck.fail(path, f"expected a table with a type, got {_describe(g)}")
     if "type" not in g:
@@ -73,7 +89,14 @@ def _generate_surface(g, path, ck: _Checker) -> list:
     n = g["n"]
     if not isinstance(n, list) or len(n) != 2:
         ck.fail(path + ".n", f"expected [nu, nv] (two integers), got {_describe(n)}")
-    nu, nv = (ck.integer(x, f"{path}.n[{k}]", ge=2) for k, x in enumerate(n))
+    nu, nv = (
+        ck.integer(x, f"{path}.n[{k}]", ge=2, le=budget, what=_points_word(budget))
+        for k, x in enumerate(n)
+    )
+    if nu * nv > budget:
+        ck.fail(
+            path + ".n", f"at most {budget} {_points_word(budget)}, got {nu} x {nv} = {nu * nv}"
+        )
     size = ck.vector(g["size"], path + ".size", size=2)
     for k, x in enumerate(size):
         if not x > 0:
@@ -86,17 +109,17 @@ def _generate_surface(g, path, ck: _Checker) -> list:
     if np.linalg.norm(v) < 1e-9:
         ck.fail(path + ".v", "expected a direction not parallel to u")
     v = v / np.linalg.norm(v)
-    sag = ck.number(g.get("sag", 0.0), path + ".sag")
+    sag = ck.number(g.get("sag", 0.0), path + ".sag", limit=L.MAX_COORDINATE)
     a = np.linspace(-0.5, 0.5, nu)
     b = np.linspace(-0.5, 0.5, nv)
     A, B = np.meshgrid(a, b, indexing="ij")
     depth = sag * (1.0 - (2.0 * A) ** 2) * (1.0 - (2.0 * B) ** 2)
     nrm = np.cross(u, v)
     pts = c + (A * size[0])[..., None] * u + (B * size[1])[..., None] * v - depth[..., None] * nrm
-    return pts.tolist()
+    return _within(pts, path, ck)
 
 
-def _generate(g, path, ck: _Checker) -> list:
+def _generate(g, path, ck: _Checker, budget: int = L.MAX_CONTROL_POINTS) -> list:
     if not isinstance(g, dict):
         ck.fail(path, f"expected a table with a type, got {_describe(g)}")
     if "type" not in g:
@@ -116,25 +139,37 @@ def _generate(g, path, ck: _Checker) -> list:
         if "subdivide" in g:
             if "n" in g:
                 ck.fail(path + ".subdivide", "give either n or subdivide, not both")
-            k = ck.integer(g["subdivide"], path + ".subdivide", ge=1)
+            k = ck.integer(
+                g["subdivide"], path + ".subdivide", ge=1, le=budget, what=_points_word(budget)
+            )
+            if k * (len(verts) - 1) + 1 > budget:  # before the points are made
+                ck.fail(
+                    path + ".subdivide",
+                    f"at most {budget} {_points_word(budget)}, got {k} x {len(verts) - 1} "
+                    f"segments + 1 = {k * (len(verts) - 1) + 1}",
+                )
             f = np.arange(k) / k
             pts = [a + fi * (b - a) for a, b in zip(verts[:-1], verts[1:]) for fi in f]
             return np.vstack([pts, verts[-1:]]).tolist()
         if "n" not in g:
+            if len(verts) > budget:
+                ck.fail(
+                    path + ".vertices", f"at most {budget} {_points_word(budget)}, got {len(verts)}"
+                )
             return verts.tolist()
-        n = ck.integer(g["n"], path + ".n", ge=2)
+        n = ck.integer(g["n"], path + ".n", ge=2, le=budget, what=_points_word(budget))
         cum = np.concatenate([[0.0], np.cumsum(seg)])
         u = np.linspace(0.0, cum[-1], n)
         pts = np.stack([np.interp(u, cum, verts[:, k]) for k in range(3)], axis=1)
         return pts.tolist()
-    n = ck.integer(g["n"], path + ".n", ge=2)
+    n = ck.integer(g["n"], path + ".n", ge=2, le=budget, what=_points_word(budget))
     if t == "line":
         a, b = vec("start", [0.0, 0.0, 0.0]), vec("end", [1.0, 0.0, 0.0])
         if np.allclose(a, b):
             ck.fail(path + ".end", "expected an end point different from start")
         return (a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)).tolist()
     c = vec("center", [0.0, 0.0, 0.0])
-    r = ck.number(g["radius"], path + ".radius", gt=0.0)
+    r = ck.number(g["radius"], path + ".radius", gt=0.0, limit=L.MAX_COORDINATE)
     if t == "circle":
         nrm = vec("normal", [0.0, 0.0, 1.0], nonzero=True)
         nrm = nrm / np.linalg.norm(nrm)
@@ -153,10 +188,10 @@ def _generate(g, path, ck: _Checker) -> list:
         if a0 == a1:
             ck.fail(path + ".end_angle", "expected end_angle different from start_angle")
         ang = np.radians(np.linspace(a0, a1, n))
-        return (c + r * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v)).tolist()
+        return _within(c + r * (np.cos(ang)[:, None] * u + np.sin(ang)[:, None] * v), path, ck)
     # helix around +z
     turns = ck.number(g["turns"], path + ".turns", gt=0.0)
     pitch = ck.number(g.get("pitch", 0.0), path + ".pitch")
     ang = np.linspace(0.0, 2 * np.pi * turns, n)
     pts = np.stack([r * np.cos(ang), r * np.sin(ang), pitch * ang / (2 * np.pi)], axis=1)
-    return (c + pts).tolist()
+    return _within(c + pts, path, ck)

@@ -6,7 +6,8 @@ import os
 import re
 from pathlib import Path
 
-from .checker import SceneError, _Checker
+from . import limits as L
+from .checker import SceneError, _Checker, _nesting
 from .schema import _WORLD_KEYS, _validate
 from .script import Scene
 from .state import _spec_from_world
@@ -30,7 +31,7 @@ def scene_path(name_or_path) -> Path:
     if shipped.is_file():
         return shipped
     raise SceneError(
-        f"unknown scene {str(name_or_path)!r} (shipped scenes: {', '.join(list_scenes())}; "
+        f"unknown scene {L.echo(str(name_or_path))} (shipped scenes: {', '.join(list_scenes())}; "
         "to load a file, give its path)"
     )
 
@@ -56,24 +57,53 @@ def scene_descriptions() -> dict[str, str]:
 
 def _read_toml(path: Path) -> dict:
     try:
-        raw = path.read_bytes()
+        size = path.stat().st_size
+        if size > L.MAX_FILE_BYTES:  # before reading: the parse costs ~20x the file in memory
+            raise SceneError(
+                f"{path}: at most {L.MAX_FILE_BYTES} bytes in a scene file, got {size}"
+            )
+        with path.open("rb") as f:
+            raw = f.read(L.MAX_FILE_BYTES + 1)  # the file may grow between stat and read
     except OSError as e:
         raise SceneError(f"{path}: cannot read: {e.strerror or e}") from None
     try:
-        return _toml.loads(raw.decode("utf-8"))
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as e:
         raise SceneError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    return _parse(text, str(path))
+
+
+def _parse(text: str, source: str) -> dict:
+    """TOML text -> a document within the size and nesting limits, else SceneError."""
+    if len(text) > L.MAX_FILE_BYTES:
+        raise SceneError(f"{source}: at most {L.MAX_FILE_BYTES} characters in a scene, got more")
+    deep = f"{source}: arrays and tables nested deeper than {L.MAX_NESTING} levels"
+    try:
+        data = _toml.loads(text)
     except _toml.TOMLDecodeError as e:
-        raise SceneError(f"{path}: invalid TOML: {e}") from None
+        raise SceneError(f"{source}: invalid TOML: {L.clip(str(e), 200)}") from None
+    except RecursionError:  # the parser recurses once per level: refused as too deep
+        raise SceneError(deep) from None
+    if _nesting(data) > L.MAX_NESTING:
+        raise SceneError(deep)
+    return data
+
+
+def _duration(value) -> float:
+    """A run length given to load_scene (or --duration), checked as ``script.duration``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"duration: expected a number, got {type(value).__name__}")
+    v = float(value)
+    if not (0 < v <= L.MAX_TIME):
+        raise SceneError(f"duration: expected a time > 0 and <= {L.MAX_TIME:g} s, got {v!r}")
+    return v
 
 
 def parse_scene_text(text: str, source: str = "<string>") -> dict:
     """Validate TOML text and return the normalised spec (no world is built)."""
-    try:
-        data = _toml.loads(text)
-    except _toml.TOMLDecodeError as e:
-        raise SceneError(f"{source}: invalid TOML: {e}") from None
-    return _validate(data, _Checker(source))
+    if not isinstance(text, str):
+        raise TypeError(f"text: expected a str, got {type(text).__name__}")
+    return _validate(_parse(text, source), _Checker(source))
 
 
 def load_scene(path_or_name, *, duration: float | None = None) -> Scene:
@@ -88,7 +118,7 @@ def load_scene(path_or_name, *, duration: float | None = None) -> Scene:
     data = _read_toml(path)
     spec = _validate(data, _Checker(str(path)))
     if duration is not None:
-        spec["script"]["duration"] = float(duration)
+        spec["script"]["duration"] = _duration(duration)
     if not spec["scene"].get("name"):
         spec["scene"]["name"] = path.stem
     return Scene(spec, str(path))

@@ -12,11 +12,15 @@ their registry entry (``slidespline.registry``) declares; curve parameters keep 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..registry import AXES_CHOICES, KINDS, ON_EXIT
+from . import limits as L
 from .body_schema import _validate_body
 from .checker import _Checker, _describe, _join
+from .limits import echo
 
 SOLVERS = ("epsilon", "exact")
 LINEAR_SOLVERS = ("auto", "schur", "kkt")
@@ -177,7 +181,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
     w = ck.table(data.get("world", {}), "world", _WORLD_KEYS)
     world = {"timestep": 1e-3, "gravity": [0.0, 0.0, -9.81], "solver": "epsilon"}
     if "timestep" in w:
-        world["timestep"] = ck.number(w["timestep"], "world.timestep")
+        world["timestep"] = _timestep(w["timestep"], ck)
     if "gravity" in w:
         world["gravity"] = ck.vector(w["gravity"], "world.gravity")
     if "solver" in w:
@@ -189,16 +193,20 @@ def _validate(data: dict, ck: _Checker) -> dict:
     if "epsilon" in w:
         world["epsilon"] = ck.number(w["epsilon"], "world.epsilon")
     if "tau" in w:
-        world["tau"] = ck.number(w["tau"], "world.tau")
+        world["tau"] = ck.number(w["tau"], "world.tau", limit=L.MAX_TIME)
+        if 0 < world["tau"] < L.MIN_TIMESTEP:
+            ck.fail("world.tau", f"expected a time >= {L.MIN_TIMESTEP:g} s, got {world['tau']!r}")
     if "time" in w:
-        world["time"] = ck.number(w["time"], "world.time", ge=0.0)
+        world["time"] = ck.number(w["time"], "world.time", ge=0.0, limit=L.MAX_TIME)
     spec["world"] = world
 
     # [[bodies]]
     bodies = []
     body_n: dict[str, int] = {}
-    for i, b in enumerate(ck.array_of_tables(data["bodies"], "bodies")):
-        bodies.append(_validate_body(b, f"bodies[{i}]", ck, body_n))
+    total = 0  # control points of all bodies so far
+    for i, b in enumerate(_tables(data["bodies"], "bodies", ck, L.MAX_BODIES, "bodies")):
+        bodies.append(_validate_body(b, f"bodies[{i}]", ck, body_n, L.MAX_CONTROL_POINTS - total))
+        total += _count(body_n[bodies[-1]["name"]])
     if not bodies:
         ck.fail("bodies", "expected at least one [[bodies]] table, got an empty array")
     spec["bodies"] = bodies
@@ -207,7 +215,10 @@ def _validate(data: dict, ck: _Checker) -> dict:
 
     # [[constraints]]
     constraints = []
-    for i, c in enumerate(ck.array_of_tables(data.get("constraints", []), "constraints")):
+    items = _tables(
+        data.get("constraints", []), "constraints", ck, L.MAX_CONSTRAINTS, "constraints"
+    )
+    for i, c in enumerate(items):
         constraints.append(_validate_constraint(c, f"constraints[{i}]", ck, body_n, i))
     for i, c in enumerate(constraints):
         if c["name"] in names:
@@ -233,7 +244,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
 
     # [[probes]]
     probes = []
-    for i, p in enumerate(ck.array_of_tables(data.get("probes", []), "probes")):
+    for i, p in enumerate(_tables(data.get("probes", []), "probes", ck, L.MAX_PROBES, "probes")):
         path = f"probes[{i}]"
         ck.table(p, path, _PROBE_KEYS, ("body",))
         pr = {"name": ck.name(p["name"], path + ".name") if "name" in p else f"probe{i}"}
@@ -254,16 +265,18 @@ def _validate(data: dict, ck: _Checker) -> dict:
 
     # [script]
     s = ck.table(data.get("script", {}), "script", _SCRIPT_KEYS)
-    script: dict = {"duration": ck.number(s.get("duration", 5.0), "script.duration", gt=0.0)}
+    script: dict = {
+        "duration": ck.number(s.get("duration", 5.0), "script.duration", gt=0.0, limit=L.MAX_TIME)
+    }
     paths = []
-    for i, p in enumerate(ck.array_of_tables(s.get("paths", []), "script.paths")):
+    for i, p in enumerate(_tables(s.get("paths", []), "script.paths", ck, L.MAX_PATHS, "paths")):
         path = f"script.paths[{i}]"
         ck.table(p, path, _PATH_KEYS, ("object", "times", "points"))
         obj = ck.name(p["object"], path + ".object")
         if obj not in names:
             ck.fail(
                 path + ".object",
-                f"expected the name of a constraint or probe, got {obj!r}" + _known(names),
+                f"expected the name of a constraint or probe, got {echo(obj)}" + _known(names),
             )
         allowed = PATH_PROPERTIES.get(names[obj], ())
         if not allowed:
@@ -271,7 +284,14 @@ def _validate(data: dict, ck: _Checker) -> dict:
                 path + ".object", f"{obj!r} is a {names[obj]}, which has no target a path can drive"
             )
         prop = ck.string(p.get("property", allowed[0]), path + ".property", allowed)
-        times = ck.numbers(p["times"], path + ".times", min_count=1)
+        times = ck.numbers(
+            p["times"],
+            path + ".times",
+            min_count=1,
+            max_count=L.MAX_KEYS,
+            what="keyframes",
+            limit=L.MAX_TIME,
+        )
         for k in range(1, len(times)):
             if not times[k] > times[k - 1]:
                 ck.fail(
@@ -280,7 +300,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
                 )
         if times[0] < 0:
             ck.fail(f"{path}.times[0]", f"expected a time >= 0, got {times[0]!r}")
-        pts = ck.points(p["points"], path + ".points")
+        pts = ck.points(p["points"], path + ".points", max_count=L.MAX_KEYS, what="keyframes")
         if len(pts) != len(times):
             ck.fail(
                 path + ".points", f"expected {len(times)} points (one per time), got {len(pts)}"
@@ -288,18 +308,19 @@ def _validate(data: dict, ck: _Checker) -> dict:
         paths.append({"object": obj, "property": prop, "times": times, "points": pts})
     script["paths"] = paths
     events = []
-    for i, e in enumerate(ck.array_of_tables(s.get("events", []), "script.events")):
+    items = _tables(s.get("events", []), "script.events", ck, L.MAX_KEYS, "events")
+    for i, e in enumerate(items):
         path = f"script.events[{i}]"
         ck.table(e, path, _EVENT_KEYS, ("time", "object", "action"))
         obj = ck.name(e["object"], path + ".object")
         if obj not in names:
             ck.fail(
                 path + ".object",
-                f"expected the name of a constraint or probe, got {obj!r}" + _known(names),
+                f"expected the name of a constraint or probe, got {echo(obj)}" + _known(names),
             )
         events.append(
             {
-                "time": ck.number(e["time"], path + ".time", ge=0.0),
+                "time": ck.number(e["time"], path + ".time", ge=0.0, limit=L.MAX_TIME),
                 "object": obj,
                 "action": ck.string(e["action"], path + ".action", ("enable", "disable")),
             }
@@ -309,7 +330,8 @@ def _validate(data: dict, ck: _Checker) -> dict:
 
     # [[scenery]]
     scenery = []
-    for i, item in enumerate(ck.array_of_tables(data.get("scenery", []), "scenery")):
+    items = _tables(data.get("scenery", []), "scenery", ck, L.MAX_SCENERY, "scenery items")
+    for i, item in enumerate(items):
         path = f"scenery[{i}]"
         if "type" not in item:
             ck.fail(
@@ -326,19 +348,19 @@ def _validate(data: dict, ck: _Checker) -> dict:
             elif k == "normal":
                 out[k] = ck.vector(v, kp, nonzero=True)
             elif k in ("radius", "height"):
-                out[k] = ck.number(v, kp, gt=0.0)
+                out[k] = ck.number(v, kp, gt=0.0, limit=L.MAX_COORDINATE)
             elif k == "width":
-                out[k] = ck.number(v, kp, gt=0.0)
+                out[k] = ck.number(v, kp, gt=0.0, limit=L.MAX_COORDINATE)
             elif k == "points":
                 out[k] = ck.points(v, kp, min_count=2)
             elif k == "closed":
                 out[k] = ck.boolean(v, kp)
             elif k in ("name", "color"):
-                out[k] = ck.string(v, kp)
+                out[k] = ck.string(v, kp, max_len=L.MAX_NAME)
             elif k == "attach":
                 ref = ck.name(v, kp)
                 if names.get(ref) is None or names[ref] == "Probe":
-                    ck.fail(kp, f"expected the name of a constraint, got {ref!r}")
+                    ck.fail(kp, f"expected the name of a constraint, got {echo(ref)}")
                 out[k] = ref
         if t in ("ring", "sphere") and "center" not in out and "attach" not in out:
             ck.fail(path + ".center", "missing required key (give center or attach)")
@@ -361,21 +383,31 @@ def _validate(data: dict, ck: _Checker) -> dict:
             view[k] = lim
         elif k == "size":
             sz = ck.vector(val, kp, size=2)
-            if min(sz) <= 0:
-                ck.fail(kp, f"expected positive sizes, got {val!r}")
+            if min(sz) <= 0 or max(sz) > L.MAX_FIGURE_INCHES:
+                ck.fail(
+                    kp,
+                    f"expected sizes > 0 and <= {L.MAX_FIGURE_INCHES:g} inches, got {echo(val)}",
+                )
             view[k] = sz
         elif k == "dpi":
-            view[k] = ck.integer(val, kp, ge=10)
+            view[k] = ck.integer(val, kp, ge=10, le=L.MAX_DPI, what="dots per inch")
         elif k in ("samples", "surface_samples", "surface_lines"):
-            view[k] = ck.integer(val, kp, ge=2)
+            top = {
+                "samples": L.MAX_VIEW_SAMPLES,
+                "surface_samples": L.MAX_SURFACE_SAMPLES,
+                "surface_lines": L.MAX_SURFACE_LINES,
+            }[k]
+            view[k] = ck.integer(val, kp, ge=2, le=top, what=k.replace("_", " "))
         elif k == "fps":
-            view[k] = ck.number(val, kp, gt=0.0)
+            view[k] = ck.number(val, kp, ge=L.MIN_FPS, le=L.MAX_FPS)
         elif k in ("show_polygon", "show_control_points", "show_inactive"):
             view[k] = ck.boolean(val, kp)
         elif k == "title":
             view[k] = ck.string(val, kp)
         elif k == "strip":
-            view[k] = ck.numbers(val, kp, min_count=1)
+            view[k] = ck.numbers(
+                val, kp, min_count=1, max_count=L.MAX_STRIP, what="strip times", limit=L.MAX_TIME
+            )
     if ("right" in view) != ("up" in view):
         ck.fail(
             "view.up" if "right" in view else "view.right",
@@ -387,14 +419,42 @@ def _validate(data: dict, ck: _Checker) -> dict:
         r, u = np.array(view["right"]), np.array(view["up"])
         if np.linalg.norm(np.cross(r, u)) < 1e-9 * np.linalg.norm(r) * np.linalg.norm(u):
             ck.fail("view.up", "expected a direction not parallel to view.right")
+    if "size" in view:
+        px = (view["size"][0] * view.get("dpi", 100)) * (view["size"][1] * view.get("dpi", 100))
+        if px > L.MAX_PIXELS:
+            ck.fail("view.size", f"at most {L.MAX_PIXELS} pixels (size x dpi), got {px:.3g}")
     spec["view"] = view
     return spec
+
+
+def _timestep(v, ck: _Checker) -> float:
+    """``world.timestep`` in [MIN_TIMESTEP, MAX_TIMESTEP] when positive (``> 0`` is the
+    engine's check: its error is reported at this key by ``scene.build``)."""
+    h = ck.number(v, "world.timestep", limit=math.inf)
+    if h > 0 and not L.MIN_TIMESTEP <= h <= L.MAX_TIMESTEP:
+        ck.fail(
+            "world.timestep",
+            f"expected a time step in [{L.MIN_TIMESTEP:g}, {L.MAX_TIMESTEP:g}] s, got {h!r}",
+        )
+    return h
+
+
+def _tables(v, path: str, ck: _Checker, most: int, what: str) -> list:
+    """An array of tables of at most ``most`` entries (counted before any is checked)."""
+    if isinstance(v, list) and len(v) > most:
+        ck.fail(path, f"at most {most} {what}, got {len(v)}")
+    return ck.array_of_tables(v, path)
+
+
+def _count(n) -> int:
+    """Control points of a body: ``n`` (curve) or ``nu * nv`` (surface)."""
+    return n[0] * n[1] if isinstance(n, tuple) else n
 
 
 def _known(names: dict) -> str:
     if not names:
         return " (the scene defines none)"
-    return " (known: " + ", ".join(sorted(names)) + ")"
+    return " (known: " + L.clip(", ".join(sorted(names)), 200) + ")"
 
 
 def _is_surface(body_n: dict, name) -> bool:
@@ -439,7 +499,10 @@ def _body_ref(v, path, ck: _Checker, body_n: dict) -> str:
     name = ck.name(v, path)
     if name not in body_n:
         ck.fail(
-            path, f"expected the name of a body, got {name!r} (bodies: " + ", ".join(body_n) + ")"
+            path,
+            f"expected the name of a body, got {echo(name)} (bodies: "
+            + L.clip(", ".join(body_n), 200)
+            + ")",
         )
     return name
 

@@ -55,10 +55,9 @@ class Scene:
 
     @duration.setter
     def duration(self, value: float):
-        value = float(value)
-        if not value > 0:
-            raise ValueError(f"duration must be > 0, got {value}")
-        self.spec["script"]["duration"] = value
+        from .io import _duration
+
+        self.spec["script"]["duration"] = _duration(value)
 
     @property
     def time(self) -> float:
@@ -145,8 +144,11 @@ class Scene:
             raise TypeError("advance() takes either a duration (seconds) or steps=n")
         if steps is None:
             duration = float(duration)
-            if not duration >= 0 or not math.isfinite(duration):
-                raise ValueError(f"duration must be a finite number >= 0, got {duration}")
+            if not duration >= 0 or not math.isfinite(duration / dt):
+                raise ValueError(
+                    f"duration: expected a number of seconds >= 0 that is a finite number of "
+                    f"steps of {dt:g} s, got {duration!r}"
+                )
             steps = int(round(duration / dt))
         else:
             if isinstance(steps, bool) or int(steps) != steps or steps < 0:

@@ -1,0 +1,90 @@
+"""Size and range limits of scene files (documented in ``docs/scenes.md``, "Limits").
+
+Every count is checked before anything of that size is allocated (a generator's ``n`` before
+the points are made, a file's size before it is read), so a short file cannot make the loader
+take gigabytes. The limits are far above what the shipped scenes use (at most 90 control points
+per curve, 7 x 7 per surface, 17 constraints, 16 scenery items, 3 spring samples) and cover
+every scene a laptop steps at interactive rates; the Python API (``ss.bspline``,
+``World.add_curve``) has no count limit (bench/run.py builds 100 000-point curves through it).
+
+Measured on the 2-core CI machine (``/usr/bin/time``, build plus 20 steps): a 100 000-point
+curve with springs of 3 samples per span peaks at 237 MB and 0.8 s; a 316 x 316 surface with
+cloth at 256 MB and 0.8 s; the same curve with 32 samples per span took 1.6 GB, hence the
+budget on spring samples below.
+"""
+
+from __future__ import annotations
+
+MAX_FILE_BYTES = 16 * 2**20
+"""A scene file is at most 16 MiB (a saved 100 000-point curve with its state is about 13 MiB);
+checked before the file is read, so parsing a file costs at most a few hundred MB."""
+
+MAX_NESTING = 12
+"""Arrays and tables nested at most 12 deep (the deepest key of the format,
+``bodies[0].state.control_points[i][j][k]`` of a surface, is 6 deep)."""
+
+MAX_STRING = 4096
+"""Characters in any string value (descriptions, notes, titles)."""
+
+MAX_NAME = 64
+"""Characters in a name (bodies, constraints, probes, scenery) and a colour."""
+
+MAX_ECHO = 80
+"""Characters of an input value quoted back in an error message (longer ones end with ...)."""
+
+MAX_BODIES = 100
+MAX_CONTROL_POINTS = 100_000
+"""Control points of one body (curve ``n``, surface ``nu * nv``) and of all bodies together."""
+MAX_SPRING_SAMPLES = 500_000
+"""Discrete spring samples of a body: ``samples * n`` for a curve, ``samples**2 * nu * nv`` for
+cloth (the engine's spring memory grows with it, about 500 bytes per sample)."""
+MAX_SAMPLES = 16
+"""``springs.samples`` and ``cloth.samples`` (samples per span)."""
+MAX_DEGREE = 9
+"""The engine's largest B-spline degree (``crates/slidespline/src/basis``, ``MAX_DEGREE``)."""
+MAX_CONSTRAINTS = 10_000
+MAX_PROBES = 1_000
+MAX_SCENERY = 10_000
+MAX_PATHS = 1_000
+MAX_KEYS = 100_000
+"""Keyframes of one script path, and script events in total."""
+MAX_STRIP = 100
+"""Times in ``view.strip``."""
+MAX_ARRAY = 200_000
+"""Any other array (polyline vertices, scenery polylines, knots)."""
+
+MAX_COORDINATE = 1e6
+"""Largest ``|x|`` of a point, vector, target or size (m): lengths and energies of such points
+stay finite (``1e308`` gave ``length nan``)."""
+MAX_NUMBER = 1e12
+"""Largest ``|x|`` of any other number (masses, stiffnesses, damping, angles, ...)."""
+MAX_TIME = 1e6
+"""Largest time (s): ``world.time``, ``script.duration``, path and event times, ``--duration``."""
+MIN_TIMESTEP = 1e-9
+MAX_TIMESTEP = 1.0
+"""``world.timestep`` in [1e-9, 1] s: the step count of any run (at most 1e15) stays an integer
+and no shipped stiffness is stable anywhere near 1 s (the stability check against the bodies'
+stiffness is the engine's)."""
+MAX_FPS = 1000.0
+MIN_FPS = 1e-3
+"""``view.fps`` and ``--fps`` in [1e-3, 1000] frames per simulated second (the GIF writer needs
+a frame duration of a few milliseconds to hours)."""
+MAX_RECORD_RATE = 1e6
+MIN_RECORD_RATE = 1e-3
+MAX_DPI = 1200
+MAX_FIGURE_INCHES = 100.0
+MAX_PIXELS = 100_000_000
+"""``view.size`` times ``view.dpi``: width x height of a picture at most 1e8 pixels."""
+MAX_VIEW_SAMPLES = 100_000
+MAX_SURFACE_SAMPLES = 1_000
+MAX_SURFACE_LINES = 1_000
+
+
+def clip(text: str, limit: int = MAX_ECHO) -> str:
+    """``text`` cut to ``limit`` characters, the cut marked with an ellipsis."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def echo(value) -> str:
+    """``repr(value)`` for an error message, at most MAX_ECHO characters."""
+    return clip(repr(value))
