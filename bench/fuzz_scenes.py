@@ -280,6 +280,12 @@ def make_case(seed: int, index: int, sources: dict) -> tuple[str, list]:
             args += ["--fps", rng.choice(("1e-300", "nan", "1e308", "-1", "20"))]
         elif extra < 0.12:
             args = ["run", "--duration", rng.choice(("1e308", "nan", "-1", "0.002")), "-q"]
+        elif extra < 0.135:  # pictures: the mutated [view] reaches Matplotlib
+            args += ["--png", "{tmp}/out.png"]
+        elif extra < 0.14:
+            args += ["--png", "{tmp}/out.png", "--strip", "view"]
+        elif extra < 0.143:
+            args = ["run", "--steps", "4", "-q", "--gif", "{tmp}/out.gif"]
     return text, args
 
 
