@@ -257,6 +257,17 @@ def test_cli_bad_option_is_one_line(capsys):
     assert len(err.strip().splitlines()) == 1 and "--fps" in err and "Traceback" not in err
 
 
+def test_cli_scene_name_of_5000_characters_is_cut(capsys):
+    msg = one_line_error(capsys, "info", "a" * 5000)
+    assert "a" * 77 + "..." in msg and "a" * 78 not in msg, msg
+
+
+def test_cli_unwritable_output_is_one_line(tmp_path, capsys):
+    out = str(tmp_path / "no-such-dir" / "x.toml")
+    msg = one_line_error(capsys, "run", scene(tmp_path), "--steps", "1", "-q", "--save", out)
+    assert "No such file or directory" in msg
+
+
 def test_cli_real_entry_point_is_one_line(tmp_path):
     """The installed entry (``python -m slidespline.cli``), not only ``cli.main``."""
     path = scene(tmp_path, duration="1e308")
@@ -357,6 +368,16 @@ def test_file_size_is_checked_before_reading(tmp_path):
     )
 
 
+@pytest.mark.parametrize("unit", ["[],", "0,", "{},", "x=1\n", "[[a]]\n"])
+def test_token_count_is_checked_before_parsing(unit):
+    """2.1 million values of any kind are refused before the parser makes an object (16 MiB of
+    ``[],`` used to take 880 MB in the parser; duplicate keys are not even looked at)."""
+    n = L.MAX_TOKENS // (2 if unit == "[[a]]\n" else 1) + 100_000
+    text = unit * n if unit.startswith(("x", "[[")) else "a = [" + unit * n + "]\n"
+    with pytest.raises(SceneError, match=rf"^<string>: at most {L.MAX_TOKENS} values "):
+        scene_from_text(text)
+
+
 def test_view_sizes_are_bounded():
     base = '[[bodies]]\nname = "c"\nkind = "bspline"\nmass = 1.0\npoints = ' + (
         "[[0,0,0],[1,0,0],[2,0,0],[3,0,0]]\n"
@@ -393,6 +414,7 @@ def test_docs_state_every_limit():
     doc = (ROOT / "docs" / "scenes.md").read_text(encoding="utf-8")
     for name in (
         "MAX_FILE_BYTES",
+        "MAX_TOKENS",
         "MAX_NESTING",
         "MAX_STRING",
         "MAX_NAME",

@@ -499,7 +499,8 @@ def _main(argv) -> int:
     except ValueError as e:  # SceneError is a ValueError
         msg = str(e)
     except OSError as e:
-        msg = f"{e.strerror or type(e).__name__}: {e.filename}" if e.filename else f"{e}"
+        name = _echo(str(e.filename)) if e.filename else ""
+        msg = f"{e.strerror or type(e).__name__}: {name}" if name else f"{e}"
     except ImportError as e:
         if debug:
             raise

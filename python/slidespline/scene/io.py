@@ -23,10 +23,13 @@ SCENES_DIR = Path(__file__).resolve().parents[1] / "scenes"
 def scene_path(name_or_path) -> Path:
     """Resolve a shipped scene name or a file path to a path (SceneError if neither)."""
     p = Path(os.fspath(name_or_path))
-    if p.exists() or p.suffix == ".toml" or len(p.parts) > 1:
-        if not p.is_file():
-            raise SceneError(f"{p}: no such scene file")
-        return p
+    try:
+        if p.exists() or p.suffix == ".toml" or len(p.parts) > 1:
+            if not p.is_file():
+                raise SceneError(f"{L.clip(str(p))}: no such scene file")
+            return p
+    except OSError as e:  # e.g. a name longer than the file system allows
+        raise SceneError(f"{L.clip(str(p))}: cannot read: {e.strerror or e}") from None
     shipped = SCENES_DIR / f"{p.name}.toml"
     if shipped.is_file():
         return shipped
@@ -77,6 +80,11 @@ def _parse(text: str, source: str) -> dict:
     """TOML text -> a document within the size and nesting limits, else SceneError."""
     if len(text) > L.MAX_FILE_BYTES:
         raise SceneError(f"{source}: at most {L.MAX_FILE_BYTES} characters in a scene, got more")
+    n = sum(text.count(c) for c in "[{=,")
+    if n > L.MAX_TOKENS:  # before parsing: each value costs the parser 30-150 bytes
+        raise SceneError(
+            f"{source}: at most {L.MAX_TOKENS} values ('[', '{{', '=' and ',' characters), got {n}"
+        )
     deep = f"{source}: arrays and tables nested deeper than {L.MAX_NESTING} levels"
     try:
         data = _toml.loads(text)

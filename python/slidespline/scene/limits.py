@@ -19,6 +19,12 @@ MAX_FILE_BYTES = 16 * 2**20
 """A scene file is at most 16 MiB (a saved 100 000-point curve with its state is about 13 MiB);
 checked before the file is read, so parsing a file costs at most a few hundred MB."""
 
+MAX_TOKENS = 2_000_000
+"""At most two million ``[``, ``{``, ``=`` and ``,`` characters in a file: an upper bound on its
+values (every array element but the last is followed by a comma, every key by ``=``), counted
+in the raw text before parsing (inside strings too). Without it 16 MiB of ``[],`` took 880 MB
+and 16 MiB of ``0,`` 12.7 s to parse; a saved 100 000-point curve has about 1.2 million."""
+
 MAX_NESTING = 12
 """Arrays and tables nested at most 12 deep (the deepest key of the format,
 ``bodies[0].state.control_points[i][j][k]`` of a surface, is 6 deep)."""
