@@ -26,8 +26,8 @@ in the raw text before parsing (inside strings too). Without it 16 MiB of ``[],`
 and 16 MiB of ``0,`` 12.7 s to parse; a saved 100 000-point curve has about 1.2 million."""
 
 MAX_NESTING = 12
-"""Arrays and tables nested at most 12 deep (the deepest key of the format,
-``bodies[0].state.control_points[i][j][k]`` of a surface, is 6 deep)."""
+"""Arrays and tables nested at most 12 deep, the document itself counted (the deepest value
+of the format, ``bodies[0].state.control_points[i][j][k]`` of a surface, is 7 deep)."""
 
 MAX_STRING = 4096
 """Characters in any string value (descriptions, notes, titles)."""
