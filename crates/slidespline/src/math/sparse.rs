@@ -1,8 +1,11 @@
-//! Thin wrapper over faer's sparse `LDLᵀ` factorisation (AMD ordering,
-//! symbolic analysis reused while the pattern does not change).
+//! Thin wrapper over faer's sparse `LDLᵀ` factorisation (AMD ordering constrained so that
+//! every constraint row follows the control points it touches; symbolic analysis reused while
+//! the pattern does not change).
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::perm::PermRef;
+use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LdltRef, SymbolicCholesky, SymmetricOrdering};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
@@ -52,12 +55,25 @@ pub struct SparseLdlt {
 }
 
 impl SparseLdlt {
-    /// Symbolic analysis (AMD ordering) of the pattern of `a`.
-    pub fn analyse(a: &UpperCsc) -> Self {
+    /// Symbolic analysis of the pattern of `a`, whose first `n_primal` unknowns are the
+    /// control points' (positive block) and the rest constraint rows (negative block).
+    ///
+    /// The ordering is AMD's, except that a constraint row is never eliminated before every
+    /// control-point unknown it touches: its pivot is then `−(δ + (L M⁻¹ Lᵀ)_rr)`-like, not the
+    /// bare `−δ` (`δ = 1e-8 s̄`) that an early elimination leaves, which costs about 1e-8
+    /// relative accuracy in the solution (measured on loops held at four points and on the
+    /// shoelace; `tests/test_dynamics_reference.py`).
+    pub fn analyse(a: &UpperCsc, n_primal: usize) -> Self {
         let matrix = a.faer();
-        let symbolic =
-            factorize_symbolic_cholesky(matrix.symbolic(), Side::Upper, SymmetricOrdering::Amd, Default::default())
-                .expect("symbolic analysis of a valid pattern");
+        let (fwd, inv) = constrained_amd(a, n_primal);
+        let perm = PermRef::new_checked(&fwd, &inv, a.n);
+        let symbolic = factorize_symbolic_cholesky(
+            matrix.symbolic(),
+            Side::Upper,
+            SymmetricOrdering::Custom(perm),
+            Default::default(),
+        )
+        .expect("symbolic analysis of a valid pattern");
         let l_values = vec![0.0; symbolic.len_val()];
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
@@ -91,4 +107,52 @@ impl SparseLdlt {
         ldlt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
         true
     }
+}
+
+/// AMD's order of `a`, with each unknown `≥ n_primal` moved right after the last unknown
+/// `< n_primal` it is coupled to (if AMD put it earlier). Returns `(forward, inverse)`.
+fn constrained_amd(a: &UpperCsc, n_primal: usize) -> (Vec<usize>, Vec<usize>) {
+    let n = a.n;
+    let mut fwd = vec![0usize; n];
+    let mut inv = vec![0usize; n];
+    let sym = SymbolicSparseColMat::new_checked(n, n, a.col_ptr.clone(), None, a.row_idx.clone());
+    let nnz = a.row_idx.len();
+    let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(n, nnz));
+    let ok = amd::order_maybe_unsorted(&mut fwd, &mut inv, sym.as_ref(), Default::default(), MemStack::new(&mut mem));
+    if ok.is_err() {
+        fwd.iter_mut().enumerate().for_each(|(k, x)| *x = k);
+    }
+    // Constraint unknowns coupled to each primal unknown, and how many primal unknowns each waits for.
+    let mut waits = vec![0usize; n];
+    let mut coupled: Vec<Vec<usize>> = vec![Vec::new(); n_primal];
+    for j in n_primal..n {
+        for &i in &a.row_idx[a.col_ptr[j]..a.col_ptr[j + 1]] {
+            if i < n_primal {
+                waits[j] += 1;
+                coupled[i].push(j);
+            }
+        }
+    }
+    let mut order = Vec::with_capacity(n);
+    let mut deferred = vec![false; n];
+    for &v in &fwd {
+        if v < n_primal {
+            order.push(v);
+            for &c in &coupled[v] {
+                waits[c] -= 1;
+                if waits[c] == 0 && deferred[c] {
+                    order.push(c);
+                }
+            }
+        } else if waits[v] == 0 {
+            order.push(v);
+        } else {
+            deferred[v] = true;
+        }
+    }
+    debug_assert_eq!(order.len(), n);
+    for (k, &v) in order.iter().enumerate() {
+        inv[v] = k;
+    }
+    (order, inv)
 }

@@ -92,7 +92,7 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
             ws.base[csc.position(i, j).expect("in pattern")] += v;
         }
         ws.pos = trip[mass_len..].iter().map(|&(i, j, _)| csc.position(i, j).expect("in pattern")).collect();
-        ws.ldlt = Some(SparseLdlt::analyse(&csc));
+        ws.ldlt = Some(SparseLdlt::analyse(&csc, n_dof));
         ws.key = key;
         ws.analyses += 1;
     }

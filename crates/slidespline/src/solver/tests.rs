@@ -11,7 +11,7 @@
 //! `constraint::tests`); `ε_j = ε |Ls_j|² / s̄` with `s̄` the group's mean row scale.
 
 use super::rows::{assemble, AssembleWs, Rows};
-use super::{solve, transform, LinearSolver, Solution, SolverKind, SolverWs};
+use super::{solve, transform, LinearSolver, Solution, SolverKind, SolverWs, DELTA_REL};
 use crate::arena::Arena;
 use crate::body::{BodySet, Scratch};
 use crate::constraint::link::Side;
@@ -20,10 +20,11 @@ use crate::constraint::{ConstraintSet, ConstraintSpec as S};
 use crate::force;
 use crate::term::{BodyId, FreeVarId, OnExit};
 
-/// `|A − A_dense|` allowed, relative to `max |A_dense|`: the solver regularises every row by
-/// `δ = 1e-8 s̄` (`DELTA_REL`), which moves the solution by about `1e-8` times the condition
-/// of the tiny system; `1e-6` leaves two orders of margin.
-const DENSE_TOL: f64 = 1e-6;
+/// `|A − A_dense|` allowed, relative to `max |A_dense|`. The dense system carries the same
+/// regularisation `δ = DELTA_REL · s̄` as the engine, so only round-off separates them (about
+/// 1e-14 here); an elimination order that pivots on a bare `−δ` loses about 1e-8, which this
+/// bound catches.
+const DENSE_TOL: f64 = 1e-10;
 /// `ε` of the test: large enough that the `ε` and exact solutions differ visibly.
 const EPSILON: f64 = 0.05;
 
@@ -34,6 +35,10 @@ fn constraints(bodies: &BodySet, c: BodyId, s: BodyId) -> ConstraintSet {
         S::FixedPoint { body: c, s: 0.0, target: None, axes: crate::constraint::Axes::XYZ },
         S::SlidingPoint { body: c, s: Some(0.45), target: Some([0.4, 0.1, 0.0]), on_exit: r },
         S::DoubleSliding { body: c, s1: 0.7, s2: 0.9, on_exit: r },
+        // A loop held at four points with a knot at its crossing: rows far apart along the curve.
+        S::FixedPoint { body: c, s: 0.3, target: None, axes: crate::constraint::Axes::XYZ },
+        S::FixedPoint { body: c, s: 0.6, target: None, axes: crate::constraint::Axes::XYZ },
+        S::RunningKnot { body: c, s: 0.15, anchor: 0.5, on_exit: r },
         S::SurfaceSlidingPoint { body: s, uv: Some([0.4, 0.6]), target: None, on_exit: r },
         S::Link {
             a: Side { body: c, at: [1.0, 0.0], free: false },
@@ -125,6 +130,7 @@ fn check(solver: SolverKind, linear: LinearSolver) {
                 a[col][row] = -g.ls[r * gnf + j];
             }
             rhs[row] = g.e_raw[r];
+            a[row][row] = DELTA_REL * s_bar;
             row += 1;
         }
         if solver == SolverKind::Epsilon {
