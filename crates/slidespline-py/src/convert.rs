@@ -65,6 +65,8 @@ pub fn free_dict(d: &Bound<'_, PyDict>, f: &[FreeVar]) -> PyResult<()> {
     d.set_item("s", vals)?;
     d.set_item("s_velocity", vels)?;
     d.set_item("exited", f.iter().any(|v| v.exited))?;
+    d.set_item("s_exited", f.iter().map(|v| v.exited).collect::<Vec<_>>())?;
+    d.set_item("s_pinned", f.iter().map(|v| v.pinned).collect::<Vec<_>>())?;
     if let Some(v) = f.first() {
         d.set_item("on_exit", v.on_exit.name())?;
     }

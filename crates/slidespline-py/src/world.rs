@@ -338,6 +338,20 @@ impl World {
     fn set_free_value(&mut self, id: usize, which: usize, value: f64) -> PyResult<()> {
         self.inner.set_free_value(cid(id), which, value).map_err(py_err)
     }
+    /// Value, rate and end flags of one free variable, as a saved world had them.
+    #[pyo3(signature = (id, which, value, velocity, pinned=false, exited=false))]
+    fn set_free_state(
+        &mut self,
+        id: usize,
+        which: usize,
+        value: f64,
+        velocity: f64,
+        pinned: bool,
+        exited: bool,
+    ) -> PyResult<()> {
+        let state = slidespline::FreeState { value, velocity, pinned, exited };
+        self.inner.set_free_state(cid(id), which, state).map_err(py_err)
+    }
     fn constraint_ids(&self) -> Vec<usize> {
         self.inner.constraint_ids().into_iter().map(cid_out).collect()
     }

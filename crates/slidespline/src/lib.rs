@@ -26,7 +26,7 @@ pub mod world;
 
 pub use basis::{Basis, CurveKind};
 pub use body::{ClothParams, CurveParams, SurfaceParams};
-pub use constraint::{Axes, ConstraintSpec};
+pub use constraint::{Axes, ConstraintSpec, FreeState};
 pub use error::{Error, Result};
 pub use force::springs::SpringParams;
 pub use settings::Settings;

@@ -67,9 +67,21 @@ impl Settings {
     pub fn epsilon(&self) -> f64 {
         self.epsilon
     }
-    /// Change `ε` (> 0).
+    /// Change `ε` (`≥` [`EPSILON_MIN`]); the settings are unchanged on error.
     pub fn set_epsilon(&mut self, e: f64) -> Result<()> {
-        self.epsilon = error::positive("epsilon", e)?;
+        error::positive("epsilon", e)?;
+        if e < EPSILON_MIN {
+            return Err(Error::arg(
+                "epsilon",
+                format!(
+                    "{e:e} is below {EPSILON_MIN:e}: the free variables' rows are then weighted \
+                     1/epsilon against the curve's, and their acceleration carries a relative \
+                     round-off of u/epsilon > 1e-4 (the solve stops being finite near 1e-16); \
+                     use solver=\"exact\" for the epsilon -> 0 limit"
+                ),
+            ));
+        }
+        self.epsilon = e;
         Ok(())
     }
     /// Baumgarte time constant `τ` in seconds (default `2 h`).
@@ -86,6 +98,14 @@ impl Settings {
     }
 }
 
+/// Smallest accepted dimensionless `ε` (docs/epsilon-stability.md §5–6).
+///
+/// A small `ε` adds no stability bound to the explicit step (the sliding mode's inertia is
+/// `ε_j + a ≈ (1 + ε)·|Ls|²/s̄`, not `ε_j`), but `σ̈ = Lsᵀλ/ε_j` is recovered from a component
+/// of `λ` that is a fraction `ε` of the others: its relative round-off is `u/ε`
+/// (`u = 1.1·10⁻¹⁶`). At `ε = 10⁻¹²` that is `1.1·10⁻⁴`; near `10⁻¹⁶` the solve is not finite.
+pub const EPSILON_MIN: f64 = 1e-12;
+
 fn check_tau(tau: f64, h: f64) -> Result<()> {
     error::positive("tau", tau)?;
     if h / tau >= MAX_STABLE_RATIO {
@@ -99,4 +119,20 @@ fn check_tau(tau: f64, h: f64) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn epsilon_below_the_round_off_bound_is_refused_and_changes_nothing() {
+        let mut s = Settings::new(1e-3, [0.0, 0.0, -9.81]).expect("settings");
+        s.set_epsilon(EPSILON_MIN).expect("the bound itself is accepted");
+        for e in [EPSILON_MIN / 2.0, 1e-16, 0.0, -1.0, f64::NAN] {
+            let err = s.set_epsilon(e).expect_err("refused").to_string();
+            assert!(err.contains("epsilon"), "{err}");
+            assert_eq!(s.epsilon(), EPSILON_MIN, "a refused epsilon left the settings changed");
+        }
+    }
 }

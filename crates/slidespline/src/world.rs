@@ -5,7 +5,7 @@
 use crate::arena::Arena;
 use crate::basis::Basis;
 use crate::body::{Body, BodySet, Curve, CurveParams, Surface, SurfaceParams};
-use crate::constraint::{Constraint, ConstraintSet, ConstraintSpec, Kind};
+use crate::constraint::{Constraint, ConstraintSet, ConstraintSpec, FreeState, Kind};
 use crate::error::{self, Error, Result};
 use crate::force::{self, probe::Probe, springs::SpringParams};
 use crate::pipeline::{self, Workspace};
@@ -170,6 +170,10 @@ impl World {
     /// Set the value of one of a constraint's free variables (`which` = 0 or 1).
     pub fn set_free_value(&mut self, id: ConstraintId, which: usize, value: f64) -> Result<()> {
         self.constraints.set_free_value(id, which, value)
+    }
+    /// Set value, rate and end flags of one of a constraint's free variables (a reload).
+    pub fn set_free_state(&mut self, id: ConstraintId, which: usize, state: FreeState) -> Result<()> {
+        self.constraints.set_free_state(id, which, state)
     }
     /// Constraints whose rows could not be satisfied together in the last step.
     pub fn conflicts(&self) -> &[ConstraintId] {

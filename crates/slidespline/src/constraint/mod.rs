@@ -37,7 +37,7 @@ pub mod set;
 use crate::body::BodySet;
 use crate::error::{Error, Result};
 pub use crate::term::{BodyId, ConstraintId, FreeVar, FreeVarId, OnExit, Param, Term};
-pub use set::{ConstraintSet, SharedFree};
+pub use set::{ConstraintSet, FreeState, SharedFree};
 
 /// The kind of a constraint, with what the user gave that is not in the terms.
 #[derive(Clone, Debug, PartialEq)]

@@ -6,7 +6,7 @@ use super::{tangent_sliding, Built, Constraint, Kind};
 use crate::arena::Arena;
 use crate::body::{Body, BodySet};
 use crate::error::{self, Error, Result};
-use crate::term::{BodyId, ConstraintId, FreeVar, FreeVarId, FreeVars, Param};
+use crate::term::{BodyId, ConstraintId, FreeVar, FreeVarId, FreeVars, OnExit, Param};
 
 /// The free variable of a constraint with exactly one (a sliding point, a running knot), as
 /// a tangent or curvature constraint that shares it needs it.
@@ -20,6 +20,19 @@ pub struct SharedFree {
     pub free: FreeVarId,
     /// Its value now.
     pub value: f64,
+}
+
+/// The state of one free variable that [`ConstraintSet::set_free_state`] sets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FreeState {
+    /// `σ ∈ [0, 1]`.
+    pub value: f64,
+    /// `σ̇`.
+    pub velocity: f64,
+    /// Held at an end under `on_exit = clamp`.
+    pub pinned: bool,
+    /// Left `[0, 1]` under `on_exit = release` (the constraint is then inactive).
+    pub exited: bool,
 }
 
 /// Constraints and their free variables.
@@ -187,6 +200,31 @@ impl ConstraintSet {
         let v = self.free.get_mut(f.0).expect("live free variable");
         v.value = value;
         v.velocity = 0.0;
+        Ok(())
+    }
+    /// Set the whole state of one of a constraint's free variables (`which` = 0 or 1): value,
+    /// rate and the end-of-domain flags, as a saved world had them. `pinned` (held at an end)
+    /// needs `on_exit = clamp` and a value of 0 or 1; `exited` needs `on_exit = release`.
+    /// Nothing changes on error.
+    pub fn set_free_state(&mut self, id: ConstraintId, which: usize, state: FreeState) -> Result<()> {
+        error::unit("s", state.value)?;
+        error::finite("s_velocity", state.velocity)?;
+        let f = *self
+            .get(id)?
+            .free_vars()
+            .get(which)
+            .ok_or_else(|| Error::arg("s", "this constraint has no free parameter to set"))?;
+        let v = self.free.get_mut(f.0).expect("live free variable");
+        if state.pinned && (v.on_exit != OnExit::Clamp || !(state.value == 0.0 || state.value == 1.0)) {
+            return Err(Error::arg("pinned", "only a clamped parameter (on_exit=\"clamp\") at 0 or 1 can be held"));
+        }
+        if state.exited && v.on_exit != OnExit::Release {
+            return Err(Error::arg("exited", "only a released parameter (on_exit=\"release\") can have exited"));
+        }
+        v.value = state.value;
+        v.velocity = state.velocity;
+        v.pinned = state.pinned;
+        v.exited = state.exited;
         Ok(())
     }
     /// Put back free-variable values from a copy of this set's store; false if the store's

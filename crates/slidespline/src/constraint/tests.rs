@@ -3,7 +3,7 @@
 //! `E` (eq. 10), which are `−d²g/dt²` along a motion with `q̈ = 0`, `σ̈ = 0`.
 
 use super::link::Side;
-use super::{Axes, ConstraintSet, ConstraintSpec as S};
+use super::{Axes, ConstraintSet, ConstraintSpec as S, FreeState};
 use crate::basis::Basis;
 use crate::body::{Body, BodySet, Curve, CurveParams, Surface, SurfaceParams};
 use crate::solver::rows::{assemble, AssembleWs, Rows};
@@ -281,4 +281,30 @@ fn an_exited_free_variable_takes_its_constraint_out_of_the_groups() {
     assert_eq!(members, vec![vec![fixed]]);
     set.set_active(ring, true).expect("re-enable");
     assert_eq!(set.is_active(ring), Ok(true), "enabling clears the exit");
+}
+
+#[test]
+fn a_free_state_is_set_whole_or_not_at_all() {
+    let (bodies, c, _) = fixture();
+    let mut set = ConstraintSet::default();
+    let ring = S::SlidingPoint { body: c, s: Some(0.5), target: None, on_exit: OnExit::Clamp };
+    let ring = set.insert(ring.build(&bodies, &set).expect("ring"));
+    let moving = FreeState { value: 0.25, velocity: -1.5, pinned: false, exited: false };
+    set.set_free_state(ring, 0, moving).expect("a moving parameter");
+    let f = set.free_vars_of(ring).expect("live")[0];
+    assert_eq!((f.value, f.velocity, f.pinned, f.exited), (0.25, -1.5, false, false));
+    // Refused, and nothing changes: held away from an end, exited under clamp, a bad rate.
+    let bad = [
+        FreeState { value: 0.5, velocity: 0.0, pinned: true, exited: false },
+        FreeState { value: 1.0, velocity: 0.0, pinned: false, exited: true },
+        FreeState { value: 0.5, velocity: f64::NAN, pinned: false, exited: false },
+        FreeState { value: 1.5, velocity: 0.0, pinned: false, exited: false },
+    ];
+    for state in bad {
+        assert!(set.set_free_state(ring, 0, state).is_err(), "{state:?} must be refused");
+        assert_eq!(set.free_vars_of(ring).expect("live")[0], f, "{state:?} changed the state");
+    }
+    let held = FreeState { value: 1.0, velocity: 0.0, pinned: true, exited: false };
+    set.set_free_state(ring, 0, held).expect("held at the end");
+    assert!(set.free_vars_of(ring).expect("live")[0].pinned);
 }
