@@ -329,6 +329,47 @@ generator = {{type = "line", n = 60000}}
     )
 
 
+def test_closest_point_searches_are_bounded():
+    """SlidingPoints without s on a 90 000-point lace: each search samples 32 points per span
+    in the engine (0.55 s each; a fuzzed spiral-lace with 17 took 11.7 s to build). Within the
+    budget the scene loads; one more search is refused at its key, and with s it loads."""
+    body = '[[bodies]]\nname = "c"\nkind = "bspline"\nmass = 1.0\n'
+    body += 'generator = {type = "line", n = 90000}\n'
+    eyelet = '[[constraints]]\ntype = "SlidingPoint"\nbody = "c"\ntarget = [0.5, 0.1, 0.0]\n'
+    per = 32 * (90000 - 1)
+    fits = L.MAX_SEARCH_SAMPLES // per
+    spec_text = body + eyelet * (fits + 1)
+    with pytest.raises(SceneError) as ei:
+        scene_from_text(spec_text)
+    assert str(ei.value) == (
+        f"<string>: constraints[{fits}].s: missing: the closest-point searches of the constraints"
+        f" without s would take {per * (fits + 1)} samples of their bodies, at most "
+        f"{L.MAX_SEARCH_SAMPLES} (give s)"
+    )
+    given = spec_text.replace("target = [0.5, 0.1, 0.0]\n", "target = [0.5, 0.1, 0.0]\ns = 0.5\n")
+    from slidespline.scene import parse_scene_text
+
+    assert len(parse_scene_text(given)["constraints"]) == fits + 1
+
+
+def test_constraints_on_surfaces_are_bounded():
+    """1 000 SlidingPoints on a 316 x 316 patch went past 2.5 GB in the engine's solve."""
+    body = '[[bodies]]\nname = "p"\nkind = "bspline_surface"\nmass = 1.0\n'
+    body += 'generator = {type = "plane", size = [1.0, 1.0], n = [%d, %d]}\n'
+    eyelet = '[[constraints]]\ntype = "SlidingPoint"\nbody = "p"\nuv = [0.5, 0.5]\n'
+    with pytest.raises(SceneError) as ei:
+        scene_from_text(body % (316, 316) + eyelet * 1000)
+    assert str(ei.value) == (
+        "<string>: constraints[20]: at most 20 constraints on the 316 x 316 surface 'p' "
+        "(constraints x control points at most 2000000), got 21"
+    )
+    with pytest.raises(SceneError, match=r"constraints\[200\]: at most 200 constraints on surf"):
+        scene_from_text(body % (7, 7) + eyelet * 201)
+    from slidespline.scene import parse_scene_text
+
+    assert len(parse_scene_text(body % (7, 7) + eyelet * 200)["constraints"]) == 200
+
+
 def test_array_of_tables_counts_are_checked_first():
     text = "[[bodies]]\n" * (L.MAX_BODIES + 1)
     with pytest.raises(SceneError) as ei:
@@ -425,6 +466,9 @@ def test_docs_state_every_limit():
         "MAX_SAMPLES",
         "MAX_DEGREE",
         "MAX_CONSTRAINTS",
+        "MAX_SEARCH_SAMPLES",
+        "MAX_SURFACE_CONSTRAINTS",
+        "MAX_SURFACE_LOAD",
         "MAX_PROBES",
         "MAX_SCENERY",
         "MAX_PATHS",

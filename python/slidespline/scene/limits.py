@@ -49,6 +49,21 @@ MAX_SAMPLES = 16
 MAX_DEGREE = 9
 """The engine's largest B-spline degree (``crates/slidespline/src/basis``, ``MAX_DEGREE``)."""
 MAX_CONSTRAINTS = 10_000
+MAX_SURFACE_CONSTRAINTS = 200
+MAX_SURFACE_LOAD = 2_000_000
+"""Constraints on surfaces: at most 200 in a scene, and, per surface, (constraints on it) x
+(its control points) at most 2e6. The engine's solve with surface constraints grows much faster
+than with curve ones (measured, 3 steps: 200 SlidingPoints on a 100 x 100 patch 4.1 s at
+285 MB; 1 000 on 100 x 100 10.6 s at 520 MB; 500 on 141 x 141 22 s at 810 MB; 1 000 on
+316 x 316 and 10 000 on 10 x 10 went past 2.5 GB; 3 000 on 7 x 7 took 17 s per step), while
+3 000 SlidingPoints on a 10 000-point curve take 0.19 s. The shipped scenes have at most 12
+on a 7 x 7 patch."""
+MAX_SEARCH_SAMPLES = 20_000_000
+"""Samples of the engine's closest-point searches at build time, summed over the constraints
+that give a target but no parameter (a SlidingPoint without ``s``/``uv``): 32 per span of a
+curve, 256 per span pair of a surface (``crates/slidespline/src/body``, closest_parameter).
+Measured 0.19 us per sample: at most ~4 s. Without it 10 000 eyelets on a 100 000-point lace
+would take ~1.5 h to build; the shipped scenes need at most 46 000."""
 MAX_PROBES = 1_000
 MAX_SCENERY = 10_000
 MAX_PATHS = 1_000

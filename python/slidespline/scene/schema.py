@@ -240,6 +240,8 @@ def _validate(data: dict, ck: _Checker) -> dict:
                     f"{ref!r} slides on the surface {by_name[ref]['body']!r}; a {c['type']} "
                     "needs a sliding point on a curve",
                 )
+    _search_budget(constraints, body_n, ck)
+    _surface_budget(constraints, body_n, ck)
     spec["constraints"] = constraints
 
     # [[probes]]
@@ -425,6 +427,55 @@ def _validate(data: dict, ck: _Checker) -> dict:
             ck.fail("view.size", f"at most {L.MAX_PIXELS} pixels (size x dpi), got {px:.3g}")
     spec["view"] = view
     return spec
+
+
+def _surface_budget(constraints: list, body_n: dict, ck: _Checker) -> None:
+    """At most MAX_SURFACE_CONSTRAINTS constraints on surfaces, and per surface (constraints on
+    it) x (its control points) at most MAX_SURFACE_LOAD (the engine's cost, limits.py)."""
+    on: dict[str, int] = {}
+    count = 0
+    for i, c in enumerate(constraints):
+        keys = [f.key for f in KINDS[c["type"]].fields if f.check in ("body", "surface")]
+        surfaces = {c[k] for k in keys if k in c and _is_surface(body_n, c[k])}
+        if not surfaces:
+            continue
+        count += 1
+        if count > L.MAX_SURFACE_CONSTRAINTS:
+            ck.fail(
+                f"constraints[{i}]",
+                f"at most {L.MAX_SURFACE_CONSTRAINTS} constraints on surfaces, got more",
+            )
+        for name in sorted(surfaces):
+            on[name] = on.get(name, 0) + 1
+            nu, nv = body_n[name]
+            if on[name] * nu * nv > L.MAX_SURFACE_LOAD:
+                ck.fail(
+                    f"constraints[{i}]",
+                    f"at most {L.MAX_SURFACE_LOAD // (nu * nv)} constraints on the {nu} x {nv} "
+                    f"surface {name!r} (constraints x control points at most "
+                    f"{L.MAX_SURFACE_LOAD}), got {on[name]}",
+                )
+
+
+def _search_budget(constraints: list, body_n: dict, ck: _Checker) -> None:
+    """The engine finds the start parameter of a kind whose ``where`` is optional by sampling
+    its body (32 samples per span of a curve, 256 per span pair of a surface) when the entry
+    gives a target and no ``s``/``uv``: the samples of all such searches are bounded."""
+    total = 0
+    for i, c in enumerate(constraints):
+        if KINDS[c["type"]].where != "optional" or "s" in c or "uv" in c or "target" not in c:
+            continue
+        n = body_n[c["body"]]
+        surface = isinstance(n, tuple)
+        total += 256 * (n[0] - 1) * (n[1] - 1) if surface else 32 * (n - 1)
+        if total > L.MAX_SEARCH_SAMPLES:
+            key = "uv" if surface else "s"
+            ck.fail(
+                f"constraints[{i}].{key}",
+                f"missing: the closest-point searches of the constraints without {key} would "
+                f"take {total} samples of their bodies, at most {L.MAX_SEARCH_SAMPLES} "
+                f"(give {key})",
+            )
 
 
 def _timestep(v, ck: _Checker) -> float:
