@@ -370,6 +370,21 @@ def test_constraints_on_surfaces_are_bounded():
     assert len(parse_scene_text(body % (7, 7) + eyelet * 200)["constraints"]) == 200
 
 
+def test_constraints_joining_two_bodies_are_bounded():
+    bodies = "".join(
+        f'[[bodies]]\nname = "c{k}"\nkind = "bspline"\nmass = 1.0\n'
+        f'generator = {{type = "line", start = [0, {k}, 0], end = [1, {k}, 0], n = 8}}\n'
+        for k in range(2)
+    )
+    link = '[[constraints]]\ntype = "Link"\na = "c0"\nb = "c1"\nat_a = 0.5\nat_b = 0.5\n'
+    with pytest.raises(SceneError) as ei:
+        scene_from_text(bodies + link * (L.MAX_COUPLINGS + 1))
+    assert str(ei.value) == (
+        f"<string>: constraints[{L.MAX_COUPLINGS}]: at most {L.MAX_COUPLINGS} constraints "
+        "joining two bodies, got more"
+    )
+
+
 def test_array_of_tables_counts_are_checked_first():
     text = "[[bodies]]\n" * (L.MAX_BODIES + 1)
     with pytest.raises(SceneError) as ei:
@@ -469,6 +484,7 @@ def test_docs_state_every_limit():
         "MAX_SEARCH_SAMPLES",
         "MAX_SURFACE_CONSTRAINTS",
         "MAX_SURFACE_LOAD",
+        "MAX_COUPLINGS",
         "MAX_PROBES",
         "MAX_SCENERY",
         "MAX_PATHS",

@@ -58,6 +58,10 @@ than with curve ones (measured, 3 steps: 200 SlidingPoints on a 100 x 100 patch 
 316 x 316 and 10 000 on 10 x 10 went past 2.5 GB; 3 000 on 7 x 7 took 17 s per step), while
 3 000 SlidingPoints on a 10 000-point curve take 0.19 s. The shipped scenes have at most 12
 on a 7 x 7 patch."""
+MAX_COUPLINGS = 1_000
+"""Constraints joining two bodies (Link): at most 1 000. Measured, 3 steps on 100 curves of
+1 000 points: 200 Links 1.5 s at 465 MB, 1 000 Links 2.1 s at 543 MB, 3 000 Links 10.6 s at
+854 MB."""
 MAX_SEARCH_SAMPLES = 20_000_000
 """Samples of the engine's closest-point searches at build time, summed over the constraints
 that give a target but no parameter (a SlidingPoint without ``s``/``uv``): 32 per span of a

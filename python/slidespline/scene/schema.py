@@ -430,13 +430,22 @@ def _validate(data: dict, ck: _Checker) -> dict:
 
 
 def _surface_budget(constraints: list, body_n: dict, ck: _Checker) -> None:
-    """At most MAX_SURFACE_CONSTRAINTS constraints on surfaces, and per surface (constraints on
-    it) x (its control points) at most MAX_SURFACE_LOAD (the engine's cost, limits.py)."""
+    """At most MAX_SURFACE_CONSTRAINTS constraints on surfaces, per surface (constraints on it)
+    x (its control points) at most MAX_SURFACE_LOAD, and at most MAX_COUPLINGS constraints
+    joining two bodies (the engine's cost grows fast with these: limits.py)."""
     on: dict[str, int] = {}
-    count = 0
+    count = couplings = 0
     for i, c in enumerate(constraints):
-        keys = [f.key for f in KINDS[c["type"]].fields if f.check in ("body", "surface")]
-        surfaces = {c[k] for k in keys if k in c and _is_surface(body_n, c[k])}
+        keys = [f.key for f in KINDS[c["type"]].fields if f.check in ("body", "curve", "surface")]
+        bodies = {c[k] for k in keys if k in c}
+        if len(bodies) > 1:
+            couplings += 1
+            if couplings > L.MAX_COUPLINGS:
+                ck.fail(
+                    f"constraints[{i}]",
+                    f"at most {L.MAX_COUPLINGS} constraints joining two bodies, got more",
+                )
+        surfaces = {b for b in bodies if _is_surface(body_n, b)}
         if not surfaces:
             continue
         count += 1
