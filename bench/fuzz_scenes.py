@@ -21,6 +21,13 @@ the file cut, a line repeated, a deep bracket run inserted). Case ``i`` of seed 
 reproducible alone: ``--seed S --first i --cases 1 --keep DIR`` writes its file.
 
 Exit status: 0 when every case passed, 1 otherwise; ``--json`` writes the counts.
+
+The long run (``--cases 100000 --seed 1``, commit f17ff44, 2-core machine under load, nice 10):
+100 000 cases in 856 s, 0 failed; 18 905 exited 0 and 81 095 exited 2 with one line (39 of
+them a run the engine stopped); slowest case 1.99 s; peak RSS 318 MB. Before the limits, 2 000
+cases of seed 5 gave 15 failures (an escaped MemoryError and OverflowError, 13 messages of over
+5 000 characters) and a peak RSS of 1 388 MB. An earlier long run found the closest-point search
+and surface-constraint costs now bounded in ``slidespline.scene.limits``.
 """
 
 from __future__ import annotations
