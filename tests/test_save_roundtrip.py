@@ -7,10 +7,8 @@ suture normals, probes on curves and surfaces, bare surfaces) are stepped, saved
 compared: first the state (exactly: a TOML float is written with ``repr``), then the next 200
 steps of both worlds.
 
-One piece of state cannot be restored through the extension: the velocity ``ṡ`` of a free
-parameter (``_core.World.set_free_value`` sets the value and zeroes the velocity; nothing sets
-the velocity). Those tests assert everything else and record the known gap as an expected
-failure with the measured number; they fail outright if the state differs anywhere else.
+The free parameters' whole state is saved too (values, rates ``ṡ``, held and exited flags), so
+the continuation matches to round-off on every scene.
 """
 
 from __future__ import annotations
@@ -21,10 +19,6 @@ import slidespline as ss
 from tolerance import ROUNDOFF, assert_close, assert_less
 
 STEPS_AFTER = 200
-FREE_VELOCITY_GAP = (
-    "the extension cannot set a free parameter's velocity (World.set_free_value zeroes it), so a"
-    " reloaded world restarts its sliding parameters at rest"
-)
 
 
 # --------------------------------------------------------------------------------------------
@@ -98,17 +92,11 @@ def _round_trip(world: ss.World, tmp_path, name="w") -> ss.World:
 
 
 def _check_continuation(w1: ss.World, w2: ss.World) -> None:
-    """The next STEPS_AFTER steps agree to round-off; if they do not, the only admitted cause is
-    the free-parameter velocities the extension cannot restore (recorded as an xfail)."""
-    gap = float(np.max(np.abs(_free_velocities(w1) - _free_velocities(w2)), initial=0.0))
-    drift = float(np.max(np.abs(_trajectory(w1, STEPS_AFTER) - _trajectory(w2, STEPS_AFTER))))
-    if drift <= ROUNDOFF:
-        return
-    assert gap > 0.0, f"trajectories differ by {drift:.3e} although every state variable matched"
-    pytest.xfail(
-        f"{FREE_VELOCITY_GAP}: |Δṡ| = {gap:.3e} at the save, trajectories differ by"
-        f" {drift:.3e} over {STEPS_AFTER} steps"
-    )
+    """The free velocities were restored exactly, and the next STEPS_AFTER steps agree to
+    round-off."""
+    assert_close(_free_velocities(w2), _free_velocities(w1), 0.0, "free velocities after reload")
+    drift = _trajectory(w2, STEPS_AFTER) - _trajectory(w1, STEPS_AFTER)
+    assert_close(drift, 0.0, ROUNDOFF, f"trajectories over {STEPS_AFTER} steps after reload")
 
 
 # --------------------------------------------------------------------------------------------
@@ -238,13 +226,30 @@ def test_saved_file_is_stable(tmp_path):
     assert p1.read_text() == p2.read_text()
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=FREE_VELOCITY_GAP)
 def test_reloaded_free_velocities(tmp_path):
-    """Documents the gap: the free velocities are read but cannot be put back (strict, so that
-    it turns red as soon as the extension can set them and the loader does)."""
+    """Regression: a reload restarted every sliding parameter at rest (the extension could not
+    set ``ṡ``), so the reloaded hanging knot drifted by 9.5e-5 m over 200 steps."""
     sc = ss.load_scene("hanging-knot")
     sc.advance(steps=300)
     w2 = _round_trip(sc.world, tmp_path)
     before = _free_velocities(sc.world)
     assert_less(0.0, float(np.max(np.abs(before))), "largest free velocity at the save")
     assert_close(_free_velocities(w2), before, 0.0, "free velocities after reload")
+
+
+def test_a_bad_saved_free_state_names_its_key(tmp_path):
+    """A hand-edited ``state`` the engine refuses (held away from an end) is reported at
+    ``constraints[i].state`` and no world is made."""
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    rope = world.add_curve(ss.bspline(np.linspace([0, 0, 0], [1, 0, 0], 8)), mass=0.1)
+    ring = world.add(ss.SlidingPoint(rope, s=0.4, on_exit="clamp"))
+    ring.s = 0.4
+    text = ss.save_scene(world, tmp_path / "w.toml").read_text()
+    assert "state" not in text.split("[[constraints]]")[1], "a ring at rest saves no state"
+    bad = text.replace(
+        'on_exit = "clamp"',
+        'on_exit = "clamp"\nstate = {s = [0.4], s_velocity = [0.0], pinned = [true]}',
+    )
+    (tmp_path / "bad.toml").write_text(bad)
+    with pytest.raises(ss.SceneError, match=r"constraints\[0\]\.state.*pinned"):
+        ss.load_scene(tmp_path / "bad.toml")

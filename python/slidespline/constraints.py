@@ -70,6 +70,12 @@ class Constraint(ABC):
         self._world._core.set_active(self._id, value)
 
     @property
+    def enabled(self) -> bool:
+        """Whether it is switched on (``active`` is also false once a free parameter left
+        [0, 1])."""
+        return bool(self._info().get("enabled", False))
+
+    @property
     def residual(self) -> float:
         """``|g|`` now (m, or m per unit s for tangent rows)."""
         return float(self._info().get("residual", float("nan")))
@@ -134,6 +140,35 @@ class _Sliding(Constraint):
             frozen = getattr(self, "_frozen", None)
             return list(frozen["s_velocity"]) if frozen else [0.0] * len(self._initial)
         return list(self._info()["s_velocity"])
+
+    @property
+    def free_state(self) -> dict[str, list]:
+        """The free parameters' whole state: values ``s``, rates ``s_velocity``, ``pinned``
+        (held at an end, ``on_exit="clamp"``) and ``exited`` (left [0, 1], ``"release"``)."""
+        info = self._info()
+        n = len(self._free())
+        return {
+            "s": [float(x) for x in info.get("s", self._initial)],
+            "s_velocity": [float(x) for x in info.get("s_velocity", [0.0] * n)],
+            "pinned": [bool(x) for x in info.get("s_pinned", [False] * n)],
+            "exited": [bool(x) for x in info.get("s_exited", [False] * n)],
+        }
+
+    def _restore_free_state(self, state: dict[str, list]) -> None:
+        """Put back a saved :attr:`free_state` (scene loading); the engine checks each value."""
+        self._require_world("free_state")
+        n = len(self._free())
+        if len(state["s"]) != n:
+            raise ValueError(f"state.s: this constraint has {n} free parameters, got {state['s']}")
+        for k in range(n):
+            self._world._core.set_free_state(
+                self._id,
+                k,
+                float(state["s"][k]),
+                float(state["s_velocity"][k]),
+                bool(state["pinned"][k]),
+                bool(state["exited"][k]),
+            )
 
 
 def _axes(axes: Any) -> str:

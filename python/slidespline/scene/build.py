@@ -104,6 +104,8 @@ def _build(spec: dict, source: str):
         obj = call(path, world.add, obj, _entry=c)
         if not c["active"]:
             call(path + ".active", setattr, obj, "active", False)
+        if "state" in c:
+            call(path + ".state", obj._restore_free_state, c["state"], _entry=c)
         handles[c["name"]] = obj
 
     for i, p in enumerate(spec["probes"]):

@@ -56,7 +56,20 @@ _WORLD_KEYS = {
     "tau": "a number > 0 (seconds)",
     "time": "a number >= 0 (seconds)",
 }
-_COMMON_CONSTRAINT_KEYS = {"type": "a constraint type", "name": "a name", "active": "true/false"}
+_COMMON_CONSTRAINT_KEYS = {
+    "type": "a constraint type",
+    "name": "a name",
+    "active": "true/false",
+    "state": "a table with s, s_velocity, pinned, exited (the free parameters' saved state)",
+}
+_FREE_STATE_KEYS = {
+    "s": "the free parameters' values",
+    "s_velocity": "their rates (1/s)",
+    "pinned": "true/false per parameter (held at an end, on_exit = clamp)",
+    "exited": "true/false per parameter (left [0, 1], on_exit = release)",
+}
+#: A constraint owns at most four free parameters (a link sliding on two surfaces).
+_MAX_FREE = 4
 _PROBE_KEYS = {
     "name": "a name",
     "body": "a body name",
@@ -567,6 +580,24 @@ def _body_ref(v, path, ck: _Checker, body_n: dict) -> str:
     return name
 
 
+def _free_state(st, path, ck: _Checker) -> dict:
+    """A constraint's saved ``state``: equal-length arrays; the engine checks the values."""
+    ck.table(st, path, _FREE_STATE_KEYS, ("s", "s_velocity"))
+    out = {
+        "s": ck.numbers(st["s"], path + ".s", min_count=1, max_count=_MAX_FREE, what="values"),
+        "s_velocity": ck.numbers(st["s_velocity"], path + ".s_velocity", max_count=_MAX_FREE),
+    }
+    for k in ("pinned", "exited"):
+        v = st.get(k, [False] * len(out["s"]))
+        if not isinstance(v, list) or len(v) > _MAX_FREE:
+            ck.fail(_join(path, k), f"expected an array of at most {_MAX_FREE} true/false")
+        out[k] = [ck.boolean(x, _join(_join(path, k), i)) for i, x in enumerate(v)]
+    for k in ("s_velocity", "pinned", "exited"):
+        if len(out[k]) != len(out["s"]):
+            ck.fail(_join(path, k), f"expected {len(out['s'])} entries (one per value of s)")
+    return out
+
+
 def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dict:
     """One [[constraints]] table, checked field by field as its registry entry declares."""
     if not isinstance(c, dict):
@@ -580,6 +611,8 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
     out: dict = {"type": t}
     out["name"] = ck.name(c["name"], path + ".name") if "name" in c else f"{t}{index}"
     out["active"] = ck.boolean(c.get("active", True), path + ".active")
+    if "state" in c:
+        out["state"] = _free_state(c["state"], path + ".state", ck)
     for f in kind.fields:  # bodies first: where a parameter lies depends on them
         if f.check in ("body", "curve", "surface") and f.key in c:
             kp = _join(path, f.key)

@@ -64,7 +64,15 @@ def _body_spec(body, name: str) -> dict:
 def _constraint_spec(h, name: str, name_of) -> dict:
     """A scene-file constraint from a live handle (its registry entry's ``save``)."""
     kind = kind_of(h)
-    return {"type": kind.name, "name": name, **kind.save(h, name_of), "active": bool(h.active)}
+    out = {"type": kind.name, "name": name, **kind.save(h, name_of)}
+    # The enabled flag, and the free parameters' whole state: a parameter that left [0, 1]
+    # (exited) or is held at an end (pinned) is saved as such, so the reload is exact.
+    out["active"] = bool(h.enabled)
+    if hasattr(h, "free_state"):
+        st = h.free_state
+        if any(st["s_velocity"]) or any(st["pinned"]) or any(st["exited"]):
+            out["state"] = {k: [type(x)(x) for x in v] for k, v in st.items()}
+    return out
 
 
 def _probe_spec(h, name: str, name_of) -> dict:
