@@ -968,3 +968,22 @@ def polarised_matrix(quadratic, n: int) -> np.ndarray:
         for j in range(i + 1, n):
             a[i, j] = a[j, i] = quadratic(np.eye(n)[i] + np.eye(n)[j]) - diag[i] - diag[j]
     return a
+
+
+def loop_points():
+    """A planar (x, z) curve with one self-crossing (a loop), used for running-knot tests."""
+    return np.array(
+        [
+            [0.0, 0.0, 0.0],
+            [0.3, 0.0, 0.0],
+            [0.6, 0.0, 0.0],
+            [0.9, 0.0, 0.2],
+            [0.8, 0.0, 0.5],
+            [0.5, 0.0, 0.5],
+            [0.45, 0.0, 0.2],
+            [0.6, 0.0, -0.15],
+            [0.9, 0.0, -0.2],
+            [1.2, 0.0, -0.2],
+            [1.5, 0.0, -0.2],
+        ]
+    )

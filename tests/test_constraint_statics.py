@@ -22,7 +22,6 @@ import pytest
 import reference as ref
 import slidespline as ss
 from scipy import optimize
-from test_reference import loop_points
 from tolerance import (
     AT_REST_VELOCITY,
     DELTA_REL,
@@ -168,7 +167,7 @@ def test_double_sliding_at_rest_is_the_static_minimum(solver, settle_world):
     at two posts inside the loop (30 % and 70 % of the way from s1 to s2), so the knot cannot
     close the loop (the zero-rest-length stretch energy would). No gravity. At rest (s1, s2)
     and q equal the static minimiser (s1*, s2*) = (0.22378, 0.71701)."""
-    pts = loop_points()
+    pts = ref.loop_points()
     anchor, u0 = ref.self_intersection(pts, (0.25, 0.75))
     posts = (anchor + 0.3 * (u0 - anchor), anchor + 0.7 * (u0 - anchor))
     stretch, bend = 10.0, 0.1

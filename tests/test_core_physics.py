@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 import reference as ref
 import slidespline as ss
-from test_reference import loop_points
 from tolerance import (
     AT_REST_VELOCITY,
     BAUMGARTE_50_STEPS,
@@ -336,7 +335,7 @@ def test_running_knot_loop_closes_and_shrinks_when_pulled(settle_world):
     reference; pulling the free end 0.6 m outward (moving the end's FixedPoint target)
     tightens the knot: the loop's parameter extent u - anchor and its arc length decrease
     (reference: extent 0.506 -> 0.439, length 0.80 -> 0.72, for bend/stretch = 0.01)."""
-    pts = loop_points()
+    pts = ref.loop_points()
     anchor, u0 = ref.self_intersection(pts, (0.25, 0.75))
     s_post = 0.5 * (anchor + u0)
     world = ss.World(timestep=H, gravity=ZERO_G)

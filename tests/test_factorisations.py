@@ -69,7 +69,7 @@ def test_kkt_equals_schur_rope_through_32_rings(solver):
         start = np.array([r.s for r in rings])
         world.step(STEPS)
         assert world.linear_solver == linear
-        analyses = world._core.kkt_analyses
+        analyses = world.kkt_analyses
         if linear == "kkt":
             assert_less(0.5, analyses, "the KKT path ran (symbolic analyses)")
         else:
@@ -99,6 +99,6 @@ def test_kkt_equals_schur_shipped_scene(name, solver):
         for b in bodies:
             assert np.all(np.isfinite(b.control_points)), f"{name}: non-finite state"
         if linear == "kkt":
-            assert_less(0.5, sc.world._core.kkt_analyses, "the KKT path ran")
+            assert_less(0.5, sc.world.kkt_analyses, "the KKT path ran")
         runs.append(_state(sc.world, bodies, sc.world.constraints))
     _compare(runs, f"{name} ({solver})")

@@ -257,7 +257,7 @@ def test_running_knot_statics_close_the_loop():
     """Running knot P(u) = P(anchor) around a post (a fixed point inside the loop): at the
     optimum dE*/du = 0, the loop is closed, and moving the free end outward shrinks the loop
     (smaller parameter extent u - anchor and shorter loop)."""
-    pts = loop_points()
+    pts = ref.loop_points()
     anchor, u0 = ref.self_intersection(pts, (0.25, 0.75))
     assert_close(ref.evaluate(pts, anchor), ref.evaluate(pts, u0), KKT, "initial crossing")
     s_post = 0.5 * (anchor + u0)
@@ -279,25 +279,6 @@ def test_running_knot_statics_close_the_loop():
     print(f"anchor={anchor:.4f} u0={u0:.4f} extents={extents} loop lengths={lengths}")
     assert_less(extents[1], extents[0] - 5 * MOVED, "loop extent after pulling")
     assert_less(lengths[1], lengths[0] - 5 * MOVED, "loop length after pulling")
-
-
-def loop_points():
-    """A planar (x, z) curve with one self-crossing (a loop), used for running-knot tests."""
-    return np.array(
-        [
-            [0.0, 0.0, 0.0],
-            [0.3, 0.0, 0.0],
-            [0.6, 0.0, 0.0],
-            [0.9, 0.0, 0.2],
-            [0.8, 0.0, 0.5],
-            [0.5, 0.0, 0.5],
-            [0.45, 0.0, 0.2],
-            [0.6, 0.0, -0.15],
-            [0.9, 0.0, -0.2],
-            [1.2, 0.0, -0.2],
-            [1.5, 0.0, -0.2],
-        ]
-    )
 
 
 def test_spacing_measure():

@@ -373,7 +373,6 @@ def _state(world):
         "curves": len(world.curves),
         "constraints": [c.kind for c in world.constraints],
         "probes": len(world.probes),
-        "core_constraints": list(world._core.constraint_ids()),
         "q": [np.array(b.control_points) for b in world.surfaces + world.curves],
     }
 

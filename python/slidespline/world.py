@@ -80,6 +80,12 @@ class World:
     )
 
     @property
+    def kkt_analyses(self) -> int:
+        """How many symbolic analyses the sparse KKT factorisation has made so far (one per
+        change of its sparsity pattern; 0 while every step took the Schur path)."""
+        return int(self._core.kkt_analyses)
+
+    @property
     def tau(self) -> float:
         """Baumgarte time constant τ (s); assign ``None`` to follow ``2 * timestep``."""
         return self._core.tau
