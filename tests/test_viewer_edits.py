@@ -44,12 +44,12 @@ generator = { type = "line", start = [0.0, 0.0, 0.0], end = [1.0, 0.0, 0.0], n =
 name = "two"
 kind = "bspline"
 mass = 0.1
-generator = { type = "line", start = [0.0, 0.1, 0.0], end = [1.0, 0.1, 0.0], n = 8 }
+generator = { type = "line", start = [0.0, 0.0, 0.0], end = [1.0, 0.0, 0.0], n = 8 }
 [[bodies]]
 name = "sheet"
 kind = "bspline_surface"
 mass = 0.2
-generator = { type = "plane", center = [0.5, 0.5, 0.0], size = [0.5, 0.5], n = [4, 4] }
+generator = { type = "plane", center = [0.9, 0.0, 0.0], size = [0.5, 0.5], n = [4, 4] }
 [[constraints]]
 type = "Link"
 name = "tie"
@@ -94,16 +94,22 @@ def free_readout(v) -> int:
 
 @pytest.mark.parametrize("scene", sorted(HAND_COUNT))
 def test_viewer_free_variables_count_every_kind(viewer, scene):
+    viewer.state.paused = True  # the count of the scene as loaded
     viewer.open(scene)
     assert free_readout(viewer) == HAND_COUNT[scene]
+    viewer.play()
 
 
 def test_viewer_free_variables_count_sliding_links(viewer):
+    # paused: a sliding parameter that leaves [0, 1] deactivates its link ("release"), and the
+    # count is of the scene as loaded (the links join coincident points: nothing pulls)
+    viewer.state.paused = True
     viewer.open_text(SLIDING_LINKS, "sliding-links.toml")
     assert free_readout(viewer) == 2 + 2  # tie: s_a and s_b; stitch: (u, v) on the sheet
     viewer.set_active("tie", False)
     assert free_readout(viewer) == 2
     viewer.set_active("tie", True)
+    viewer.play()
 
 
 def test_viewer_click_point_then_delete(viewer, tmp_path):
