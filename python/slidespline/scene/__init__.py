@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from .body_schema import BODY_KINDS, CURVE_KINDS, SURFACE_KINDS
 from .checker import SceneError
+from .constraint_schema import CONSTRAINT_TYPES
 from .io import (
     SCENES_DIR,
     list_scenes,
@@ -36,7 +37,7 @@ from .io import (
     scene_from_text,
     scene_path,
 )
-from .schema import CONSTRAINT_TYPES, PATH_PROPERTIES, SCENERY_TYPES, SOLVERS
+from .schema import PATH_PROPERTIES, SCENERY_TYPES, SOLVERS
 from .script import Scene, get_property, set_property
 from .state import world_spec
 
