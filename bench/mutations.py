@@ -367,8 +367,8 @@ MUTANTS: list[Mutant] = [
     m(
         "M39",
         "tangent_sliding.rs",
-        "direction-only tangent: helper axis the MOST aligned with T (another basis of the"
-        " same plane)",
+        "direction-only tangent: helper axis the MOST aligned with T (the same plane, but"
+        " degenerate rows when T lies along an axis)",
         ("(0..3).min_by(|&a, &b| u[a].abs()", "(0..3).max_by(|&a, &b| u[a].abs()"),
     ),
     m(
@@ -573,7 +573,9 @@ def report(paths: list[Path]) -> str:
                 cells.append(f"killed by `{rec['killer']}` ({rec['seconds']:.0f} s)")
             else:
                 cells.append(f"**{rec['outcome']}** ({rec['seconds']:.0f} s)")
-        rows.append(f"| {x.id} | {x.file} | {x.what} | " + " | ".join(cells) + " |")
+        paths = [r[x.id]["path"] for r in runs if x.id in r and "path" in r[x.id]]
+        where = paths[-1].removeprefix(f"{SRC.as_posix()}/") if paths else x.file
+        rows.append(f"| {x.id} | {where} | {x.what} | " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
 
@@ -593,9 +595,6 @@ def main(argv: list[str] | None = None) -> int:
         print(report(args.report))
         return 0
     root = args.root.resolve()
-    if root == Path("/work/main"):
-        print("refusing to mutate the shared worktree /work/main; use your own worktree")
-        return 2
     chosen = [x for x in MUTANTS if not args.only or x.id in args.only.split(",")]
     if args.list:
         for x in chosen:
@@ -608,6 +607,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{x.id}: {path.relative_to(root) if path else why}")
             bad += path is None
         return 1 if bad else 0
+    if root == Path("/work/main"):
+        print("refusing to mutate the shared worktree /work/main; use your own worktree")
+        return 2
     extra = shlex.split(args.pytest_args)
     ok, log = rebuild(root)
     if not ok:
