@@ -121,7 +121,8 @@ MUTANTS = {
     "M40 no 2 P_uv udot vdot": (_m40, SOLVERS),
     "M41 Pdot_u, Pdot_v swapped": (_m41, SOLVERS),
     # M46 changes eps_j and delta: the epsilon trajectories by O(eps), the exact ones by
-    # O(delta) only (1e-8 relative), so it is checked with the epsilon solver.
+    # O(delta) only (1e-8 relative; 1.3e-10 and 4.3e-10 on the real M46 build of
+    # bench/mutations.py, below TRAJECTORY), so it is checked with the epsilon solver.
     "M46 diag M x4": (_m46, ("epsilon",)),
 }
 
