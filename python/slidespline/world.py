@@ -20,8 +20,12 @@ class ConflictWarning(UserWarning):
 
 
 class World:
-    """Bodies, constraints and probes stepped together by semi-implicit Euler.
+    """Bodies, constraints and probes stepped together.
 
+    ``integrator``: ``"explicit"`` (semi-implicit Euler with Baumgarte stabilisation, the
+    paper's step and today's default) or ``"implicit"`` (one Newton step of backward Euler
+    with the constraints in one saddle-point system, stable at large time steps for stiff
+    physical threads; ``integrator/implicit.rs``).
     ``solver``: ``"epsilon"`` (paper eq. 13, the default) or ``"exact"`` (system 12).
     ``epsilon``: dimensionless inertia of the free parameters (relative to the
     constrained point's effective mass); ``tau``: Baumgarte time constant in seconds,
@@ -35,9 +39,12 @@ class World:
         solver: str = "epsilon",
         epsilon: float = _core.DEFAULT_EPSILON,
         tau: float | None = None,
+        integrator: str = "explicit",
     ) -> None:
         if not isinstance(solver, str):
             raise TypeError(f"solver: expected a string, got {type(solver).__name__}")
+        if not isinstance(integrator, str):
+            raise TypeError(f"integrator: expected a string, got {type(integrator).__name__}")
         self._core = _core.World(
             _number("timestep", timestep),
             _vec3("gravity", gravity),
@@ -45,6 +52,7 @@ class World:
             _number("epsilon", epsilon),
             _opt_number("tau", tau),
         )
+        self._core.integrator = integrator
         self._curves: list[Curve] = []
         self._surfaces: list[Surface] = []
         self._constraints: dict[int, Constraint] = {}
@@ -67,6 +75,16 @@ class World:
         lambda self: self._core.solver,
         lambda self, v: setattr(self._core, "solver", v),
         doc='"epsilon" or "exact".',
+    )
+    integrator = property(
+        lambda self: self._core.integrator,
+        lambda self, v: setattr(self._core, "integrator", v),
+        doc='"explicit" (semi-implicit Euler) or "implicit" (linearly implicit backward Euler).',
+    )
+    drift = property(
+        lambda self: self._core.drift,
+        lambda self, v: setattr(self._core, "drift", _number("drift", v)),
+        doc="Drift correction β in (0, 1] of the implicit step: L v⁺ + Ls σ̇⁺ = −β g/h.",
     )
     linear_solver = property(
         lambda self: self._core.linear_solver,
@@ -148,14 +166,28 @@ class World:
     def add_curve(
         self,
         shape: CurveShape,
-        mass: float,
+        mass: float | None = None,
         stretch: float = 0.0,
         bend: float = 0.0,
         damping: float = 0.0,
         springs: Springs | None = None,
+        *,
+        density: float | None = None,
+        stretch_stiffness: float | None = None,
+        bend_stiffness: float | None = None,
+        radius: float | None = None,
     ) -> Curve:
-        """Add a curve of total ``mass`` (kg) with energy ``½·stretch·∫|P'|² + ½·bend·∫|P''|²``,
-        damping ``−damping·M·q̇`` and optional discrete ``springs``."""
+        """Add a curve.
+
+        The paper's energies: total ``mass`` (kg) spread along the parameter, energy
+        ``½·stretch·∫|P'|² + ½·bend·∫|P''|²``, optional discrete ``springs``.
+
+        A physical material (any of ``density``, ``stretch_stiffness``, ``bend_stiffness``,
+        ``radius`` given): the rest shape is the initial shape; ``density`` ρA (kg/m along the
+        rest arc length, or ``mass`` in kg), ``stretch_stiffness`` EA (N) in
+        ``½·EA·∫(|P'|/|P'₀| − 1)²|P'₀| ds``, ``bend_stiffness`` EI (N·m²) in
+        ``½·EI·∫|κ − κ₀|²|P'₀| ds``, ``radius`` (m). ``stretch``, ``bend`` and ``springs``
+        still add the paper's energies. ``damping``: the force ``−damping·M·q̇`` (1/s)."""
         if not isinstance(shape, CurveShape):
             raise TypeError(
                 "shape: expected a CurveShape (ss.bspline, ss.uniform_bspline or ss.catmull_rom),"
@@ -164,17 +196,39 @@ class World:
         if springs is not None and not isinstance(springs, Springs):
             raise TypeError(f"springs: expected ss.Springs, got {type(springs).__name__}")
         sp = _spring_fields("springs", springs, ("stretch", "bend"))
-        cid = self._core.add_curve(
-            shape.kind,
-            shape.points,
-            shape.degree,
-            shape.knots,
-            _number("mass", mass),
-            _number("stretch", stretch),
-            _number("bend", bend),
-            _number("damping", damping),
-            sp,
-        )
+        physical = any(x is not None for x in (density, stretch_stiffness, bend_stiffness, radius))
+        if physical:
+            if (density is None) == (mass is None):
+                raise ValueError("density: give exactly one of density= (kg/m) or mass= (kg)")
+            cid = self._core.add_material_curve(
+                shape.kind,
+                shape.points,
+                shape.degree,
+                shape.knots,
+                _opt_number("density", density),
+                _opt_number("mass", mass),
+                _number("stretch", stretch),
+                _number("bend", bend),
+                _number("damping", damping),
+                sp,
+                _number("stretch_stiffness", stretch_stiffness or 0.0),
+                _number("bend_stiffness", bend_stiffness or 0.0),
+                _number("radius", radius or 0.0),
+            )
+        else:
+            if mass is None:
+                raise TypeError("mass: required (kg), or give density= with a physical material")
+            cid = self._core.add_curve(
+                shape.kind,
+                shape.points,
+                shape.degree,
+                shape.knots,
+                _number("mass", mass),
+                _number("stretch", stretch),
+                _number("bend", bend),
+                _number("damping", damping),
+                sp,
+            )
         curve = Curve(self, cid, shape.points)
         self._curves.append(curve)
         return curve

@@ -6,7 +6,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use slidespline::body::Body;
-use slidespline::{Basis, ClothParams, CurveKind, CurveParams, Error, SpringParams, SurfaceParams, World};
+use slidespline::{
+    Basis, ClothParams, CurveKind, CurveParams, Error, MassSpec, MaterialParams, SpringParams, SurfaceParams, World,
+};
 
 /// Curve arguments as Python passes them.
 pub struct CurveArgs<'a, 'py> {
@@ -26,6 +28,22 @@ pub fn add_curve(w: &mut World, a: CurveArgs<'_, '_>) -> PyResult<usize> {
     let basis = Basis::of_kind(kind, q.len(), a.degree, knots).map_err(py_err)?;
     let springs = a.springs.map(|(s, b, k)| SpringParams { stretch: s, bend: b, samples: k });
     Ok(w.add_curve(basis, q, a.params, springs).map_err(py_err)?.index())
+}
+
+/// A curve with a physical material: `density` (kg/m) or `mass` (kg), `EA`, `EI`, `radius`.
+pub fn add_material_curve(
+    w: &mut World,
+    a: CurveArgs<'_, '_>,
+    mass: MassSpec,
+    material: MaterialParams,
+) -> PyResult<usize> {
+    let q = points_of("points", &a.points)?;
+    let kind: CurveKind =
+        a.kind.parse().map_err(|_| PyValueError::new_err(format!("kind: unknown curve kind {:?}", a.kind)))?;
+    let knots = if kind == CurveKind::BSpline { a.knots.as_ref().map(|k| k.as_slice()).transpose()? } else { None };
+    let basis = Basis::of_kind(kind, q.len(), a.degree, knots).map_err(py_err)?;
+    let springs = a.springs.map(|(s, b, k)| SpringParams { stretch: s, bend: b, samples: k });
+    Ok(w.add_material_curve(basis, q, a.params, springs, mass, material).map_err(py_err)?.index())
 }
 
 pub fn curve_evaluate<'py>(
@@ -62,6 +80,7 @@ pub fn curve_info<'py>(py: Python<'py>, w: &World, id: usize) -> PyResult<Bound<
     d.set_item("damping", p.damping)?;
     d.set_item("springs", c.spring_params().map(|s| (s.stretch, s.bend, s.samples)))?;
     d.set_item("length", c.length())?;
+    d.set_item("material", c.material().map(|m| (m.density, m.stretch_stiffness, m.bend_stiffness, m.radius)))?;
     Ok(d)
 }
 

@@ -8,7 +8,7 @@ use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use slidespline::world::State;
-use slidespline::{Axes, ConstraintSpec as S, CurveParams, SurfaceParams};
+use slidespline::{Axes, ConstraintSpec as S, CurveParams, MassSpec, MaterialParams, SurfaceParams};
 
 /// A saved world state (opaque; pass it back to `World.restore`).
 #[pyclass(module = "slidespline._core", frozen)]
@@ -83,6 +83,23 @@ impl World {
     fn set_linear_solver(&mut self, s: &str) -> PyResult<()> {
         self.inner.settings_mut().linear = parse(s)?;
         Ok(())
+    }
+    #[getter]
+    fn integrator(&self) -> &'static str {
+        self.inner.settings().integrator.name()
+    }
+    #[setter]
+    fn set_integrator(&mut self, s: &str) -> PyResult<()> {
+        self.inner.settings_mut().integrator = parse(s)?;
+        Ok(())
+    }
+    #[getter]
+    fn drift(&self) -> f64 {
+        self.inner.settings().drift()
+    }
+    #[setter]
+    fn set_drift(&mut self, beta: f64) -> PyResult<()> {
+        self.inner.settings_mut().set_drift(beta).map_err(py_err)
     }
     #[getter]
     fn epsilon(&self) -> f64 {
@@ -162,6 +179,38 @@ impl World {
     ) -> PyResult<usize> {
         let params = CurveParams { mass, stretch, bend, damping };
         bodies::add_curve(&mut self.inner, CurveArgs { kind, points, degree, knots, params, springs })
+    }
+    #[pyo3(signature = (kind, points, degree, knots, density, mass, stretch, bend, damping, springs, stretch_stiffness, bend_stiffness, radius))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_material_curve(
+        &mut self,
+        kind: &str,
+        points: PyReadonlyArray2<'_, f64>,
+        degree: usize,
+        knots: Option<PyReadonlyArray1<'_, f64>>,
+        density: Option<f64>,
+        mass: Option<f64>,
+        stretch: f64,
+        bend: f64,
+        damping: f64,
+        springs: Option<(f64, f64, usize)>,
+        stretch_stiffness: f64,
+        bend_stiffness: f64,
+        radius: f64,
+    ) -> PyResult<usize> {
+        let spec = match (density, mass) {
+            (Some(d), None) => MassSpec::Density(d),
+            (None, Some(m)) => MassSpec::Total(m),
+            _ => return Err(pyo3::exceptions::PyValueError::new_err("density: give exactly one of density= or mass=")),
+        };
+        let material = MaterialParams { density: 1.0, stretch_stiffness, bend_stiffness, radius };
+        let params = CurveParams { mass: 1.0, stretch, bend, damping };
+        bodies::add_material_curve(
+            &mut self.inner,
+            CurveArgs { kind, points, degree, knots, params, springs },
+            spec,
+            material,
+        )
     }
     fn curve_points<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_array(py, self.inner.curve(body(id)).map_err(py_err)?.control_points())

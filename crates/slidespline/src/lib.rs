@@ -25,10 +25,12 @@ pub mod term;
 pub mod world;
 
 pub use basis::{Basis, CurveKind};
-pub use body::{ClothParams, CurveParams, SurfaceParams};
+pub use body::{ClothParams, CurveParams, MassSpec, SurfaceParams};
 pub use constraint::{Axes, ConstraintSpec, FreeState};
 pub use error::{Error, Result};
+pub use force::material::MaterialParams;
 pub use force::springs::SpringParams;
+pub use integrator::Integrator;
 pub use settings::Settings;
 pub use solver::{LinearSolver, SolverKind};
 pub use term::{BodyId, ConstraintId, FreeVarId, OnExit, ProbeId};

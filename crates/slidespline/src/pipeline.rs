@@ -16,7 +16,7 @@ use crate::arena::Arena;
 use crate::body::{BodySet, Scratch};
 use crate::constraint::ConstraintSet;
 use crate::force::{self, probe::Probe};
-use crate::integrator::{self, explicit};
+use crate::integrator::{self, explicit, implicit, Integrator};
 use crate::settings::Settings;
 use crate::solver::rows::{self, AssembleWs, Rows};
 use crate::solver::{self, transform, Solution, SolverWs};
@@ -33,6 +33,7 @@ pub struct Workspace {
     solver: SolverWs,
     spare: Vec<explicit::BodyState>,
     free_out: Vec<(FreeVarId, f64, f64)>,
+    implicit: implicit::ImplicitWs,
 }
 
 impl Workspace {
@@ -58,6 +59,9 @@ pub fn step(
     // 2. Constraint rows (eq. 8–10); frames that follow a surface are re-read first.
     set.update_moving_frames(bodies);
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
+    if settings.integrator == Integrator::Implicit {
+        return implicit_stages(bodies, set, settings, ws);
+    }
     // 3. Transform for the free variables' resolution (eq. 12/13).
     transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
     // 4. Solve (*) for A and λ, then σ̈, conflicts and released pins.
@@ -71,6 +75,30 @@ pub fn step(
     }
     explicit::commit(bodies, &mut ws.spare);
     // 6. Domain exit (paper §8).
+    integrator::exit(set.free_mut(), &ws.free_out);
+    Some(std::mem::take(&mut ws.sol.conflicts))
+}
+
+/// Stages 3–5 of the linearly implicit step (`integrator/implicit.rs`), then stage 6: the rows'
+/// right-hand side becomes the position-level `−β g/h (− Ls σ̇)`, the same transform (eq. 12/13)
+/// is applied, the saddle-point system with `H = (1 + hγ) M + h² K` is solved for `v⁺` and the
+/// impulses, `σ̇⁺` is recovered, and `q⁺ = q + h v⁺`, `σ⁺ = σ + h σ̇⁺`.
+fn implicit_stages(
+    bodies: &mut BodySet,
+    set: &mut ConstraintSet,
+    settings: &Settings,
+    ws: &mut Workspace,
+) -> Option<Vec<ConstraintId>> {
+    let (h, beta) = (settings.timestep(), settings.drift());
+    implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
+    transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
+    implicit::solve(bodies, &ws.forces, &ws.rows, h, &mut ws.sol, &mut ws.implicit);
+    // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
+    transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
+    if !implicit::advance(bodies, set.free(), &ws.sol, settings.solver, h, &mut ws.spare, &mut ws.free_out) {
+        return None;
+    }
+    explicit::commit(bodies, &mut ws.spare);
     integrator::exit(set.free_mut(), &ws.free_out);
     Some(std::mem::take(&mut ws.sol.conflicts))
 }

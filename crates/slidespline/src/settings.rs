@@ -1,6 +1,7 @@
 //! The settings of a world's step, validated when set.
 
 use crate::error::{self, Error, Result};
+use crate::integrator::Integrator;
 use crate::solver::{LinearSolver, SolverKind};
 
 /// The default Baumgarte time constant, in time steps: `τ = 2 h`.
@@ -27,7 +28,16 @@ pub struct Settings {
     tau: Option<f64>,
     /// How (*) is factored.
     pub linear: LinearSolver,
+    /// The time integrator: explicit (semi-implicit Euler, the paper's) or linearly implicit.
+    pub integrator: Integrator,
+    /// Drift correction `β` of the implicit step (`L v⁺ + Ls σ̇⁺ = −β g/h`), in `(0, 1]`.
+    drift: f64,
 }
+
+/// Default drift correction `β` of the implicit step: the linearised residual after the step
+/// is `(1 − β) g`, so `β = 1` removes the whole residual each step (the error map is then
+/// `g⁺ = O(h² |v|² |∂²g|)`; see `integrator/implicit.rs`).
+pub const DEFAULT_DRIFT: f64 = 1.0;
 
 impl Settings {
     /// Time step `h` and gravity `g`; `epsilon` solver, default `ε` and `τ`, automatic factorisation.
@@ -39,6 +49,8 @@ impl Settings {
             epsilon: DEFAULT_EPSILON,
             tau: None,
             linear: LinearSolver::Auto,
+            integrator: Integrator::Explicit,
+            drift: DEFAULT_DRIFT,
         })
     }
     /// Time step `h`.
@@ -105,6 +117,23 @@ impl Settings {
 /// of `λ` that is a fraction `ε` of the others: its relative round-off is `u/ε`
 /// (`u = 1.1·10⁻¹⁶`). At `ε = 10⁻¹²` that is `1.1·10⁻⁴`; near `10⁻¹⁶` the solve is not finite.
 pub const EPSILON_MIN: f64 = 1e-12;
+
+impl Settings {
+    /// Drift correction `β` of the implicit step.
+    pub fn drift(&self) -> f64 {
+        self.drift
+    }
+    /// Set `β` in `(0, 1]`: the implicit step's residual map `g⁺ = (1 − β) g` is a contraction
+    /// for `β ∈ (0, 2)`; above 1 it overshoots (alternating sign), so `(0, 1]` is allowed.
+    pub fn set_drift(&mut self, beta: f64) -> Result<()> {
+        error::positive("drift", beta)?;
+        if beta > 1.0 {
+            return Err(Error::arg("drift", format!("must be in (0, 1], got {beta}")));
+        }
+        self.drift = beta;
+        Ok(())
+    }
+}
 
 fn check_tau(tau: f64, h: f64) -> Result<()> {
     error::positive("tau", tau)?;

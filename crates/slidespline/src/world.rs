@@ -4,9 +4,10 @@
 
 use crate::arena::Arena;
 use crate::basis::Basis;
-use crate::body::{Body, BodySet, Curve, CurveParams, Surface, SurfaceParams};
+use crate::body::{Body, BodySet, Curve, CurveParams, MassSpec, Surface, SurfaceParams};
 use crate::constraint::{Constraint, ConstraintSet, ConstraintSpec, FreeState, Kind};
 use crate::error::{self, Error, Result};
+use crate::force::material::MaterialParams;
 use crate::force::{self, probe::Probe, springs::SpringParams};
 use crate::pipeline::{self, Workspace};
 use crate::settings::Settings;
@@ -87,6 +88,20 @@ impl World {
         springs: Option<SpringParams>,
     ) -> Result<BodyId> {
         Ok(self.bodies.push(Body::Curve(Box::new(Curve::new(basis, q, params, springs)?))))
+    }
+    /// Add a curve with a physical material (rest shape = `q`; see
+    /// [`crate::force::material`]); returns its id.
+    pub fn add_material_curve(
+        &mut self,
+        basis: Basis,
+        q: Vec<[f64; 3]>,
+        params: CurveParams,
+        springs: Option<SpringParams>,
+        mass: MassSpec,
+        material: MaterialParams,
+    ) -> Result<BodyId> {
+        let c = Curve::with_material(basis, q, params, springs, mass, material)?;
+        Ok(self.bodies.push(Body::Curve(Box::new(c))))
     }
     /// Add a surface on bases `bu × bv` through the control grid `q` (row by row); returns its id.
     pub fn add_surface(

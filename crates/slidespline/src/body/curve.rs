@@ -2,6 +2,7 @@
 
 use crate::basis::Basis;
 use crate::error::{self, Error, Result};
+use crate::force::material::{Material, MaterialParams};
 use crate::force::springs::{SpringParams, Springs};
 use crate::math::band::{Band, BandCholesky};
 
@@ -49,6 +50,17 @@ pub struct Curve {
     /// `∫ b_i ds`, `(n,)`: gravity acts as `m g ∫ b_i ds`.
     pub(crate) integrals: Vec<f64>,
     pub(crate) springs: Option<Springs>,
+    /// A physical material (rest shape = initial shape), if the curve has one.
+    pub(crate) material: Option<Material>,
+}
+
+/// How the mass of a material curve is given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MassSpec {
+    /// Linear density `ρA` (kg/m of rest arc length).
+    Density(f64),
+    /// Total mass (kg), spread with a uniform density along the rest arc length.
+    Total(f64),
 }
 
 impl Curve {
@@ -88,7 +100,44 @@ impl Curve {
             stiffness,
             mass_llt,
             springs,
+            material: None,
         })
+    }
+
+    /// A curve with a physical material (issue 14, [`crate::force::material`]): the rest shape
+    /// is `q`; the mass comes from `mass` along the rest arc length (the `mass` field of
+    /// `params` is replaced by the total); the paper's `stretch`, `bend` and `springs` of
+    /// `params` act in addition.
+    pub fn with_material(
+        basis: Basis,
+        q: Vec<[f64; 3]>,
+        params: CurveParams,
+        springs: Option<SpringParams>,
+        mass: MassSpec,
+        material: MaterialParams,
+    ) -> Result<Self> {
+        let probe = MaterialParams { density: 1.0, ..material };
+        let mut c = Curve::new(basis, q, CurveParams { mass: 1.0, ..params }, springs)?;
+        let rest = Material::new(&c.basis, &c.q, probe)?;
+        let length = rest.rest_length();
+        let density = match mass {
+            MassSpec::Density(d) => error::positive("density", d)?,
+            MassSpec::Total(m) => error::positive("mass", m)? / length,
+        };
+        let mat = Material::new(&c.basis, &c.q, MaterialParams { density, ..material })?;
+        let (mband, int) = mat.mass(c.len());
+        c.mass_llt = BandCholesky::new(&mband).ok_or_else(|| Error::arg("points", "the mass matrix is singular"))?;
+        c.mass = mband;
+        // Gravity acts as `m g ∫ b_i`: with m the total mass, `∫ b_i` becomes `∫ b_i ℓ₀ ds / L₀`.
+        c.integrals = int.iter().map(|v| v / length).collect();
+        c.params.mass = density * length;
+        c.material = Some(mat);
+        Ok(c)
+    }
+
+    /// The material, if the curve has one.
+    pub fn material(&self) -> Option<&MaterialParams> {
+        self.material.as_ref().map(|m| &m.params)
     }
 
     /// The spline basis.
@@ -170,6 +219,36 @@ impl Curve {
         if let Some(sp) = &self.springs {
             sp.add_forces(&self.q, f, pts, fk);
         }
+        if let Some(mat) = &self.material {
+            mat.add_forces(&self.q, f);
+        }
+    }
+
+    /// The matrix of the linearly implicit step, `(1 + hγ) M ⊗ I₃ + h² K` into `out`
+    /// (`3n × 3n`, half-bandwidth `3p + 2`, unknown `3i + a` = axis `a` of point `i`), with
+    /// `K = (α K1 + β K2) ⊗ I₃` plus the material's projected Hessian. The discrete springs'
+    /// Jacobian is not included (they stay explicit).
+    pub(crate) fn implicit_matrix(&self, h: f64, out: &mut Band) {
+        let (n, p) = (self.len(), self.basis.degree());
+        let bw = 3 * p + 2;
+        if out.n() != 3 * n || out.bandwidth() != bw {
+            *out = Band::zeros(3 * n, bw);
+        } else {
+            out.fill_zero();
+        }
+        let cm = 1.0 + h * self.params.damping;
+        let h2 = h * h;
+        for i in 0..n {
+            for j in i.saturating_sub(p)..(i + p + 1).min(n) {
+                let v = cm * self.mass.get(i, j) + h2 * self.stiffness.get(i, j);
+                for a in 0..3 {
+                    out.add(3 * i + a, 3 * j + a, v);
+                }
+            }
+        }
+        if let Some(mat) = &self.material {
+            mat.add_hessian(&self.q, h2, out);
+        }
     }
 
     /// Add the damping force `−γ M q̇` to `f`, using `tmp` `(n, 3)` as scratch.
@@ -201,9 +280,9 @@ impl Curve {
             .map(|(p, int)| m * int * (p[0] * gravity[0] + p[1] * gravity[1] + p[2] * gravity[2]))
             .sum::<f64>()
     }
-    /// Variational energy `½ α ∫|P'|² + ½ β ∫|P''|²`.
+    /// Variational energy `½ α ∫|P'|² + ½ β ∫|P''|²`, plus the material's stretch and bending.
     pub fn elastic_energy(&self) -> f64 {
-        0.5 * self.stiffness.quad3(&self.q)
+        0.5 * self.stiffness.quad3(&self.q) + self.material.as_ref().map_or(0.0, |m| m.energy(&self.q))
     }
     /// Energy of the discrete springs.
     pub fn spring_energy(&self) -> f64 {

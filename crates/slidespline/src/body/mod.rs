@@ -8,7 +8,7 @@ pub mod surface;
 use crate::basis::MAX_DERIV;
 use crate::error::{Error, Result};
 use crate::term::{param_value, BodyId, FreeVarId, FreeVars, Param, Term};
-pub use curve::{Curve, CurveParams};
+pub use curve::{Curve, CurveParams, MassSpec};
 pub use surface::{ClothParams, Surface, SurfaceParams};
 
 /// Most weights one term can have: a bi-quintic surface point (6 × 6).
@@ -123,6 +123,40 @@ impl Body {
         match self {
             Body::Curve(c) => c.mass_llt.solve_rows_in_place(b, k),
             Body::Surface(s) => s.mass_solve_rows(b, k),
+        }
+    }
+    /// `out = M x` (the same mass matrix on x, y and z).
+    pub(crate) fn mass_mul3(&self, x: &[[f64; 3]], out: &mut [[f64; 3]], scratch: &mut Scratch) {
+        match self {
+            Body::Curve(c) => c.mass.mul3(x, out),
+            Body::Surface(s) => s.mass_mul(x, out, &mut scratch.flat),
+        }
+    }
+    /// The matrix of the linearly implicit step, `(1 + hγ) M ⊗ I₃ + h² K`, as a `3n × 3n`
+    /// band (see [`Curve::implicit_matrix`]). A surface's elastic and cloth forces are not
+    /// linearised (`K = 0`: they stay explicit); its band is as wide as its mass matrix.
+    pub(crate) fn implicit_matrix(&self, h: f64, out: &mut crate::math::band::Band) {
+        match self {
+            Body::Curve(c) => c.implicit_matrix(h, out),
+            Body::Surface(s) => {
+                let trip = s.mass_upper_triplets();
+                let reach = trip.iter().map(|&(i, j, _)| i.abs_diff(j)).max().unwrap_or(0);
+                let bw = 3 * reach + 2;
+                if out.n() != 3 * s.len() || out.bandwidth() != bw {
+                    *out = crate::math::band::Band::zeros(3 * s.len(), bw);
+                } else {
+                    out.fill_zero();
+                }
+                let cm = 1.0 + h * s.params.damping;
+                for (i, j, v) in trip {
+                    for a in 0..3 {
+                        out.add(3 * i + a, 3 * j + a, cm * v);
+                        if i != j {
+                            out.add(3 * j + a, 3 * i + a, cm * v);
+                        }
+                    }
+                }
+            }
         }
     }
     pub(crate) fn mass_diag(&self, i: usize) -> f64 {

@@ -7,8 +7,36 @@
 //! stages of [`crate::pipeline`] with one stage of its own, and keeps [`exit`].
 
 pub mod explicit;
+pub mod implicit;
 
-use crate::term::{FreeVarId, FreeVars, OnExit};
+use crate::term::{parse_one_of, FreeVarId, FreeVars, OnExit};
+
+/// The time integrator of a world.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Semi-implicit Euler with Baumgarte stabilisation (DESIGN §2, the paper's results).
+    Explicit,
+    /// One Newton step of backward Euler with the constraints ([`implicit`], DESIGN §5).
+    Implicit,
+}
+
+impl std::str::FromStr for Integrator {
+    type Err = crate::error::Error;
+    /// `"explicit"` or `"implicit"`.
+    fn from_str(s: &str) -> crate::error::Result<Self> {
+        parse_one_of("integrator", s, &["explicit", "implicit"], &[Integrator::Explicit, Integrator::Implicit])
+    }
+}
+
+impl Integrator {
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Explicit => "explicit",
+            Integrator::Implicit => "implicit",
+        }
+    }
+}
 
 /// Free variables after the step: commit `σ`, `σ̇`; those that left `[0, 1]` release or
 /// clamp their constraints (paper §8, shoelace). A pinned one stays where it is, at rest.

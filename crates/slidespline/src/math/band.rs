@@ -14,6 +14,10 @@ impl Band {
     pub fn zeros(n: usize, p: usize) -> Self {
         Band { n, p, data: vec![0.0; n * (2 * p + 1)] }
     }
+    /// Set every entry to zero (keeping the shape).
+    pub fn fill_zero(&mut self) {
+        self.data.iter_mut().for_each(|x| *x = 0.0);
+    }
     /// Size `n`.
     pub fn n(&self) -> usize {
         self.n
@@ -36,6 +40,14 @@ impl Band {
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         let k = self.idx(i, j).expect("entry outside the band");
         self.data[k] += v;
+    }
+    /// `A[i, j0 + k] += v[k]` for a run of columns inside the band (the caller keeps the
+    /// matrix symmetric).
+    #[inline]
+    pub fn add_row(&mut self, i: usize, j0: usize, v: &[f64]) {
+        assert!(i.abs_diff(j0) <= self.p && i.abs_diff(j0 + v.len() - 1) <= self.p, "run outside the band");
+        let k = i * (2 * self.p + 1) + (j0 + self.p - i);
+        self.data[k..k + v.len()].iter_mut().zip(v).for_each(|(a, b)| *a += b);
     }
     /// `a·A + b·B` for two matrices of the same shape.
     pub fn combine(a: f64, x: &Band, b: f64, y: &Band) -> Band {

@@ -49,6 +49,8 @@ pub struct Group {
     pub e_raw: Vec<f64>,
     /// See above.
     pub ls: Vec<f64>,
+    /// `g` per raw row (the implicit step's drift correction).
+    pub g_raw: Vec<f64>,
     /// How `σ̈` comes back.
     pub recover: Recover,
     /// Pinned free variables (clamped at an end): position in `free` and their true `∂g/∂σ`
@@ -75,7 +77,9 @@ impl Group {
         self.row0 = row0;
         self.raw = 0;
         self.nrows = 0;
-        for v in [&mut self.c_raw, &mut self.e_raw, &mut self.ls, &mut self.accel_raw, &mut self.s_rows] {
+        for v in
+            [&mut self.c_raw, &mut self.e_raw, &mut self.ls, &mut self.accel_raw, &mut self.s_rows, &mut self.g_raw]
+        {
             v.clear();
         }
         self.terms.clear();
@@ -185,6 +189,7 @@ pub fn assemble(
                 let gd = dot3(*d, vel);
                 // Eq. 8–10: g̈ + (2/τ) ġ + (1/τ²) g = 0.
                 g.e_raw.push(-dot3(*d, quad) - 2.0 * inv_tau * gd - inv_tau * inv_tau * gv);
+                g.g_raw.push(gv);
                 g.ls.extend(dsig.iter().map(|v| dot3(*d, *v)));
                 let r = g.raw;
                 g.raw += 1;

@@ -1,0 +1,351 @@
+//! The linearly implicit step (DESIGN §5, issue 14): one Newton step of backward Euler with the
+//! constraints, solved for the new velocities `v⁺`, the free-parameter rates `σ̇⁺` and the
+//! constraint impulses `Λ = h λ` in one symmetric saddle-point system.
+//!
+//! **Derivation.** Backward Euler on `M q̈ = f(q) − γ M q̇ + Lᵀ λ`, linearised once about the
+//! current state (`f(q⁺) ≈ f(q) − h K v⁺`, `K = −∂f/∂q`, the projected Hessian of the energies):
+//!
+//! ```text
+//! H v⁺ − Lᵀ Λ = M v + h f(q),            H = (1 + hγ) M + h² K          (velocities)
+//! ε_j (σ̇⁺ − σ̇)_j = Ls_jᵀ Λ                                               (free variables, eq. 13)
+//! L v⁺ + Ls σ̇⁺ = −β g / h                                                (position-level row)
+//! ```
+//!
+//! then `q⁺ = q + h v⁺`, `σ⁺ = σ + h σ̇⁺`. Eliminating `σ̇⁺` leaves exactly the structure of the
+//! explicit system (*) (`crate::solver`) with `M → H`, `B → M v + h f`, `E → e`:
+//!
+//! * `epsilon`: `C = L`, `D = Ls ε⁻¹ Lsᵀ + δ I`, `e = −β g/h − Ls σ̇`; `σ̇⁺ = σ̇ + ε⁻¹ Lsᵀ Λ`;
+//! * `exact` (`Lsᵀ Λ = 0`, `Λ = N μ`): `C = Nᵀ L`, `e = Nᵀ(−β g/h)`, `D = δ I`;
+//!   `σ̇⁺ = Ls⁺ (−β g/h − L v⁺)` (least squares by `Ls = Q R`),
+//!
+//! so the same transform (`crate::solver::transform`) serves both resolutions. The system is
+//! solved by its Schur complement: one banded Cholesky of `H` per body (`3n × 3n`, half-bandwidth
+//! `3p + 2`, since `K` couples the axes), one banded solve per constraint row touching the body,
+//! a dense Cholesky of `S = C H⁻¹ Cᵀ + D` (SPD: `H` is SPD because `K` is projected PSD).
+//!
+//! **Error map of the drift correction.** With `w = (v⁺, σ̇⁺)` and `J = [L, Ls]`, Taylor's
+//! theorem gives `g(x + h w) = g + h J w + ½ h² wᵀ ∇²g w + O(h³)`, and the row imposes
+//! `J w = −β g/h − δ Λ` (the `δ` regularisation of the rows), so
+//!
+//! ```text
+//! g⁺ = (1 − β) g − h δ Λ + ½ h² wᵀ ∇²g w + O(h³).
+//! ```
+//!
+//! For a constraint linear in the state (a fixed point, a fixed control point) `∇²g = 0` and the
+//! map is exactly `g⁺ = (1 − β) g` up to `h δ Λ` (tested below): a contraction for any `h`,
+//! with no Baumgarte limit `h/τ < 0.83` as in the explicit step. For a sliding point the
+//! curvature term is the geometric drift `½ κ (h |Ls| σ̇)²` of sliding along a bent curve, which
+//! `β = 1` removes at the next step instead of accumulating it.
+//!
+//! **Energy.** Backward Euler dissipates: with `f = −∇E` and `K` the exact Hessian, a step of
+//! the unconstrained, undamped system loses `½ (v⁺ − v)ᵀ H (v⁺ − v) ≥ 0` to second order; the
+//! projection only adds positive definite terms. Stability at any time step follows for the
+//! linear part; the tests check it on stiff threads with sliding points.
+//!
+//! Not linearised: the discrete springs and probes (explicit forces inside the implicit step),
+//! a surface's elastic and cloth forces (`Body::implicit_matrix`).
+
+use crate::body::{Body, BodySet, Scratch};
+use crate::math::band::{Band, BandCholesky};
+use crate::solver::{Rows, Solution, SolverKind};
+use crate::term::{FreeVarId, FreeVars};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::{factor, solve as llt_solve};
+use faer::{Conj, MatMut, MatRef, Par};
+
+use super::explicit::BodyState;
+
+/// How `H⁻¹` is applied to one body.
+enum Factor {
+    /// Not factored (yet, or it failed).
+    None,
+    /// `H` couples the axes (a material's Hessian): `3n × 3n` band, refactored every step.
+    Coupled(BandCholesky),
+    /// `H = ((1 + hγ) M + h² (α K1 + β K2)) ⊗ I₃` (a curve without material): the `n × n`
+    /// band, factored once per `(h, γ, α, β)`.
+    Separable { key: [f64; 4], llt: BandCholesky },
+    /// A surface: `H = (1 + hγ) M ⊗ I₃`, solved with the mass matrix's Kronecker factors.
+    Surface(f64),
+}
+
+impl Factor {
+    fn coupled(&self) -> bool {
+        matches!(self, Factor::Coupled(_))
+    }
+}
+
+/// Position of entry `(point i, axis a, column col)` in a body's buffer of `k` columns: row
+/// `3i + a` of a `3n × k` matrix (coupled), or columns `3 col + a` of row `i` of `n × 3k`.
+#[inline]
+fn at(coupled: bool, k: usize, i: usize, a: usize, col: usize) -> usize {
+    if coupled {
+        (3 * i + a) * k + col
+    } else {
+        i * 3 * k + 3 * col + a
+    }
+}
+
+/// Reused buffers of the implicit step.
+#[derive(Default)]
+pub struct ImplicitWs {
+    factors: Vec<Factor>,
+    bands: Vec<Band>,
+    /// Per body, row-major `3n × k`: column 0 `M v + h f`, then one column per row touching it.
+    cols: Vec<Vec<f64>>,
+    width: Vec<usize>,
+    /// Per body: the column of each row of (*) in `cols` (`usize::MAX`: the row does not touch it).
+    col_of: Vec<Vec<usize>>,
+    mv: Vec<[f64; 3]>,
+    scratch: Scratch,
+    s: Vec<f64>,
+    rhs: Vec<f64>,
+    mem: Option<MemBuffer>,
+}
+
+/// Replace the explicit step's right-hand side `E` (eq. 10) by the implicit step's `e`
+/// (module docs), before the transform: `−β g/h − Ls σ̇` (`epsilon`) or `−β g/h` (`exact`).
+/// The rows' acceleration scales become velocity scales (`× h`) for the conflict test.
+pub fn prepare(rows: &mut Rows, free: &FreeVars, solver: SolverKind, h: f64, beta: f64) {
+    for g in &mut rows.groups {
+        let nf = g.free.len();
+        for r in 0..g.raw {
+            let mut e = -beta * g.g_raw[r] / h;
+            if solver == SolverKind::Epsilon {
+                for (j, f) in g.free.iter().enumerate() {
+                    e -= g.ls[r * nf + j] * free.get(f.0).expect("live free variable").velocity;
+                }
+            }
+            g.e_raw[r] = e;
+            g.accel_raw[r] *= h;
+        }
+    }
+}
+
+/// Solve the saddle-point system for `v⁺` (into `sol.acc`, as velocities) and `Λ` (into
+/// `sol.lambda`). A matrix that is not positive definite leaves NaN (the step is then refused).
+pub fn solve(bodies: &BodySet, forces: &[Vec<[f64; 3]>], rows: &Rows, h: f64, sol: &mut Solution, ws: &mut ImplicitWs) {
+    let bodies = bodies.as_slice();
+    let nb = bodies.len();
+    let c = rows.nrows;
+    ws.bands.resize_with(nb, || Band::zeros(0, 0));
+    ws.cols.resize_with(nb, Vec::new);
+    ws.col_of.resize_with(nb, Vec::new);
+    ws.width.clear();
+    // 1. Which rows touch which body: one column each.
+    for co in ws.col_of.iter_mut() {
+        co.clear();
+        co.resize(c, usize::MAX);
+    }
+    let mut count = vec![1usize; nb];
+    for g in &rows.groups {
+        for &t in &g.terms {
+            let b = rows.terms[t].body.index();
+            for r in 0..g.nrows {
+                if ws.col_of[b][g.row0 + r] == usize::MAX {
+                    ws.col_of[b][g.row0 + r] = count[b];
+                    count[b] += 1;
+                }
+            }
+        }
+    }
+    let mut ok = true;
+    sol.acc.resize_with(nb, Vec::new);
+    ws.factors.resize_with(nb, || Factor::None);
+    for (b, body) in bodies.iter().enumerate() {
+        let (n, k) = (body.len(), count[b]);
+        ws.width.push(k);
+        // 2. H and its Cholesky factor.
+        let f = &mut ws.factors[b];
+        match body {
+            Body::Curve(cv) if cv.material.is_none() => {
+                let p = cv.params;
+                let key = [h, p.damping, p.stretch, p.bend];
+                if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
+                    let hb = Band::combine(1.0 + h * p.damping, &cv.mass, h * h, &cv.stiffness);
+                    *f = BandCholesky::new(&hb).map_or(Factor::None, |llt| Factor::Separable { key, llt });
+                }
+            }
+            Body::Curve(_) => {
+                body.implicit_matrix(h, &mut ws.bands[b]);
+                *f = BandCholesky::new(&ws.bands[b]).map_or(Factor::None, Factor::Coupled);
+            }
+            Body::Surface(sf) => *f = Factor::Surface(1.0 + h * sf.params.damping),
+        }
+        if matches!(f, Factor::None) {
+            ok = false;
+            continue;
+        }
+        let cp = f.coupled();
+        // 3. Columns: M v + h f, then Cᵀ restricted to the body.
+        ws.mv.resize(n, [0.0; 3]);
+        body.mass_mul3(body.qd(), &mut ws.mv, &mut ws.scratch);
+        let buf = &mut ws.cols[b];
+        buf.clear();
+        buf.resize(3 * n * k, 0.0);
+        for i in 0..n {
+            for a in 0..3 {
+                buf[at(cp, k, i, a, 0)] = ws.mv[i][a] + h * forces[b][i][a];
+            }
+        }
+        for g in &rows.groups {
+            let w3 = 3 * g.terms.len();
+            for (kt, &t) in g.terms.iter().enumerate() {
+                let td = &rows.terms[t];
+                if td.body.index() != b {
+                    continue;
+                }
+                for r in 0..g.nrows {
+                    let col = ws.col_of[b][g.row0 + r];
+                    for i in 0..td.len {
+                        for a in 0..3 {
+                            buf[at(cp, k, td.idx[i], a, col)] += g.c[r * w3 + 3 * kt + a] * td.w[i];
+                        }
+                    }
+                }
+            }
+        }
+        match f {
+            Factor::Coupled(llt) => llt.solve_rows_in_place(buf, k),
+            Factor::Separable { llt, .. } => llt.solve_rows_in_place(buf, 3 * k),
+            Factor::Surface(cm) => {
+                body.mass_solve_rows(buf, 3 * k);
+                let inv = 1.0 / *cm;
+                buf.iter_mut().for_each(|x| *x *= inv);
+            }
+            Factor::None => unreachable!("checked above"),
+        }
+    }
+    sol.lambda.clear();
+    sol.lambda.resize(c, 0.0);
+    if !ok {
+        for (b, body) in bodies.iter().enumerate() {
+            sol.acc[b].clear();
+            sol.acc[b].resize(body.len(), [f64::NAN; 3]);
+        }
+        return;
+    }
+    // 4. S = C H⁻¹ Cᵀ + D and e − C H⁻¹ (M v + h f), term by term.
+    if c > 0 {
+        ws.s.clear();
+        ws.s.resize(c * c, 0.0);
+        ws.rhs.clear();
+        ws.rhs.resize(c, 0.0);
+        for g in &rows.groups {
+            let w3 = 3 * g.terms.len();
+            for r in 0..g.nrows {
+                let row = g.row0 + r;
+                ws.rhs[row] += g.e[r];
+                for (kt, &t) in g.terms.iter().enumerate() {
+                    let td = &rows.terms[t];
+                    let b = td.body.index();
+                    let (k, buf, cof) = (ws.width[b], &ws.cols[b], &ws.col_of[b]);
+                    let cp = ws.factors[b].coupled();
+                    let coef = &g.c[r * w3 + 3 * kt..r * w3 + 3 * kt + 3];
+                    // Row r of C on this term, applied to every column of the body.
+                    for i in 0..td.len {
+                        for (a, ca) in coef.iter().enumerate() {
+                            let cw = ca * td.w[i];
+                            if cw == 0.0 {
+                                continue;
+                            }
+                            ws.rhs[row] -= cw * buf[at(cp, k, td.idx[i], a, 0)];
+                            for (r2, &col) in cof.iter().enumerate() {
+                                if col != usize::MAX {
+                                    ws.s[r2 * c + row] += cw * buf[at(cp, k, td.idx[i], a, col)];
+                                }
+                            }
+                        }
+                    }
+                }
+                for r2 in 0..g.nrows {
+                    ws.s[(g.row0 + r2) * c + row] += g.d[r * g.nrows + r2];
+                }
+            }
+        }
+        // 5. Dense Cholesky of S, then Λ.
+        let req = StackReq::any_of(&[
+            factor::cholesky_in_place_scratch::<f64>(c, Par::Seq, Default::default()),
+            llt_solve::solve_in_place_scratch::<f64>(c, 1, Par::Seq),
+        ]);
+        let mem = ws.mem.get_or_insert_with(|| MemBuffer::new(req));
+        if mem.len() < req.size_bytes() {
+            *mem = MemBuffer::new(req);
+        }
+        let fact = factor::cholesky_in_place(
+            MatMut::from_column_major_slice_mut(&mut ws.s, c, c),
+            Default::default(),
+            Par::Seq,
+            MemStack::new(mem),
+            Default::default(),
+        );
+        if fact.is_err() {
+            ws.rhs.iter_mut().for_each(|x| *x = f64::NAN);
+        } else {
+            llt_solve::solve_in_place_with_conj(
+                MatRef::from_column_major_slice(&ws.s, c, c),
+                Conj::No,
+                MatMut::from_column_major_slice_mut(&mut ws.rhs, c, 1),
+                Par::Seq,
+                MemStack::new(mem),
+            );
+        }
+        sol.lambda.copy_from_slice(&ws.rhs);
+    }
+    // 6. v⁺ = H⁻¹ (M v + h f) + Σ_r (H⁻¹ C_rᵀ) Λ_r.
+    for (b, body) in bodies.iter().enumerate() {
+        let (k, buf, cof) = (ws.width[b], &ws.cols[b], &ws.col_of[b]);
+        let cp = ws.factors[b].coupled();
+        let out = &mut sol.acc[b];
+        out.clear();
+        for i in 0..body.len() {
+            let mut v = [0.0; 3];
+            for (a, va) in v.iter_mut().enumerate() {
+                *va = buf[at(cp, k, i, a, 0)];
+                for (r, &col) in cof.iter().enumerate() {
+                    if col != usize::MAX {
+                        *va += buf[at(cp, k, i, a, col)] * sol.lambda[r];
+                    }
+                }
+            }
+            out.push(v);
+        }
+    }
+}
+
+/// The new state into `spare` and `free_out` from `v⁺` (`sol.acc`) and the recovered
+/// `σ̇⁺` (`sol.sigma_acc`: an increment `ε⁻¹ Lsᵀ Λ` for `epsilon`, the rate itself for `exact`):
+/// `q⁺ = q + h v⁺`, `σ⁺ = σ + h σ̇⁺`. False if any of it is not finite.
+pub fn advance(
+    bodies: &BodySet,
+    free: &FreeVars,
+    sol: &Solution,
+    solver: SolverKind,
+    h: f64,
+    spare: &mut Vec<BodyState>,
+    free_out: &mut Vec<(FreeVarId, f64, f64)>,
+) -> bool {
+    spare.resize_with(bodies.len(), Default::default);
+    let mut finite = true;
+    for ((b, vel), (q, qd)) in bodies.as_slice().iter().zip(&sol.acc).zip(spare.iter_mut()) {
+        qd.clear();
+        q.clear();
+        for (x, v) in b.q().iter().zip(vel) {
+            let xn = [x[0] + h * v[0], x[1] + h * v[1], x[2] + h * v[2]];
+            finite &= v.iter().chain(&xn).all(|a| a.is_finite());
+            qd.push(*v);
+            q.push(xn);
+        }
+    }
+    free_out.clear();
+    for &(id, val) in &sol.sigma_acc {
+        let f = free.get(id.0).expect("live free variable");
+        let v = match solver {
+            SolverKind::Epsilon => f.velocity + val,
+            SolverKind::Exact => val,
+        };
+        let x = f.value + h * v;
+        finite &= v.is_finite() && x.is_finite();
+        free_out.push((id, x, v));
+    }
+    finite
+}
