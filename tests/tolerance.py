@@ -267,3 +267,30 @@ ACCELERATION_MATCH = 1e-12
 #: 10^7-point generator, subdivide = 10^7, a 2000 x 2000 grid): the interpreter with NumPy and
 #: the engine takes ~60 MB (measured 62 MB); before the limits these inputs took 2.3-2.7 GB.
 REFUSAL_PEAK_RSS_MB = 300.0
+
+
+# --- issue 14: physical threads and the implicit step (tests/test_implicit.py) -------------
+#: Elastic catenary: distance of the engine's rest shape to Irvine's closed form at the same
+#: Lagrangian coordinate, the issue's target (0.5 mm on a 1 m thread).
+CATENARY_SHAPE = 5e-4
+#: Elastic catenary and thread through a ring: relative length error, the issue's target.
+THREAD_LENGTH_REL = 5e-4
+#: Cantilever tip under its own weight against q L^4/(8 EI), the issue's target (1 %); the
+#: small-deflection formula itself is off by O((tip/L)^2) = 1e-4 at tip/L = 1 %.
+CANTILEVER_TIP_REL = 1e-2
+#: Taut string fundamental frequency, the issue's target (1 %); backward Euler's own phase
+#: error at omega h = 0.03 is (omega h)^2 / 3 = 3e-4.
+STRING_FREQUENCY_REL = 1e-2
+#: A damped thread through a ring has come to rest: max |qdot| (m/s) after 6 s at damping 5/s
+#: (measured 1.4e-6 m/s; the slowest mode decays as exp(-t/0.9 s)).
+THREAD_AT_REST_VELOCITY = 1e-5
+#: Undamped implicit step with fixed rings: the energy never rises between samples by more than
+#: round-off of sums of ~1e3 terms of order 1e-2 J (measured: 9e-16 J).
+ENERGY_NO_GAIN = 1e-12
+#: First-order convergence: ratio of successive errors when h halves. Measured 1.87 and 1.93
+#: at h = 0.5, 0.25, 0.125 ms (the O(h^2) remainder still visible); 2 +- 0.3 admits that and
+#: refuses order 0.5 (1.41) and order 1.5 (2.83).
+FIRST_ORDER_RATIO = (1.7, 2.3)
+#: Drift-correction error map of a linear constraint: g+ = (1 - beta) g - h delta Lambda; the
+#: regularisation term is below 1e-7 of the offset (delta = 1e-8 of the rows' scale).
+DRIFT_MAP_REL = 1e-6

@@ -92,7 +92,7 @@ fn implicit_stages(
     let (h, beta) = (settings.timestep(), settings.drift());
     implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
     transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
-    implicit::solve(bodies, &ws.forces, &ws.rows, h, &mut ws.sol, &mut ws.implicit);
+    implicit::solve(bodies, &ws.forces, &mut ws.rows, h, &mut ws.sol, &mut ws.implicit);
     // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
     if !implicit::advance(bodies, set.free(), &ws.sol, settings.solver, h, &mut ws.spare, &mut ws.free_out) {

@@ -47,7 +47,7 @@
 
 use crate::body::{Body, BodySet, Scratch};
 use crate::math::band::{Band, BandCholesky};
-use crate::solver::{Rows, Solution, SolverKind};
+use crate::solver::{Rows, Solution, SolverKind, DELTA_REL};
 use crate::term::{FreeVarId, FreeVars};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::{factor, solve as llt_solve};
@@ -123,7 +123,14 @@ pub fn prepare(rows: &mut Rows, free: &FreeVars, solver: SolverKind, h: f64, bet
 
 /// Solve the saddle-point system for `v⁺` (into `sol.acc`, as velocities) and `Λ` (into
 /// `sol.lambda`). A matrix that is not positive definite leaves NaN (the step is then refused).
-pub fn solve(bodies: &BodySet, forces: &[Vec<[f64; 3]>], rows: &Rows, h: f64, sol: &mut Solution, ws: &mut ImplicitWs) {
+pub fn solve(
+    bodies: &BodySet,
+    forces: &[Vec<[f64; 3]>],
+    rows: &mut Rows,
+    h: f64,
+    sol: &mut Solution,
+    ws: &mut ImplicitWs,
+) {
     let bodies = bodies.as_slice();
     let nb = bodies.len();
     let c = rows.nrows;
@@ -257,8 +264,26 @@ pub fn solve(bodies: &BodySet, forces: &[Vec<[f64; 3]>], rows: &Rows, h: f64, so
                         }
                     }
                 }
-                for r2 in 0..g.nrows {
-                    ws.s[(g.row0 + r2) * c + row] += g.d[r * g.nrows + r2];
+            }
+        }
+        // D per group, with the regularisation δ rescaled to the implicit system: the rows'
+        // scale is `diag(C H⁻¹ Cᵀ)`, far below the explicit `s̄ = diag(L M⁻¹ Lᵀ)` when `h² K`
+        // dominates `M` (a stiff thread at a large step); the explicit `δ = 1e-8 s̄` would then
+        // let a clamp held against a large load drift by `h δ Λ` (1e-6 m on a cantilever).
+        for g in rows.groups.iter_mut() {
+            let nr = g.nrows;
+            if nr == 0 {
+                continue;
+            }
+            let s_bar = (0..nr).map(|r| ws.s[(g.row0 + r) * c + g.row0 + r]).sum::<f64>() / nr as f64;
+            let delta = DELTA_REL * s_bar.max(f64::MIN_POSITIVE);
+            for r in 0..nr {
+                g.d[r * nr + r] += delta - g.delta[r];
+                g.delta[r] = delta;
+            }
+            for r in 0..nr {
+                for r2 in 0..nr {
+                    ws.s[(g.row0 + r2) * c + g.row0 + r] += g.d[r * nr + r2];
                 }
             }
         }
