@@ -6,6 +6,9 @@ Prints a Markdown table (paste it into bench/RESULTS.md): per-step medians for
   moving fixed point) — the paper's fig. 1, 12 ms per step on a Pentium IV;
 * a sweep of the number of control points n with 10 sliding points;
 * a sweep of the number of sliding points on n = 10 000;
+* the implicit step (issue 14): the shoelace with ``integrator="implicit"``, and a 161-point
+  thread through a ring (EA = 10⁴ N, physical material) at h = 1 ms against the explicit step at
+  its largest stable step (bisected in the same run), as cost per simulated second;
 * a soak (issue 9 §3): ``step(100)`` on the shoelace before and after 10⁵ cycles of adding and
   removing a sliding point and a probe (removed slots are reused, so the step must not slow down);
 
@@ -26,9 +29,11 @@ import numpy as np
 import slidespline as ss
 
 
-def shoelace(n: int = 40, eyelets: int = 6, linear: str = "auto") -> tuple[ss.World, ss.FixedPoint]:
+def shoelace(
+    n: int = 40, eyelets: int = 6, linear: str = "auto", integrator: str = "explicit"
+) -> tuple[ss.World, ss.FixedPoint]:
     """A lace along x through a row of eyelets, its end held by a fixed point that is dragged."""
-    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81), integrator=integrator)
     world.linear_solver = linear
     x = np.linspace(0.0, 1.0, n)
     pts = np.stack([x, 0.02 * np.sin(2 * np.pi * 3 * x), np.zeros(n)], axis=1)
@@ -88,6 +93,42 @@ def suture_world() -> tuple[ss.World, ss.FixedPoint]:
     suture = world.add(ss.Suture(thread, tissue, uv=(0.5, 0.5), s=0.5))
     world.add(ss.SutureNormal(suture))
     return world, world.add(ss.FixedPoint(thread, s=0.0))
+
+
+def ring_world(integrator: str, h: float, n: int = 161) -> ss.World:
+    """Issue 14's thread through a ring: 1 m, 0.1 kg, EA = 10⁴ N, EI = 10⁻⁵ N·m², damping 5/s,
+    one end fixed, a frictionless ring at mid-span, the free half falling through it."""
+    world = ss.World(timestep=h, gravity=(0.0, 0.0, -9.81), integrator=integrator)
+    c = world.add_curve(
+        ss.bspline(np.linspace([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], n)),
+        mass=0.1,
+        stretch_stiffness=1e4,
+        bend_stiffness=1e-5,
+        damping=5.0,
+    )
+    world.add(ss.FixedPoint(c, 0.0, target=(0.0, 0.0, 0.0)))
+    world.add(ss.SlidingPoint(c, s=0.5))
+    return world
+
+
+def stable(integrator: str, h: float, sim: float = 0.05) -> bool:
+    """Whether `sim` seconds of the ring scene stay finite with |qdot| < 20 m/s (the free fall
+    of 0.05 s reaches 0.5 m/s)."""
+    world = ring_world(integrator, h)
+    try:
+        world.step(max(1, int(round(sim / h))))
+    except RuntimeError:
+        return False
+    v = world.curves[0].velocities
+    return bool(np.all(np.isfinite(v)) and np.abs(v).max() < 20.0)
+
+
+def largest_stable_step(integrator: str, lo: float, hi: float, halvings: int = 6) -> float:
+    """Geometric bisection of the largest stable step in [lo, hi] (lo stable, hi not)."""
+    for _ in range(halvings):
+        mid = (lo * hi) ** 0.5
+        lo, hi = (mid, hi) if stable(integrator, mid) else (lo, mid)
+    return lo
 
 
 def time_steps(
@@ -176,6 +217,31 @@ def main() -> None:
             f"| shoelace-like: n = 40, 6 sliding + 1 dragged fixed | {linear} | {fmt(t)} "
             f"| 12 ms | {12e-3 / t:,.0f}× |"
         )
+
+    world, end = shoelace(integrator="implicit")
+    t = time_steps(world, 2000, reps, drag=end)
+    print(
+        f"| shoelace-like: n = 40, 6 sliding + 1 dragged fixed | implicit (banded H) | {fmt(t)} "
+        f"| 12 ms | {12e-3 / t:,.0f}× |"
+    )
+
+    print(
+        "\n| 161-point thread through a ring, EA = 10⁴ N | step | per step "
+        "| wall s per simulated s | ratio |"
+    )
+    print("|---|---|---|---|---|")
+    h_exp = largest_stable_step("explicit", 1e-6, 1e-4)
+    t_exp = time_steps(ring_world("explicit", h_exp), 500, reps)
+    t_imp = time_steps(ring_world("implicit", 1e-3), 500, reps)
+    cost_exp, cost_imp = t_exp / h_exp, t_imp / 1e-3
+    print(
+        f"| explicit, largest stable step (bisected) | {h_exp * 1e6:.2f} µs | {fmt(t_exp)} "
+        f"| {cost_exp:.2f} | 1 |"
+    )
+    print(
+        f"| implicit | 1 ms | {fmt(t_imp)} | {cost_imp:.3f} | 1/{cost_exp / cost_imp:.0f} "
+        f"(target ≤ 1/50) |"
+    )
 
     sizes = [100, 1000, 10000] if args.quick else [100, 1000, 10000, 100000]
     print("\n| n (control points), 10 sliding | per step | steps timed |")

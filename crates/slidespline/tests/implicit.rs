@@ -75,3 +75,42 @@ fn sliding_point_residual_follows_the_map_to_second_order() {
         assert!(w.residual(ring).unwrap() < 1e-6);
     }
 }
+
+/// The two factorisations of the implicit step agree: a curve of the paper's energies (whose
+/// `H` is the same on x, y and z: one column per term) is stepped alone, and again beside a
+/// material curve (whose `H` couples the axes: the general path, one column per row, for every
+/// body). The bodies do not interact, so the first curve's trajectory is the same to round-off.
+#[test]
+fn term_and_row_factorisations_agree() {
+    let run = |with_material: bool| -> Vec<[f64; 3]> {
+        let n = 12;
+        let mut w = World::new(1e-3, [0.0, 0.0, -9.81]).unwrap();
+        w.settings_mut().integrator = Integrator::Implicit;
+        let q: Vec<[f64; 3]> = (0..n).map(|i| [i as f64 / (n - 1) as f64, 0.0, 0.0]).collect();
+        let params = CurveParams { mass: 0.1, stretch: 2.0, bend: 1e-3, damping: 0.5 };
+        let c = w.add_curve(Basis::bspline(n, 3).unwrap(), q.clone(), params, None).unwrap();
+        fixed(&mut w, c, 0.0, [0.0, 0.0, 0.0]);
+        fixed(&mut w, c, 1.0, [1.0, 0.0, 0.0]);
+        let spec = ConstraintSpec::SlidingPoint { body: c, s: Some(0.3), target: None, on_exit: OnExit::Release };
+        w.add_constraint(&spec).unwrap();
+        if with_material {
+            let mat = MaterialParams { density: 0.1, stretch_stiffness: 1e3, bend_stiffness: 1e-4, radius: 0.0 };
+            let q2: Vec<[f64; 3]> = q.iter().map(|p| [p[0], 1.0, 0.0]).collect();
+            let p0 = CurveParams { mass: 1.0, stretch: 0.0, bend: 0.0, damping: 1.0 };
+            let c2 =
+                w.add_material_curve(Basis::bspline(n, 3).unwrap(), q2, p0, None, MassSpec::Density(0.1), mat).unwrap();
+            fixed(&mut w, c2, 0.0, [0.0, 1.0, 0.0]);
+        }
+        w.step(300).unwrap();
+        w.curve(c).unwrap().control_points().to_vec()
+    };
+    let (a, b) = (run(false), run(true));
+    let moved = a.iter().map(|p| p[2].abs()).fold(0.0, f64::max);
+    assert!(moved > 1e-3, "the curve sags: {moved}");
+    for (p, q) in a.iter().zip(&b) {
+        for x in 0..3 {
+            // Different operation orders (per-term vs per-row columns): round-off of 1e-12 m.
+            assert!((p[x] - q[x]).abs() < 1e-12, "{p:?} vs {q:?}");
+        }
+    }
+}
