@@ -46,7 +46,7 @@ def _length(c, n: int) -> float:
     edges = np.linspace(0.0, 1.0, 4 * n + 1)
     a, b = edges[:-1, None], edges[1:, None]
     s = ((a + b) / 2 + (b - a) / 2 * x).ravel()
-    d = c._world._core.curve_evaluate(c._id, s, 1)
+    d = c.derivative(s, 1)
     return float(np.sum(np.linalg.norm(d, axis=1) * ((b - a) / 2 * wts).ravel()))
 
 
@@ -156,7 +156,12 @@ def test_thread_through_a_ring_comes_to_rest(solver):
     assert ring.active and 0.0 < ring.s < 1.0
     tol.assert_less(w.max_residual, tol.RESIDUAL, "ring residual (m)")
     tol.assert_close(_length(c, 161), 1.0, tol.THREAD_LENGTH_REL, "thread length", relative=True)
-    assert c._info()["material"] == (pytest.approx(0.1), 1e4, 1e-5, 1e-3)
+    assert c.material == {
+        "density": pytest.approx(0.1),
+        "stretch_stiffness": 1e4,
+        "bend_stiffness": 1e-5,
+        "radius": 1e-3,
+    }
 
 
 @pytest.mark.parametrize("solver", ["epsilon", "exact"])
@@ -260,8 +265,13 @@ def test_explicit_is_the_default_and_integrator_and_material_errors():
         w.add_curve(shape, density=0.1, stretch_stiffness=-1.0)
     with pytest.raises(ValueError, match="points"):
         w.add_curve(ss.bspline(np.zeros((11, 3))), density=0.1, stretch_stiffness=1.0)
-    assert w.curves == [] and w._core.body_count == 0
+    assert w.curves == [] and w.bodies == []
     c = w.add_curve(shape, density=0.2, stretch_stiffness=1.0)
-    info = c._info()
-    assert info["material"] == (0.2, 1.0, 0.0, 0.0)
-    tol.assert_close(info["mass"], 0.2, tol.ROUNDOFF, "mass = density x rest length")
+    assert c.material == {
+        "density": 0.2,
+        "stretch_stiffness": 1.0,
+        "bend_stiffness": 0.0,
+        "radius": 0.0,
+    }
+    tol.assert_close(c.mass, 0.2, tol.ROUNDOFF, "mass = density x rest length")
+    assert w.add_curve(shape, mass=0.1).material is None

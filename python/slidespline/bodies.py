@@ -114,6 +114,14 @@ class Curve(_Body):
         s = self._static["springs"]
         return None if s is None else Springs(*s)
 
+    @property
+    def material(self) -> dict[str, float] | None:
+        """The physical material (``density`` kg/m, ``stretch_stiffness`` EA in N,
+        ``bend_stiffness`` EI in N·m², ``radius`` m), or None for the paper's energies."""
+        m = self._static["material"]
+        keys = ("density", "stretch_stiffness", "bend_stiffness", "radius")
+        return None if m is None else dict(zip(keys, m, strict=True))
+
     def evaluate(self, s: float | ArrayLike) -> np.ndarray:
         """Points ``P(s)``: ``(k, 3)`` for an array of ``k`` parameters, ``(3,)`` for a scalar."""
         return self.derivative(s, 0)
