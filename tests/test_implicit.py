@@ -217,7 +217,7 @@ def test_implicit_step_converges_to_the_explicit_dense_reference_at_first_order(
             np.abs(c.control_points - d.bodies[0].q).max() + abs(ring.s - d.free[0].value)
         )
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    lo, hi = tol.FIRST_ORDER_RATIO
+    lo, hi = tol.IMPLICIT_FIRST_ORDER_RATIO
     for r in ratios:
         tol.assert_less(lo, r, f"error ratio (errors {errors})")
         tol.assert_less(r, hi, f"error ratio (errors {errors})")

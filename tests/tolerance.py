@@ -290,7 +290,7 @@ ENERGY_NO_GAIN = 1e-12
 #: First-order convergence: ratio of successive errors when h halves. Measured 1.87 and 1.93
 #: at h = 0.5, 0.25, 0.125 ms (the O(h^2) remainder still visible); 2 +- 0.3 admits that and
 #: refuses order 0.5 (1.41) and order 1.5 (2.83).
-FIRST_ORDER_RATIO = (1.7, 2.3)
+IMPLICIT_FIRST_ORDER_RATIO = (1.7, 2.3)
 #: Drift-correction error map of a linear constraint: g+ = (1 - beta) g - h delta Lambda; the
 #: regularisation term is below 1e-7 of the offset (delta = 1e-8 of the rows' scale).
 DRIFT_MAP_REL = 1e-6
