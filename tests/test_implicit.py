@@ -275,3 +275,21 @@ def test_explicit_is_the_default_and_integrator_and_material_errors():
     }
     tol.assert_close(c.mass, 0.2, tol.ROUNDOFF, "mass = density x rest length")
     assert w.add_curve(shape, mass=0.1).material is None
+
+
+def test_scene_files_refuse_what_they_cannot_hold(tmp_path):
+    """A physical material and the implicit integrator are not in the scene-file format yet:
+    saving refuses with an error naming them instead of writing a different world."""
+    w = ss.World(timestep=1e-3)
+    c = w.add_curve(ss.bspline(np.linspace([0, 0, 0], [1, 0, 0], 11)), mass=0.1, stretch=1.0)
+    ss.save_scene(w, tmp_path / "paper.toml")  # the paper's energies still save
+    w.integrator = "implicit"
+    with pytest.raises(ss.SceneError, match="integrator"):
+        ss.save_scene(w, tmp_path / "implicit.toml")
+    w.integrator = "explicit"
+    w.add_curve(
+        ss.bspline(np.linspace([0, 1, 0], [1, 1, 0], 11)), density=0.1, stretch_stiffness=1e3
+    )
+    with pytest.raises(ss.SceneError, match="physical material"):
+        ss.save_scene(w, tmp_path / "material.toml")
+    assert not (tmp_path / "material.toml").exists() and c.material is None

@@ -45,6 +45,12 @@ def _body_spec(body, name: str) -> dict:
         cloth = _springs_spec(body.cloth, ("stretch", "shear", "bend"))
         b.update({"cloth": cloth} if cloth else {}, grid=_floats(body.initial_control_points))
     else:
+        if body.material is not None:
+            # Refused rather than saved as the paper's energies (a different thread on reload).
+            raise SceneError(
+                f"save_scene: curve {name!r} has a physical material (density, stretch_stiffness,"
+                " bend_stiffness, radius), which scene files cannot hold yet (issue 14)"
+            )
         b = {"name": name, "kind": str(body.kind)}
         if b["kind"] == "bspline":
             b.update(degree=int(body.degree), knots=_floats(body.knots))
@@ -101,6 +107,11 @@ def world_spec(world, names: dict | None = None) -> dict:
             raise SceneError(f"save_scene: {h!r} refers to an object that is not in this world")
         return names[id(h)]
 
+    if world.integrator != "explicit" or world.drift != 1.0:
+        raise SceneError(
+            f"save_scene: integrator={world.integrator!r} (drift {world.drift}) is not in the"
+            " scene-file format yet (issue 14); a reload would step with the explicit integrator"
+        )
     w = {
         "timestep": float(world.timestep),
         "gravity": _floats(world.gravity),
