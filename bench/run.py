@@ -242,6 +242,8 @@ def main() -> None:
         f"| implicit | 1 ms | {fmt(t_imp)} | {cost_imp:.3f} | 1/{cost_exp / cost_imp:.0f} "
         f"(target ≤ 1/50) |"
     )
+    t_60 = time_steps(ring_world("implicit", 1 / 60), 200, reps)
+    print(f"| implicit | 1/60 s | {fmt(t_60)} | {t_60 * 60:.4f} | 1/{cost_exp / (t_60 * 60):.0f} |")
 
     sizes = [100, 1000, 10000] if args.quick else [100, 1000, 10000, 100000]
     print("\n| n (control points), 10 sliding | per step | steps timed |")
