@@ -79,7 +79,7 @@ pub fn step(
     Some(std::mem::take(&mut ws.sol.conflicts))
 }
 
-/// Stages 3–5 of the linearly implicit step (`integrator/implicit.rs`), then stage 6: the rows'
+/// Stages 3–5 of the linearly implicit step (`integrator/implicit/`), then stage 6: the rows'
 /// right-hand side becomes the position-level `−β g/h (− Ls σ̇)`, the same transform (eq. 12/13)
 /// is applied, the saddle-point system with `H = (1 + hγ) M + h² K` is solved for `v⁺` and the
 /// impulses, `σ̇⁺` is recovered, and `q⁺ = q + h v⁺`, `σ⁺ = σ + h σ̇⁺`.

@@ -36,7 +36,7 @@ pub struct Settings {
 
 /// Default drift correction `β` of the implicit step: the linearised residual after the step
 /// is `(1 − β) g`, so `β = 1` removes the whole residual each step (the error map is then
-/// `g⁺ = O(h² |v|² |∂²g|)`; see `integrator/implicit.rs`).
+/// `g⁺ = O(h² |v|² |∂²g|)`; see `integrator/implicit/`).
 pub const DEFAULT_DRIFT: f64 = 1.0;
 
 impl Settings {

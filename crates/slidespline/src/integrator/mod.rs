@@ -1,10 +1,10 @@
 //! Time integration of `q`, `q̇`, `σ`, `σ̇` from the accelerations of the solve, and the
 //! domain exit of the free variables (paper §8).
 //!
-//! [`explicit`] is the semi-implicit (symplectic) Euler step of DESIGN §2. The linearly
-//! implicit step of DESIGN §5 will sit beside it as `implicit.rs`: it solves for `v⁺`,
-//! `σ̇⁺` and impulses in one saddle-point system, so it replaces the transform–solve–integrate
-//! stages of [`crate::pipeline`] with one stage of its own, and keeps [`exit`].
+//! [`explicit`] is the semi-implicit (symplectic) Euler step of DESIGN §2. [`implicit`] is the
+//! linearly implicit step of DESIGN §5: it solves for `v⁺`, `σ̇⁺` and impulses in one
+//! saddle-point system, so it replaces the transform–solve–integrate stages of
+//! [`crate::pipeline`] with its own, and keeps [`exit`].
 
 pub mod explicit;
 pub mod implicit;
