@@ -177,6 +177,13 @@ def _axes(axes: Any) -> str:
     return axes
 
 
+def _kink(value: Any) -> bool:
+    """``kink`` must be a bool (checked before the constraint joins a world)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"kink: expected True or False, got {type(value).__name__}")
+    return bool(value)
+
+
 def _on_exit(value: Any) -> str:
     """The type only: the engine parses the value when the constraint joins a world (its error
     names ``on_exit``; nothing is allocated before)."""
@@ -196,6 +203,7 @@ class FixedPoint(_Targeted):
         target: ArrayLike | None = None,
         axes: str = "xyz",
         uv: ArrayLike | None = None,
+        kink: bool = False,
     ):
         super().__init__()
         self.curve = _body("curve", curve)
@@ -203,6 +211,9 @@ class FixedPoint(_Targeted):
         self.s_fixed = None if self.uv_fixed is not None else _number("s", s)
         self._target = _vec3("target", target)
         self.axes = _axes(axes)
+        self.kink = _kink(kink)
+        if self.kink and (isinstance(self.curve, Surface) or self.axes != "xyz"):
+            raise ValueError("kink: only a point of a curve held on all three axes can kink")
 
     def _bodies(self) -> list[Curve]:
         return [self.curve]
@@ -212,7 +223,10 @@ class FixedPoint(_Targeted):
             return core.add_surface_fixed_point(
                 self.curve._id, self.uv_fixed, self._target, self.axes
             )
-        return core.add_fixed_point(self.curve._id, self.s_fixed, self._target, self.axes)
+        ident = core.add_fixed_point(self.curve._id, self.s_fixed, self._target, self.axes)
+        if self.kink:
+            core.set_kink(ident, True)
+        return ident
 
     @property
     def uv(self) -> tuple[float, float] | None:
@@ -248,6 +262,13 @@ class SlidingPoint(_Targeted, _Sliding):
     """The curve passes through ``target`` at a free parameter ``s(t)`` (paper eq. 7–13).
 
     ``s=None`` starts at the curve point closest to ``target``; ``target=None`` uses ``P(s)``.
+
+    ``kink=True`` (B-spline curves): the point is a frictionless ring, eyelet or hole, where the
+    thread bends sharply. The curve then carries a knot of multiplicity ``degree`` that follows
+    ``s(t)`` (C⁰ there, each step's state carried over by an L² projection that keeps mass and
+    momentum), and the discrete springs that straddle it are measured through it (issue 15,
+    ``body/curve.rs`` ``set_kinks``, ``force/kink.rs``). Off by default: the paper's model, which
+    the reference tests check, is the smooth one.
     """
 
     def __init__(
@@ -257,6 +278,7 @@ class SlidingPoint(_Targeted, _Sliding):
         s: float | None = None,
         on_exit: str = "release",
         uv: ArrayLike | None = None,
+        kink: bool = False,
     ):
         super().__init__()
         self.curve = _body("curve", curve)
@@ -269,6 +291,9 @@ class SlidingPoint(_Targeted, _Sliding):
         if not self._initial and target is None:
             raise ValueError("target: a SlidingPoint needs a target or a starting parameter")
         self._on_exit = _on_exit(on_exit)
+        self.kink = _kink(kink)
+        if self.kink and isinstance(self.curve, Surface):
+            raise ValueError("kink: a SlidingPoint on a surface cannot kink (curves only)")
 
     def _bodies(self) -> list[Curve]:
         return [self.curve]
@@ -278,7 +303,10 @@ class SlidingPoint(_Targeted, _Sliding):
             uv = tuple(self._initial) if self._initial else None
             return core.add_surface_sliding_point(self.curve._id, uv, self._target, self._on_exit)
         s = self._initial[0] if self._initial else None
-        return core.add_sliding_point(self.curve._id, s, self._target, self._on_exit)
+        ident = core.add_sliding_point(self.curve._id, s, self._target, self._on_exit)
+        if self.kink:
+            core.set_kink(ident, True)
+        return ident
 
     @property
     def uv(self) -> tuple[float, float] | None:

@@ -381,6 +381,12 @@ impl World {
     fn set_active(&mut self, id: usize, active: bool) -> PyResult<()> {
         self.inner.set_active(cid(id), active).map_err(py_err)
     }
+    fn set_kink(&mut self, id: usize, on: bool) -> PyResult<()> {
+        self.inner.set_kink(cid(id), on).map_err(py_err)
+    }
+    fn kink(&self, id: usize) -> PyResult<bool> {
+        self.inner.kink(cid(id)).map_err(py_err)
+    }
     fn set_target(&mut self, id: usize, target: [f64; 3]) -> PyResult<()> {
         self.inner.set_target(cid(id), target).map_err(py_err)
     }

@@ -34,6 +34,7 @@ pub struct Workspace {
     spare: Vec<explicit::BodyState>,
     free_out: Vec<(FreeVarId, f64, f64)>,
     implicit: implicit::ImplicitWs,
+    wraps: Vec<force::kink::Wrap>,
 }
 
 impl Workspace {
@@ -54,8 +55,18 @@ pub fn step(
     ws: &mut Workspace,
 ) -> Option<Vec<ConstraintId>> {
     let inv_tau = 1.0 / settings.tau();
+    // 0. Kink knots follow the rings (issue 15).
+    set.kink_wraps(&mut ws.wraps);
+    if !ws.wraps.is_empty()
+        || bodies.as_slice().iter().any(|b| matches!(b, crate::body::Body::Curve(c) if !c.kinks().is_empty()))
+    {
+        force::kink::follow(bodies, &mut ws.wraps);
+    }
     // 1. Forces B.
     force::accumulate(bodies, probes, set.free(), settings.gravity(), &mut ws.forces, &mut ws.scratch);
+    // Springs that straddle a ring with `kink` on are measured through it (issue 15).
+    set.kink_wraps(&mut ws.wraps);
+    force::kink::apply(bodies, &mut ws.wraps, Some(&mut ws.forces));
     // 2. Constraint rows (eq. 8–10); frames that follow a surface are re-read first.
     set.update_moving_frames(bodies);
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);

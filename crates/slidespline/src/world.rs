@@ -26,6 +26,8 @@ pub struct State {
     pub bodies: Vec<BodyState>,
     /// Free variables.
     pub free: FreeVars,
+    /// Per body: the kink knots of a curve (issue 15), empty otherwise.
+    pub kinks: Vec<Vec<f64>>,
 }
 
 /// A simulation world.
@@ -178,6 +180,15 @@ impl World {
     pub fn set_active(&mut self, id: ConstraintId, active: bool) -> Result<()> {
         self.constraints.set_active(id, active)
     }
+    /// Let the curve kink at a sliding or fixed point (issue 15): springs straddling it are
+    /// measured through it ([`crate::force::kink`]).
+    pub fn set_kink(&mut self, id: ConstraintId, on: bool) -> Result<()> {
+        self.constraints.set_kink(id, on)
+    }
+    /// Whether the curve may kink at this constraint.
+    pub fn kink(&self, id: ConstraintId) -> Result<bool> {
+        Ok(self.constraints.get(id)?.kink)
+    }
     /// Move a constraint's target.
     pub fn set_target(&mut self, id: ConstraintId, target: [f64; 3]) -> Result<()> {
         self.constraints.set_target(id, target)
@@ -246,7 +257,12 @@ impl World {
 
     /// `(kinetic, gravity, elastic, springs, probes)` energies.
     pub fn energies(&self) -> [f64; 5] {
-        force::energies(&self.bodies, &self.probes, self.constraints.free(), self.settings.gravity())
+        let mut e = force::energies(&self.bodies, &self.probes, self.constraints.free(), self.settings.gravity());
+        // Springs measured through the rings with `kink` on (issue 15).
+        let mut wraps = Vec::new();
+        self.constraints.kink_wraps(&mut wraps);
+        e[3] += force::kink::apply(&self.bodies, &mut wraps, None);
+        e
     }
     /// Total energy: kinetic + potential.
     pub fn energy(&self) -> f64 {
@@ -258,6 +274,15 @@ impl World {
             time: self.time,
             bodies: self.bodies.as_slice().iter().map(|b| (b.q().to_vec(), b.qd().to_vec())).collect(),
             free: self.constraints.free().clone(),
+            kinks: self
+                .bodies
+                .as_slice()
+                .iter()
+                .map(|b| match b {
+                    crate::body::Body::Curve(c) => c.kinks().to_vec(),
+                    _ => Vec::new(),
+                })
+                .collect(),
         }
     }
     /// Put a state back (taken from this world).
@@ -275,7 +300,11 @@ impl World {
             return Err(other());
         }
         self.time = s.time;
-        for (b, (q, qd)) in self.bodies.as_mut_slice().iter_mut().zip(&s.bodies) {
+        for (k, (b, (q, qd))) in self.bodies.as_mut_slice().iter_mut().zip(&s.bodies).enumerate() {
+            // The saved control points belong to the basis with the saved kink knots.
+            if let (crate::body::Body::Curve(c), Some(kinks)) = (&mut *b, s.kinks.get(k)) {
+                c.set_kinks(kinks, None, false);
+            }
             let (bq, bqd) = b.state_mut();
             bq.clone_from(q);
             bqd.clone_from(qd);

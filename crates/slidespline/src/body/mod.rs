@@ -227,6 +227,18 @@ impl Body {
                     out.dv[0] = e.combine(k + 1, &c.q);
                     out.dvd[0] = e.combine(k + 1, &c.qd);
                     out.d2v[0][0] = e.combine(k + 2, &c.q);
+                    // At a kink knot (issue 15) the one-sided derivatives differ: the free
+                    // parameter moves along their mean, so that a frictionless ring is at rest
+                    // when the tensions on its two sides are equal, R·(t⁻ + t⁺) = 0.
+                    let span = c.basis.span_of(s);
+                    if span > 0 && c.is_kink(s) {
+                        let l = c.basis.eval_in_span(span - 1, s, (k + 2).min(MAX_DERIV));
+                        let mean =
+                            |a: [f64; 3], b: [f64; 3]| [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])];
+                        out.dv[0] = mean(out.dv[0], l.combine(k + 1, &c.q));
+                        out.dvd[0] = mean(out.dvd[0], l.combine(k + 1, &c.qd));
+                        out.d2v[0][0] = mean(out.d2v[0][0], l.combine(k + 2, &c.q));
+                    }
                 }
             }
             Body::Surface(s) => {

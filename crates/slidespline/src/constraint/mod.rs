@@ -140,6 +140,9 @@ pub struct Constraint {
     pub enabled: bool,
     /// Free variables this constraint owns.
     pub owns: Vec<FreeVarId>,
+    /// The curve may kink here: springs that straddle the point are measured through it
+    /// ([`crate::force::kink`]); curve sliding and fixed points only.
+    pub kink: bool,
 }
 
 impl Constraint {

@@ -70,6 +70,7 @@ impl ConstraintSet {
             target: built.target,
             enabled: true,
             owns: ids,
+            kink: false,
         }))
     }
 
@@ -184,6 +185,32 @@ impl ConstraintSet {
             }
         }
         Ok(())
+    }
+    /// Let the curve kink at a sliding or fixed point of a curve (issue 15, [`crate::force::kink`]).
+    pub fn set_kink(&mut self, id: ConstraintId, on: bool) -> Result<()> {
+        let c = self.get_mut(id)?;
+        if !matches!(c.kind, Kind::SlidingPoint | Kind::FixedPoint { .. }) {
+            return Err(Error::arg(
+                "kink",
+                format!("only a SlidingPoint or a FixedPoint on a curve can kink, not a {}", c.kind.name()),
+            ));
+        }
+        if c.dirs.len() != 3 {
+            return Err(Error::arg("kink", "a point that kinks must hold all three axes (axes = \"xyz\")"));
+        }
+        c.kink = on;
+        Ok(())
+    }
+    /// The rings of the active constraints with `kink` on: curve, parameter, target (O(c)).
+    pub(crate) fn kink_wraps(&self, out: &mut Vec<crate::force::kink::Wrap>) {
+        out.clear();
+        for (_, c) in self.iter() {
+            if c.kink && self.takes_part(c) {
+                let t = &c.terms[0];
+                let (s, _) = crate::term::param_value(t.param[0], &self.free);
+                out.push(crate::force::kink::Wrap { body: t.body, s, point: c.target });
+            }
+        }
     }
     /// Move a constraint's target.
     pub fn set_target(&mut self, id: ConstraintId, target: [f64; 3]) -> Result<()> {

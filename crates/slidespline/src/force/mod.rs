@@ -8,6 +8,7 @@
 //! energy), one call in [`accumulate`].
 
 pub mod cloth;
+pub mod kink;
 pub mod material;
 pub mod probe;
 pub mod springs;

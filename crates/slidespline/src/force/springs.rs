@@ -28,6 +28,8 @@ pub struct Springs {
     /// Rest lengths of the stretch springs `(K − 1,)` and bending springs `(K − 2,)`.
     rest_stretch: Vec<f64>,
     rest_bend: Vec<f64>,
+    /// Parameter `s_k` of each sample, increasing, `(K,)` (read by [`super::kink`]).
+    params_s: Vec<f64>,
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -42,20 +44,71 @@ impl Springs {
     pub fn new(basis: &Basis, q: &[[f64; 3]], params: SpringParams) -> Self {
         let breaks = basis.breaks();
         let mut evals = Vec::new();
+        let mut sk = Vec::new();
         for span in 0..basis.spans() {
             for k in 0..params.samples {
                 let s = breaks[span] + (breaks[span + 1] - breaks[span]) * k as f64 / params.samples as f64;
                 evals.push(basis.eval_in_span(span, s, 0));
+                sk.push(s);
             }
         }
         evals.push(basis.eval(1.0, 0));
+        sk.push(1.0);
         let pts: Vec<[f64; 3]> = evals.iter().map(|e| e.combine(0, q)).collect();
         let rest_stretch = pts.windows(2).map(|w| norm(sub(w[1], w[0]))).collect();
         let rest_bend = pts.windows(3).map(|w| norm(sub(w[2], w[0]))).collect();
         let support = basis.degree() + 1;
         let first = evals.iter().map(|e| e.first).collect();
         let weights = evals.iter().flat_map(|e| e.d[0][..support].to_vec()).collect();
-        Springs { params, first, weights, support, rest_stretch, rest_bend }
+        Springs { params, first, weights, support, rest_stretch, rest_bend, params_s: sk }
+    }
+
+    /// The same springs (rest lengths, sample parameters) on a new basis of the same curve:
+    /// only the weights `b_i(s_k)` are recomputed (a sample is a material point; issue 15).
+    pub(crate) fn reweight(&mut self, basis: &Basis) {
+        let p1 = basis.degree() + 1;
+        debug_assert_eq!(p1, self.support);
+        for (k, &s) in self.params_s.iter().enumerate() {
+            let e = basis.eval(s, 0);
+            self.first[k] = e.first;
+            self.weights[k * p1..(k + 1) * p1].copy_from_slice(&e.d[0][..p1]);
+        }
+    }
+
+    /// Parameters `s_k` of the samples, increasing.
+    pub fn sample_params(&self) -> &[f64] {
+        &self.params_s
+    }
+    /// Rest length and stiffness of the spring from sample `a` to `a + gap` (`gap` = 1: stretch,
+    /// 2: bend).
+    pub(crate) fn spring(&self, a: usize, gap: usize) -> (f64, f64) {
+        if gap == 1 {
+            (self.rest_stretch[a], self.params.stretch)
+        } else {
+            (self.rest_bend[a], self.params.bend)
+        }
+    }
+    /// Position of sample `k`, `P(s_k) = Σ b_i(s_k) q_i`.
+    pub(crate) fn sample(&self, q: &[[f64; 3]], k: usize) -> [f64; 3] {
+        let p1 = self.support;
+        let i0 = self.first[k];
+        let mut x = [0.0; 3];
+        for (b, qi) in self.weights[k * p1..(k + 1) * p1].iter().zip(&q[i0..i0 + p1]) {
+            for a in 0..3 {
+                x[a] += b * qi[a];
+            }
+        }
+        x
+    }
+    /// Add the force `F` on sample `k` to the control points, `f_i += b_i(s_k) F`.
+    pub(crate) fn spread(&self, k: usize, force: [f64; 3], f: &mut [[f64; 3]]) {
+        let p1 = self.support;
+        let i0 = self.first[k];
+        for (b, fi) in self.weights[k * p1..(k + 1) * p1].iter().zip(&mut f[i0..i0 + p1]) {
+            for a in 0..3 {
+                fi[a] += b * force[a];
+            }
+        }
     }
 
     /// Add the spring forces on the control points to `f`; returns the spring energy.
