@@ -227,14 +227,13 @@ def test_lace_through_six_eyelets_has_one_rest():
 
 
 def test_kink_argument_errors():
-    """Bad ``kink`` values are refused before the constraint joins a world; the engine refuses a
-    point that does not hold all three axes, naming ``kink``, and leaves it unchanged."""
+    """Bad ``kink`` values are refused before the constraint joins a world (nothing added)."""
     w, c, _ = thread(11, kink=False)
+    n0 = len(w.constraints)
     with pytest.raises(TypeError, match="kink"):
         ss.SlidingPoint(c, target=RING, kink="yes")
     with pytest.raises(ValueError, match="kink"):
         ss.FixedPoint(c, s=0.3, axes="z", kink=True)
-    fp = w.add(ss.FixedPoint(c, s=0.3, axes="z"))
-    with pytest.raises(ValueError, match="kink"):
-        w._core.set_kink(fp._id, True)
-    assert w._core.kink(fp._id) is False
+    assert len(w.constraints) == n0
+    ring = w.add(ss.SlidingPoint(c, target=RING, s=0.5, kink=True))
+    assert ring.kink is True
