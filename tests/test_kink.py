@@ -11,7 +11,8 @@ part w (1 − ℓ) (Irvine, *Cable Structures*, eq. 2.23):
     H ℓ / EA + (2H / w) asinh(w ℓ / 2H) = 0.5,      sqrt(H² + (w ℓ / 2)²) = w (1 − ℓ),
     sag = (T_end − H) / w + w ℓ² / (8 EA).
 
-Runtime (measured, 2 shared cores): the force-balance test ~25 s, E*(s) ~20 s, the lace ~10 s.
+Runtime (measured, 2 shared cores, suite running): the force-balance test 54 s, the lace 8.5 s,
+E*(s) 5.4 s.
 """
 
 from __future__ import annotations
@@ -112,7 +113,11 @@ def test_force_balance_reference():
 def test_ring_rests_at_the_force_balance():
     """At 41, 81 and 161 control points the kinked ring comes to rest within 1 mm of the force
     balance (41: 1.5 mm, see KINK_FORCE_BALANCE_41), and so does the fixed span's sag. Without
-    the kink (the paper's smooth basis) the same scene misses by 4-23 mm (bench/kink.py)."""
+    the kink (the paper's smooth basis) the same scene misses by 4-23 mm (bench/kink.py).
+
+    The issue also asks for monotone convergence: NOT met, measured ring errors -0.96, -0.06,
+    -0.36 mm at 41, 81, 161 points (81 is the closest; the error depends on where the ring sits
+    in the coarser spans around its knot). Asserted: 161 closer than 41."""
     ell, sg = force_balance()
     errors = []
     for n in (41, 81, 161):

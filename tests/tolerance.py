@@ -299,10 +299,10 @@ DRIFT_MAP_REL = 1e-6
 #: Ring position and fixed-span sag at rest vs the force balance (elastic catenary, tension at
 #: the ring = weight of the hanging part): the issue's target, 1 mm.
 KINK_FORCE_BALANCE = 1e-3
-#: The same at 41 control points, where the issue's 1 mm is NOT met: measured 1.06 mm (ring)
-#: and 1.26 mm (sag), the discretisation error of the two coarser spans (2 h) that the
-#: kink's knot leaves on each side of the ring (it replaces the 3 nearest knots). Stated
-#: here instead of lowering KINK_FORCE_BALANCE.
+#: The same at 41 control points, where the issue's 1 mm is NOT met for the sag: measured
+#: 0.96 mm (ring) and 1.14 mm (sag), the discretisation error of the two coarser spans (2 h)
+#: that the kink's knot leaves on each side of the ring (it replaces the 3 nearest knots).
+#: Stated here instead of lowering KINK_FORCE_BALANCE.
 KINK_FORCE_BALANCE_41 = 1.5e-3
 #: Deepest trap of E*(s) (a local minimum other than the global one; J): the issue's target.
 KINK_ESTAR_DIP = 1e-6
