@@ -96,33 +96,8 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
         let buf = &ws.cols[tt.body.index()];
         (0..tt.len).map(|i| tt.w[i] * buf[tt.idx[i] * k + col]).sum()
     };
-    ws.s.clear();
-    ws.s.resize(c * c, 0.0);
-    for (gi, g) in rows.groups.iter().enumerate() {
-        let w3g = 3 * g.terms.len();
-        for (hi, h) in rows.groups.iter().enumerate().skip(gi) {
-            let w3h = 3 * h.terms.len();
-            for (kt, &t) in g.terms.iter().enumerate() {
-                for (ku, &u) in h.terms.iter().enumerate() {
-                    let gtu = gram(t, u);
-                    if gtu == 0.0 {
-                        continue;
-                    }
-                    for r in 0..g.nrows {
-                        let cr = &g.c[r * w3g + 3 * kt..r * w3g + 3 * kt + 3];
-                        for r2 in 0..h.nrows {
-                            let cr2 = &h.c[r2 * w3h + 3 * ku..r2 * w3h + 3 * ku + 3];
-                            let v = gtu * (cr[0] * cr2[0] + cr[1] * cr2[1] + cr[2] * cr2[2]);
-                            let (i, j) = (g.row0 + r, h.row0 + r2);
-                            ws.s[j * c + i] += v;
-                            if gi != hi {
-                                ws.s[i * c + j] += v;
-                            }
-                        }
-                    }
-                }
-            }
-        }
+    constraint_block(rows, c, gram, &mut ws.s);
+    for g in &rows.groups {
         for r in 0..g.nrows {
             for r2 in 0..g.nrows {
                 ws.s[(g.row0 + r2) * c + g.row0 + r] += g.d[r * g.nrows + r2];
@@ -184,6 +159,41 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
             acc[0] += u * f[0];
             acc[1] += u * f[1];
             acc[2] += u * f[2];
+        }
+    }
+}
+
+/// `S = C (G ⊗ I₃) Cᵀ` (`c × c`, column-major, overwritten), `G_tu = gram(t, u)` the Gram entry
+/// `w_tᵀ X⁻¹ w_u` of two terms (zero across bodies): the constraint block of the Schur
+/// complement, shared by this solve (`X = M`) and the implicit step (`X = H`). Pairs of groups
+/// are visited once and mirrored.
+pub(crate) fn constraint_block(rows: &Rows, c: usize, gram: impl Fn(usize, usize) -> f64, s: &mut Vec<f64>) {
+    s.clear();
+    s.resize(c * c, 0.0);
+    for (gi, g) in rows.groups.iter().enumerate() {
+        let w3g = 3 * g.terms.len();
+        for (hi, h) in rows.groups.iter().enumerate().skip(gi) {
+            let w3h = 3 * h.terms.len();
+            for (kt, &t) in g.terms.iter().enumerate() {
+                for (ku, &u) in h.terms.iter().enumerate() {
+                    let gtu = gram(t, u);
+                    if gtu == 0.0 {
+                        continue;
+                    }
+                    for r in 0..g.nrows {
+                        let cr = &g.c[r * w3g + 3 * kt..r * w3g + 3 * kt + 3];
+                        for r2 in 0..h.nrows {
+                            let cr2 = &h.c[r2 * w3h + 3 * ku..r2 * w3h + 3 * ku + 3];
+                            let v = gtu * (cr[0] * cr2[0] + cr[1] * cr2[1] + cr[2] * cr2[2]);
+                            let (i, j) = (g.row0 + r, h.row0 + r2);
+                            s[j * c + i] += v;
+                            if gi != hi {
+                                s[i * c + j] += v;
+                            }
+                        }
+                    }
+                }
+            }
         }
     }
 }

@@ -87,34 +87,7 @@ pub(super) fn solve_terms(
         let buf = &ws.cols[tt.body.index()];
         (0..tt.len).map(|i| tt.w[i] * buf[tt.idx[i] * k + col]).sum()
     };
-    ws.s.clear();
-    ws.s.resize(c * c, 0.0);
-    for (gi, g) in rows.groups.iter().enumerate() {
-        let w3g = 3 * g.terms.len();
-        for (hi, hg) in rows.groups.iter().enumerate().skip(gi) {
-            let w3h = 3 * hg.terms.len();
-            for (kt, &t) in g.terms.iter().enumerate() {
-                for (ku, &u) in hg.terms.iter().enumerate() {
-                    let gtu = gram(t, u);
-                    if gtu == 0.0 {
-                        continue;
-                    }
-                    for r in 0..g.nrows {
-                        let cr = &g.c[r * w3g + 3 * kt..r * w3g + 3 * kt + 3];
-                        for r2 in 0..hg.nrows {
-                            let cr2 = &hg.c[r2 * w3h + 3 * ku..r2 * w3h + 3 * ku + 3];
-                            let v = gtu * (cr[0] * cr2[0] + cr[1] * cr2[1] + cr[2] * cr2[2]);
-                            let (i, j) = (g.row0 + r, hg.row0 + r2);
-                            ws.s[j * c + i] += v;
-                            if gi != hi {
-                                ws.s[i * c + j] += v;
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
+    crate::solver::schur::constraint_block(rows, c, gram, &mut ws.s);
     ws.rhs.clear();
     for g in &rows.groups {
         let w3 = 3 * g.terms.len();
