@@ -173,6 +173,10 @@ def test_scene_picker_switches_scene(viewer, page):
     assert names == ["left", "right", "edit"]
 
 
+#: Simulated seconds run after the target edit (the damped motion settles well within it).
+EDIT_SETTLE = 1.5
+
+
 def test_editing_a_sliding_target_moves_the_curve(viewer, page):
     open_scene(viewer, page, "direct-edit")
     # start from the straight curve: where the script has moved it to depends on the time
@@ -180,8 +184,6 @@ def test_editing_a_sliding_target_moves_the_curve(viewer, page):
     page.get_by_role("button", name="Reset").click()
     wait_for(lambda: viewer.time == 0.0, what="reset")
     page.get_by_label("Play scene script", exact=True).uncheck()  # take over from the script
-    wait_for(lambda: not viewer.state.script_on, what="script off")
-    page.get_by_role("button", name="Play").click()
     wait_for(lambda: not viewer.state.script_on, what="script off")
     pick(page, "Target of", "edit")
     before = viewer.read(lambda sc: sc.bodies["curve"].control_points)
@@ -192,7 +194,17 @@ def test_editing_a_sliding_target_moves_the_curve(viewer, page):
         lambda: viewer.read(lambda sc: sc.objects["edit"].target[2]) == pytest.approx(0.25),
         what="the target to reach the server",
     )
-    time.sleep(1.5)
+    # Regression (a CI run under load): with Play and a wall-clock wait, how many steps ran
+    # before, during and after the edit depended on the machine, and one run ejected the ring.
+    # Paused, the loop runs exactly the single steps asked for (under the viewer's lock).
+    dt = viewer.read(lambda sc: sc.world.timestep)
+    steps = round(EDIT_SETTLE / dt)
+
+    def ask(sc):
+        viewer.state.single_steps += steps
+
+    viewer.read(ask)
+    wait_for(lambda: viewer.time >= (steps - 0.5) * dt, what=f"{steps} steps after the edit")
     after, s, residual = viewer.read(
         lambda sc: (sc.bodies["curve"].control_points, sc.objects["edit"].s, sc.world.max_residual)
     )
