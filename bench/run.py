@@ -5,7 +5,8 @@ Prints a Markdown table (paste it into bench/RESULTS.md): per-step medians for
 * the shoelace-like scene (40 control points, 6 sliding points, one end dragged by a
   moving fixed point) — the paper's fig. 1, 12 ms per step on a Pentium IV;
 * a sweep of the number of control points n with 10 sliding points;
-* a sweep of the number of sliding points on n = 10 000;
+* a sweep of the number of sliding points on n = 10 000 (auto, and the Schur and the condensed
+  profile paths forced: issue 14's step that is O(n + c));
 * the implicit step (issue 14): the shoelace with ``integrator="implicit"``, and a 161-point
   thread through a ring (EA = 10⁴ N, physical material) at h = 1 ms against the explicit step at
   its largest stable step (bisected in the same run), as cost per simulated second;
@@ -255,21 +256,28 @@ def main() -> None:
         t = time_steps(world, steps, reps, drag=end)
         ts.append(t)
         print(f"| {n:,} | {fmt(t)} | {steps} |")
-    print(f"\nFitted exponent in n: **{fit_exponent(sizes, ts):.2f}** (target ≤ 1.15)")
+    print(f"\nFitted exponent in n: **{fit_exponent(sizes, ts):.2f}** (target ≤ 1.1, issue 14)")
 
     counts = [1, 10, 100] if args.quick else [1, 10, 100, 1000]
-    print("\n| sliding points on n = 10,000 | rows | per step |")
-    print("|---|---|---|")
+    print("\n| sliding points on n = 10,000 | rows | per step (auto) | schur | band |")
+    print("|---|---|---|---|---|")
     ts = []
     for c in counts:
-        world, end = line_world(10000, c)
-        t = time_steps(world, 100, reps, drag=end)
-        assert sum(k.active for k in world.constraints) == c + 2, "rows left the system"
-        ts.append(t)
-        print(f"| {c:,} | {3 * c + 6:,} | {fmt(t)} |")
-    print(
-        f"\nFitted exponent in sliding points: **{fit_exponent(counts, ts):.2f}** (target ≤ 1.15)"
-    )
+        row = []
+        for linear in ("auto", "schur", "band"):
+            if linear == "schur" and c > 100:
+                row.append("—")  # O(n c): 10⁴ points × 10³ rings take minutes per case
+                continue
+            world, end = line_world(10000, c, linear)
+            t = time_steps(world, 100, reps, drag=end)
+            assert sum(k.active for k in world.constraints) == c + 2, "rows left the system"
+            if linear == "auto":
+                ts.append(t)
+            row.append(fmt(t))
+        print(f"| {c:,} | {3 * c + 6:,} | {' | '.join(row)} |")
+    print(f"\nFitted exponent in sliding points: **{fit_exponent(counts, ts):.2f}** (target ≤ 1.1)")
+    ratio = ts[counts.index(100)] / ts[counts.index(10)]
+    print(f"\nStep with 100 sliding points / with 10 (auto): **{ratio:.2f}** (target ≤ 1.5)")
 
     print("\n| surface case | per step | paper (P4 2.4 GHz) | ratio | target |")
     print("|---|---|---|---|---|")

@@ -490,13 +490,14 @@ ONE_STEP_SCENES = {
 }
 
 
-@pytest.mark.parametrize("linear", ["schur", "kkt"])
+@pytest.mark.parametrize("linear", ["schur", "kkt", "band"])
 @pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("scene", list(ONE_STEP_SCENES))
 def test_one_step_acceleration_both_factorisations(scene, solver, linear):
-    """The accelerations of one step, with the Schur path or the sparse KKT path forced
-    (``world.linear_solver``), against the reference's dense solve of the same system (*)
-    (solver/mod.rs: both paths factor the same quasi-definite matrix).
+    """The accelerations of one step, with the Schur path, the sparse KKT path or the
+    condensed profile path (issue 14, solver/band.rs) forced (``world.linear_solver``), against
+    the reference's dense solve of the same system (*) (solver/mod.rs: every path factors the
+    same quasi-definite matrix).
 
     Fails for the KKT path with the epsilon solver on the held loops (measured 9.8e-9 and
     9.5e-9 relative, Schur path 2e-14 and 1.5e-15): an LDL^T of

@@ -1,6 +1,7 @@
-"""The two factorisations of the constraint system from Python: Schur complement vs sparse KKT.
+"""The factorisations of the constraint system from Python: Schur complement vs sparse KKT vs
+the condensed profile LDL^T ordered by parameter (issue 14, solver/band.rs).
 
-``world.linear_solver`` = "schur" | "kkt" forces one path (docs/python-api.md; "auto" picks by
+``world.linear_solver`` = "schur" | "kkt" | "band" forces one path (docs/python-api.md; "auto" picks by
 a cost model). Both solve the same quasi-definite system (*) of crates/slidespline/src/solver,
 so trajectories must agree to round-off amplified by the step map (FACTORISATION_MATCH) over a
 few hundred steps, for both resolutions of the free variables, on scenes with many constraints:
@@ -49,22 +50,24 @@ def _state(world, bodies, constraints):
     return q, v, np.array(free, float)
 
 
-def _compare(runs, what):
-    (qa, va, fa), (qb, vb, fb) = runs
-    print(f"{what}: |dq| {np.abs(qb - qa).max():.2e}, |dv| {np.abs(vb - va).max():.2e}")
-    assert_close(qb, qa, FACTORISATION_MATCH, f"{what}: control points, kkt vs schur")
-    assert_close(vb, va, FACTORISATION_MATCH * 100, f"{what}: velocities, kkt vs schur")
-    assert_close(fb, fa, FACTORISATION_MATCH, f"{what}: free parameters, kkt vs schur")
+def _compare(runs, what, names=("schur", "kkt", "band")):
+    """Every run against the first (the Schur path's)."""
+    qa, va, fa = runs[0]
+    for name, (qb, vb, fb) in zip(names[1:], runs[1:]):
+        print(f"{what}, {name}: |dq| {np.abs(qb - qa).max():.2e}, |dv| {np.abs(vb - va).max():.2e}")
+        assert_close(qb, qa, FACTORISATION_MATCH, f"{what}: control points, {name} vs schur")
+        assert_close(vb, va, FACTORISATION_MATCH * 100, f"{what}: velocities, {name} vs schur")
+        assert_close(fb, fa, FACTORISATION_MATCH, f"{what}: free parameters, {name} vs schur")
 
 
 @pytest.mark.parametrize("solver", ["epsilon", "exact"])
 def test_kkt_equals_schur_rope_through_32_rings(solver):
     """A 100-point rope moving at 0.8 m/s through 32 rings (96 constraint rows, 32 free
-    variables), gravity: 300 steps with the Schur path and with the sparse KKT path give the
-    same control points and ring parameters to FACTORISATION_MATCH (velocities to 100x that:
+    variables), gravity: 300 steps with the Schur path, the sparse KKT path and the profile
+    path give the same control points and ring parameters to FACTORISATION_MATCH (velocities to 100x that:
     they are differences of positions divided by h)."""
     runs = []
-    for linear in ("schur", "kkt"):
+    for linear in ("schur", "kkt", "band"):
         world, bodies, rings = _rope_through_rings(solver, linear)
         start = np.array([r.s for r in rings])
         world.step(STEPS)
@@ -73,7 +76,7 @@ def test_kkt_equals_schur_rope_through_32_rings(solver):
         if linear == "kkt":
             assert_less(0.5, analyses, "the KKT path ran (symbolic analyses)")
         else:
-            assert analyses == 0, f"the Schur run used the KKT path ({analyses} analyses)"
+            assert analyses == 0, f"the {linear} run used the KKT path ({analyses} analyses)"
         assert all(r.active for r in rings)
         moved = float(np.abs(np.array([r.s for r in rings]) - start).min())
         assert_less(MOVED, moved, "every ring slid")
@@ -87,10 +90,10 @@ SCENES = ["shoelace", "spiral-lace", "hanging-knot", "double-sliding", "two-patc
 @pytest.mark.parametrize("solver", ["epsilon", "exact"])
 @pytest.mark.parametrize("name", SCENES)
 def test_kkt_equals_schur_shipped_scene(name, solver):
-    """A shipped scene (its script running) for 300 steps with each path forced: same state to
-    FACTORISATION_MATCH."""
+    """A shipped scene (its script running) for 300 steps with each path forced (schur, kkt,
+    band): same state to FACTORISATION_MATCH."""
     runs = []
-    for linear in ("schur", "kkt"):
+    for linear in ("schur", "kkt", "band"):
         sc = load_scene(name)
         sc.world.solver = solver
         sc.world.linear_solver = linear

@@ -89,7 +89,7 @@ class World:
     linear_solver = property(
         lambda self: self._core.linear_solver,
         lambda self, v: setattr(self._core, "linear_solver", v),
-        doc='How the constraint system is factored: "auto", "schur" or "kkt".',
+        doc='How the constraint system is factored: "auto", "schur", "kkt" or "band".',
     )
     epsilon = property(
         lambda self: self._core.epsilon,

@@ -33,7 +33,7 @@ from .constraint_schema import (
 from .limits import echo
 
 SOLVERS = ("epsilon", "exact")
-LINEAR_SOLVERS = ("auto", "schur", "kkt")
+LINEAR_SOLVERS = ("auto", "schur", "kkt", "band")
 # properties a script path may drive, per object type
 PATH_PROPERTIES = {k.name: (k.path_property,) for k in KINDS.values() if k.path_property}
 PATH_PROPERTIES["Probe"] = ("target",)
@@ -60,7 +60,7 @@ _WORLD_KEYS = {
     "timestep": "a number > 0 (seconds)",
     "gravity": "an array of 3 numbers",
     "solver": "'epsilon' or 'exact'",
-    "linear_solver": "'auto', 'schur' or 'kkt'",
+    "linear_solver": "'auto', 'schur', 'kkt' or 'band'",
     "epsilon": "a number > 0",
     "tau": "a number > 0 (seconds)",
     "time": "a number >= 0 (seconds)",

@@ -186,6 +186,45 @@ impl BandCholesky {
     }
 }
 
+impl BandCholesky {
+    /// [`BandCholesky::solve_rows_in_place`] for a fixed number `K` of right-hand sides (the
+    /// three axes of a point), `b` row-major `n × K`: the row updates are then fixed-size and
+    /// unrolled.
+    pub fn solve_fixed_in_place<const K: usize>(&self, b: &mut [f64]) {
+        let (n, p) = (self.n, self.p);
+        debug_assert_eq!(b.len(), n * K);
+        let row = |b: &[f64], j: usize| -> [f64; K] { std::array::from_fn(|k| b[j * K + k]) };
+        for i in 0..n {
+            let lo = i.saturating_sub(p);
+            let mut x = row(b, i);
+            for (j, l) in (lo..i).zip(&self.lower[i * p + lo + p - i..i * p + p]) {
+                let y = row(b, j);
+                for k in 0..K {
+                    x[k] -= l * y[k];
+                }
+            }
+            let inv = self.inv_diag[i];
+            for (k, v) in x.iter().enumerate() {
+                b[i * K + k] = v * inv;
+            }
+        }
+        for i in (0..n).rev() {
+            let hi = (i + p + 1).min(n);
+            let mut x = row(b, i);
+            for (j, l) in (i + 1..hi).zip(&self.upper[i * p..i * p + (hi - i - 1)]) {
+                let y = row(b, j);
+                for k in 0..K {
+                    x[k] -= l * y[k];
+                }
+            }
+            let inv = self.inv_diag[i];
+            for (k, v) in x.iter().enumerate() {
+                b[i * K + k] = v * inv;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,9 +243,12 @@ mod tests {
         m.mul3(&x, &mut b);
         let mut rows: Vec<f64> = b.iter().flatten().copied().collect();
         f.solve_rows_in_place(&mut rows, 3);
+        let mut fixed: Vec<f64> = b.iter().flatten().copied().collect();
+        f.solve_fixed_in_place::<3>(&mut fixed);
         for i in 0..30 {
             for a in 0..3 {
                 assert!((rows[i * 3 + a] - x[i][a]).abs() < SOLVE_TOL);
+                assert!((fixed[i * 3 + a] - x[i][a]).abs() < SOLVE_TOL);
             }
         }
         let mut bad = Band::zeros(3, 1);

@@ -20,11 +20,14 @@
 //! alike. `δ = 1e-8 · s̄` keeps redundant or conflicting rows finite; a row whose
 //! regularisation carries a noticeable part of `E` is reported as a conflict.
 //!
-//! (*) is solved either by the Schur complement `(C M⁻¹ Cᵀ + D) λ = E − C M⁻¹ B`
-//! (few rows: one banded solve per term, dense `c × c` Cholesky) or by a sparse
-//! `LDLᵀ` of the whole matrix with AMD ordering (many rows: `O(n + c)` for
-//! curves). See [`schur`] and [`kkt`].
+//! (*) is solved by the Schur complement `(C M⁻¹ Cᵀ + D) λ = E − C M⁻¹ B`
+//! (few rows: one banded solve per term, dense `c × c` Cholesky: `O(T n + c³)`), by the
+//! condensed profile `LDLᵀ` of the whole matrix ordered by parameter (`O(n + c)`, the
+//! default for long curves: [`band`]), or by faer's sparse `LDLᵀ` with AMD ordering (worlds
+//! with surfaces and many rows). See [`schur`], [`band`] and [`kkt`]; [`LinearSolver::Auto`]
+//! chooses by the cost models [`prefer_band`] and [`prefer_schur`].
 
+pub mod band;
 pub mod kkt;
 pub mod rows;
 pub mod schur;
@@ -73,23 +76,26 @@ impl SolverKind {
 /// How system (*) is factored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LinearSolver {
-    /// Schur complement for few rows, sparse KKT otherwise.
+    /// By cost: the Schur complement for few rows on short curves, the condensed profile for
+    /// long curves, the sparse KKT path for surfaces with many rows.
     Auto,
     /// Always the Schur complement.
     Schur,
     /// Always the sparse KKT factorisation.
     Kkt,
+    /// Always the profile (banded) `LDLᵀ` of (*) ordered by parameter ([`band`]).
+    Band,
 }
 
 impl std::str::FromStr for LinearSolver {
     type Err = crate::error::Error;
-    /// `"auto"`, `"schur"` or `"kkt"`.
+    /// `"auto"`, `"schur"`, `"kkt"` or `"band"`.
     fn from_str(s: &str) -> crate::error::Result<Self> {
         parse_one_of(
             "linear_solver",
             s,
-            &["auto", "schur", "kkt"],
-            &[LinearSolver::Auto, LinearSolver::Schur, LinearSolver::Kkt],
+            &["auto", "schur", "kkt", "band"],
+            &[LinearSolver::Auto, LinearSolver::Schur, LinearSolver::Kkt, LinearSolver::Band],
         )
     }
 }
@@ -101,12 +107,14 @@ impl LinearSolver {
             LinearSolver::Auto => "auto",
             LinearSolver::Schur => "schur",
             LinearSolver::Kkt => "kkt",
+            LinearSolver::Band => "band",
         }
     }
 }
 
-/// Which factorisation [`LinearSolver::Auto`] takes, by a cost model fitted to measurements
-/// (2-core Xeon, bench/RESULTS.md): the Schur path costs about `8 ns · T n + 0.028 ns · c³`
+/// Which factorisation [`LinearSolver::Auto`] takes between the Schur complement and the
+/// sparse KKT path (worlds with a surface), by a cost model fitted to measurements (2-core Xeon,
+/// bench/RESULTS.md): the Schur path costs about `8 ns · T n + 0.028 ns · c³`
 /// (`T` terms, `n` control points, `c` rows: one banded solve per term, a dense Cholesky),
 /// the sparse KKT path about `0.7 µs · (3n + c)` (factorisation and, when parameters cross
 /// spans, a new symbolic analysis). On a 10 000-point rope the switch comes near 500 rows.
@@ -115,6 +123,21 @@ pub fn prefer_schur(terms: usize, points: usize, rows: usize) -> bool {
     let schur = 8e-9 * (terms * points) as f64 + 2.8e-11 * c * c * c;
     let kkt = 7e-7 * (3 * points + rows) as f64;
     schur <= kkt
+}
+
+/// Whether [`LinearSolver::Auto`] takes the condensed profile path ([`band`]) over the Schur
+/// complement, for a world of curves only, by the same kind of cost model (2-core Xeon,
+/// bench/RESULTS.md, issue 14 section): the profile path costs about `25 ns · n + 0.7 µs · c`
+/// (the runs' three-column solves and back-substitution, the reduced profile of the rows'
+/// neighbourhoods) plus, for `c_f` rows that couple two bodies or distant spans, one more
+/// solve per row, `8 ns · 3 c_f n`; the Schur path as in [`prefer_schur`]. The profile path
+/// wins from a few hundred control points with a handful of rows; the shoelace (40 points,
+/// 21 rows) stays on the Schur path.
+pub fn prefer_band(terms: usize, points: usize, rows: usize, far_rows: usize) -> bool {
+    let c = rows as f64;
+    let schur = 8e-9 * (terms * points) as f64 + 2.8e-11 * c * c * c;
+    let band = 2.5e-8 * points as f64 + 7e-7 * c + 8e-9 * (3 * far_rows * points) as f64;
+    band < schur
 }
 
 /// The solution of one step.
@@ -135,12 +158,21 @@ pub struct Solution {
 pub struct SolverWs {
     schur: schur::SchurWs,
     kkt: kkt::KktWs,
+    band: band::BandWs,
 }
 
 impl SolverWs {
     /// Symbolic analyses done by the sparse KKT path so far (pattern changes).
     pub fn kkt_analyses(&self) -> usize {
         self.kkt.analyses
+    }
+    /// Structure (re)builds done by the profile path so far (pattern changes).
+    pub fn band_analyses(&self) -> usize {
+        self.band.analyses
+    }
+    /// The profile path's workspace (its structure, for tests).
+    pub fn band(&self) -> &band::BandWs {
+        &self.band
     }
 }
 
@@ -154,15 +186,29 @@ pub fn solve(
     sol: &mut Solution,
     ws: &mut SolverWs,
 ) {
-    let use_schur = match linear {
-        LinearSolver::Schur => true,
-        LinearSolver::Kkt => false,
-        LinearSolver::Auto => prefer_schur(rows.terms.len(), bodies.point_count(), rows.nrows),
+    let linear = match linear {
+        LinearSolver::Auto => auto(bodies, rows),
+        l => l,
     };
-    if use_schur {
-        schur::solve(bodies.as_slice(), forces, rows, sol, &mut ws.schur);
+    match linear {
+        LinearSolver::Schur | LinearSolver::Auto => schur::solve(bodies.as_slice(), forces, rows, sol, &mut ws.schur),
+        LinearSolver::Kkt => kkt::solve(bodies.as_slice(), forces, rows, sol, &mut ws.kkt),
+        LinearSolver::Band => band::solve(bodies.as_slice(), forces, rows, sol, &mut ws.band),
+    }
+}
+
+/// The path [`LinearSolver::Auto`] takes: with a surface, Schur or sparse KKT
+/// ([`prefer_schur`]); curves only, Schur or the condensed profile ([`prefer_band`]).
+fn auto(bodies: &BodySet, rows: &Rows) -> LinearSolver {
+    let (terms, points, c) = (rows.terms.len(), bodies.point_count(), rows.nrows);
+    if bodies.as_slice().iter().any(|b| matches!(b, crate::body::Body::Surface(_))) {
+        return if prefer_schur(terms, points, c) { LinearSolver::Schur } else { LinearSolver::Kkt };
+    }
+    if prefer_band(terms, points, c, 0) && prefer_band(terms, points, c, band::far_rows_count(bodies.as_slice(), rows))
+    {
+        LinearSolver::Band
     } else {
-        kkt::solve(bodies.as_slice(), forces, rows, sol, &mut ws.kkt);
+        LinearSolver::Schur
     }
 }
 
