@@ -277,19 +277,19 @@ def test_explicit_is_the_default_and_integrator_and_material_errors():
     assert w.add_curve(shape, mass=0.1).material is None
 
 
-def test_scene_files_refuse_what_they_cannot_hold(tmp_path):
-    """A physical material and the implicit integrator are not in the scene-file format yet:
-    saving refuses with an error naming them instead of writing a different world."""
-    w = ss.World(timestep=1e-3)
+def test_scene_files_hold_materials_and_the_integrator(tmp_path):
+    """A physical material and the implicit integrator are in the scene-file format: a saved
+    world reloads with the same material, integrator and drift correction, not as the paper's
+    energies stepped explicitly (the full round trip: tests/test_scene_materials.py)."""
+    w = ss.World(timestep=1e-3, integrator="implicit")
+    w.drift = 0.5
     c = w.add_curve(ss.bspline(np.linspace([0, 0, 0], [1, 0, 0], 11)), mass=0.1, stretch=1.0)
-    ss.save_scene(w, tmp_path / "paper.toml")  # the paper's energies still save
-    w.integrator = "implicit"
-    with pytest.raises(ss.SceneError, match="integrator"):
-        ss.save_scene(w, tmp_path / "implicit.toml")
-    w.integrator = "explicit"
-    w.add_curve(
+    m = w.add_curve(
         ss.bspline(np.linspace([0, 1, 0], [1, 1, 0], 11)), density=0.1, stretch_stiffness=1e3
     )
-    with pytest.raises(ss.SceneError, match="physical material"):
-        ss.save_scene(w, tmp_path / "material.toml")
-    assert not (tmp_path / "material.toml").exists() and c.material is None
+    back = ss.load_scene(ss.save_scene(w, tmp_path / "material.toml")).world
+    assert (back.integrator, back.drift) == ("implicit", 0.5)
+    paper, thread = back.curves
+    assert paper.material is None and c.material is None
+    assert thread.material == m.material
+    tol.assert_close(thread.mass, m.mass, tol.ROUNDOFF, "mass from density x rest length")

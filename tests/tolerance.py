@@ -313,3 +313,8 @@ KINK_LACE_SAME_REST = 1e-3
 #: comparison (its potential energy is ~0.13 J; a residual sway of 1e-9 J moves the ring by
 #: far less than a micrometre, measured: the ring's s varies in the 7th digit).
 KINK_AT_REST_KE = 1e-9
+
+# --- issue 14: scene files with physical materials (tests/test_scene_materials.py) ----------
+#: Shipped laces and sutures on physical materials: max over the run of length / rest length
+#: - 1 while pulled, the issue's target (0.5 %; the paper's springs gave 2.8-15.6 %).
+SCENE_STRETCH = 5e-3

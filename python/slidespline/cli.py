@@ -128,7 +128,8 @@ def cmd_info(args) -> int:
     print(
         f"world       timestep {world.timestep:g} s, gravity {tuple(w['gravity'])}, solver "
         f"{world.solver}, epsilon {world.epsilon:g}, tau "
-        f"{'default' if tau is None else f'{tau:g} s'}"
+        f"{'default' if tau is None else f'{tau:g} s'}, integrator {world.integrator}"
+        + (f" (drift {world.drift:g})" if world.integrator == "implicit" else "")
     )
     print(
         f"run         t = {sc.time:g} s to {sc.duration:g} s "
@@ -159,10 +160,17 @@ def cmd_info(args) -> int:
         if "springs" in b:
             sp = b["springs"]
             springs = f", springs {sp['stretch']:g}/{sp['bend']:g} x{sp['samples']}"
+        mat = c.material  # docs/materials.md: density kg/m, EA N, EI N m^2, radius m
+        material = (
+            ""
+            if mat is None
+            else f", material density {mat['density']:g} kg/m, EA {mat['stretch_stiffness']:g} N,"
+            f" EI {mat['bend_stiffness']:g} N m^2, radius {mat['radius']:g} m"
+        )
         print(
             f"  {b['name']:<14} {b['kind']}{deg}, {n} control points ({3 * n} DOFs), "
-            f"mass {b['mass']:g} kg, length {float(c.length()):.4g} m, stretch "
-            f"{b['stretch']:g}, bend {b['bend']:g}, damping {b['damping']:g}{springs}"
+            f"mass {float(c.mass):g} kg, length {float(c.length()):.4g} m, stretch "
+            f"{b['stretch']:g}, bend {b['bend']:g}, damping {b['damping']:g}{springs}{material}"
         )
     nfree = 0
     nact = 0

@@ -19,6 +19,10 @@ _BODY_KEYS = {
     "degree": "an integer >= 1 (surfaces: or a pair [du, dv])",
     "knots": "an array of numbers (surfaces: a pair [knots_u, knots_v])",
     "mass": "a number > 0 (kg)",
+    "density": "a number > 0 (kg/m along the rest shape; curves, instead of mass)",
+    "stretch_stiffness": "a number >= 0 (EA, N; curves)",
+    "bend_stiffness": "a number >= 0 (EI, N m^2; curves)",
+    "radius": "a number >= 0 (m; curves)",
     "stretch": "a number >= 0",
     "bend": "a number >= 0",
     "damping": "a number >= 0",
@@ -27,6 +31,9 @@ _BODY_KEYS = {
     "state": "a table with control_points, velocities",
     "color": "a matplotlib colour string",
 }
+# A physical material on a curve (docs/materials.md): any of these keys makes one; the rest
+# shape is the construction shape (``points`` / ``generator``), not the saved state.
+MATERIAL_KEYS = ("density", "stretch_stiffness", "bend_stiffness", "radius")
 _SPRINGS_KEYS = {"stretch": "a number >= 0", "bend": "a number >= 0", "samples": "an integer >= 1"}
 _CLOTH_KEYS = {
     "stretch": "a number >= 0",
@@ -42,13 +49,23 @@ _STATE_KEYS = {
 
 def _validate_body(b, path, ck: _Checker, body_n: dict, budget: int = L.MAX_CONTROL_POINTS) -> dict:
     """One [[bodies]] table; ``budget``: control points the scene's earlier bodies left over."""
-    ck.table(b, path, _BODY_KEYS, ("name", "kind", "mass"))
+    ck.table(b, path, _BODY_KEYS, ("name", "kind"))
     out: dict = {"name": ck.name(b["name"], path + ".name")}
     if out["name"] in body_n:
         ck.fail(path + ".name", f"duplicate body name {out['name']!r}")
     kind = out["kind"] = ck.string(b["kind"], path + ".kind", BODY_KINDS)
     if kind in SURFACE_KINDS:
+        for k in MATERIAL_KEYS:
+            if k in b:
+                ck.fail(
+                    _join(path, k),
+                    f"not allowed for the surface kind {kind!r} (a physical material is for "
+                    "curves only; surfaces take mass, stretch, bend, cloth)",
+                )
+        if "mass" not in b:
+            ck.fail(path + ".mass", f"missing required key ({_BODY_KEYS['mass']})")
         return _validate_surface(b, path, ck, body_n, out, budget)
+    _mass_or_density(b, path, ck)
     for k in ("grid", "cloth"):
         if k in b:
             ck.fail(
@@ -111,7 +128,10 @@ def _validate_body(b, path, ck: _Checker, body_n: dict, budget: int = L.MAX_CONT
                 f"a {kind} curve needs at least 4 control points, got {n}",
             )
     out["points"] = pts
-    out["mass"] = ck.number(b["mass"], path + ".mass")
+    for k in ("mass",) + MATERIAL_KEYS:
+        if k in b:
+            top = L.MAX_COORDINATE if k == "radius" else None
+            out[k] = ck.number(b[k], _join(path, k), limit=top)
     for k in ("stretch", "bend", "damping"):
         out[k] = ck.number(b.get(k, 0.0), _join(path, k))
     if "springs" in b:
@@ -251,6 +271,22 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict, budget: in
         out["state"] = state
     body_n[out["name"]] = (nu, nv)
     return out
+
+
+def _mass_or_density(b: dict, path: str, ck: _Checker) -> None:
+    """A curve needs ``mass`` (kg), or ``density`` (kg/m) with a physical material, not both
+    (``World.add_curve``: the mass is ρA times the rest length)."""
+    if "mass" in b and "density" in b:
+        ck.fail(
+            path + ".density",
+            "give either mass (kg) or density (kg/m), not both (the mass is density x rest length)",
+        )
+    if "mass" not in b and "density" not in b:
+        ck.fail(
+            path + ".mass",
+            f"missing required key ({_BODY_KEYS['mass']}, or density in kg/m for a physical "
+            "material)",
+        )
 
 
 def _samples(v, path, ck: _Checker, points: int, power: int) -> int:

@@ -8,7 +8,7 @@ import re
 import numpy as np
 
 from ..registry import KINDS
-from .body_schema import SURFACE_KINDS
+from .body_schema import MATERIAL_KEYS, SURFACE_KINDS
 from .checker import _Checker
 
 
@@ -38,10 +38,12 @@ def _build(spec: dict, source: str):
             ck.fail(path, f"rejected by the engine: {e}")
 
     w = spec["world"]
-    kw = {k: w[k] for k in ("timestep", "solver", "epsilon", "tau") if k in w}
+    kw = {k: w[k] for k in ("timestep", "solver", "epsilon", "tau", "integrator") if k in w}
     world = call("world", ss.World, gravity=tuple(w["gravity"]), _entry=w, **kw)
     if "linear_solver" in w:
         call("world.linear_solver", setattr, world, "linear_solver", w["linear_solver"])
+    if "drift" in w:
+        call("world", setattr, world, "drift", w["drift"], _entry=w)
 
     curves = {}
     for i, b in enumerate(spec["bodies"]):
@@ -66,12 +68,14 @@ def _build(spec: dict, source: str):
                 bend=sp["bend"],
                 samples=sp["samples"],
             )
+        # mass or density, and the physical material's keys when given (docs/materials.md)
+        material = {k: b[k] for k in ("mass",) + MATERIAL_KEYS if k in b}
         curve = call(
             path,
             world.add_curve,
             shape,
             _entry=b,
-            mass=b["mass"],
+            **material,
             stretch=b["stretch"],
             bend=b["bend"],
             damping=b["damping"],

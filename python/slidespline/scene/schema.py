@@ -33,6 +33,7 @@ from .constraint_schema import (
 from .limits import echo
 
 SOLVERS = ("epsilon", "exact")
+INTEGRATORS = ("explicit", "implicit")
 LINEAR_SOLVERS = ("auto", "schur", "kkt")
 # properties a script path may drive, per object type
 PATH_PROPERTIES = {k.name: (k.path_property,) for k in KINDS.values() if k.path_property}
@@ -60,6 +61,8 @@ _WORLD_KEYS = {
     "timestep": "a number > 0 (seconds)",
     "gravity": "an array of 3 numbers",
     "solver": "'epsilon' or 'exact'",
+    "integrator": "'explicit' or 'implicit'",
+    "drift": "a number in (0, 1] (the implicit step's drift correction)",
     "linear_solver": "'auto', 'schur' or 'kkt'",
     "epsilon": "a number > 0",
     "tau": "a number > 0 (seconds)",
@@ -194,6 +197,10 @@ def _validate(data: dict, ck: _Checker) -> dict:
         world["gravity"] = ck.vector(w["gravity"], "world.gravity")
     if "solver" in w:
         world["solver"] = ck.string(w["solver"], "world.solver", SOLVERS)
+    if "integrator" in w:
+        world["integrator"] = ck.string(w["integrator"], "world.integrator", INTEGRATORS)
+    if "drift" in w:
+        world["drift"] = ck.number(w["drift"], "world.drift")
     if "linear_solver" in w:
         world["linear_solver"] = ck.string(
             w["linear_solver"], "world.linear_solver", LINEAR_SOLVERS

@@ -200,12 +200,28 @@ class Scene:
         live_bodies = {b["name"]: b for b in live["bodies"]}
         for b in spec["bodies"]:
             lb = live_bodies[b["name"]]
-            for k in ("mass", "stretch", "bend", "damping", "state"):
-                b[k] = lb[k]
+            for k in ("mass", "density", "stretch_stiffness", "bend_stiffness", "radius"):
+                b.pop(k, None)  # mass or the material, as the live world has it
+            b.update({k: v for k, v in lb.items() if k in _LIVE_BODY_KEYS})
         by_name = {c["name"]: c for c in live["constraints"] + live["probes"]}
         spec["constraints"] = [by_name[c["name"]] for c in spec["constraints"]]
         spec["probes"] = [by_name[p["name"]] for p in spec["probes"]]
         return spec
+
+
+# body keys a saved scene takes from the live world (physics that may have been edited, the
+# material as the engine holds it, the state); construction keys stay as the file gave them
+_LIVE_BODY_KEYS = (
+    "mass",
+    "density",
+    "stretch_stiffness",
+    "bend_stiffness",
+    "radius",
+    "stretch",
+    "bend",
+    "damping",
+    "state",
+)
 
 
 def get_property(handle, prop: str):

@@ -8,6 +8,9 @@ import numpy as np
 from ..registry import kind_of
 from .checker import SceneError
 
+# a body's energies as saved from the live body (a material curve: density instead of mass)
+_BODY_PHYSICS = ("mass", "stretch", "bend", "damping")
+
 
 def _api():
     import slidespline as ss  # late import: slidespline/__init__ imports the scene package
@@ -45,12 +48,6 @@ def _body_spec(body, name: str) -> dict:
         cloth = _springs_spec(body.cloth, ("stretch", "shear", "bend"))
         b.update({"cloth": cloth} if cloth else {}, grid=_floats(body.initial_control_points))
     else:
-        if body.material is not None:
-            # Refused rather than saved as the paper's energies (a different thread on reload).
-            raise SceneError(
-                f"save_scene: curve {name!r} has a physical material (density, stretch_stiffness,"
-                " bend_stiffness, radius), which scene files cannot hold yet (issue 14)"
-            )
         b = {"name": name, "kind": str(body.kind)}
         if b["kind"] == "bspline":
             b.update(degree=int(body.degree), knots=_floats(body.knots))
@@ -58,7 +55,11 @@ def _body_spec(body, name: str) -> dict:
         b.update(
             {"springs": springs} if springs else {}, points=_floats(body.initial_control_points)
         )
-    for k in ("mass", "stretch", "bend", "damping"):
+        if body.material is not None:
+            # A physical material: density (kg/m; the mass is density x rest length), EA, EI and
+            # radius. Its rest shape is the initial shape, which ``points`` holds.
+            b.update({k: float(v) for k, v in body.material.items()})
+    for k in ("stretch", "bend", "damping") if "density" in b else _BODY_PHYSICS:
         b[k] = float(getattr(body, k))
     b["state"] = {
         "control_points": _floats(body.control_points),
@@ -107,15 +108,13 @@ def world_spec(world, names: dict | None = None) -> dict:
             raise SceneError(f"save_scene: {h!r} refers to an object that is not in this world")
         return names[id(h)]
 
-    if world.integrator != "explicit" or world.drift != 1.0:
-        raise SceneError(
-            f"save_scene: integrator={world.integrator!r} (drift {world.drift}) is not in the"
-            " scene-file format yet (issue 14); a reload would step with the explicit integrator"
-        )
     w = {
         "timestep": float(world.timestep),
         "gravity": _floats(world.gravity),
         "solver": str(world.solver),
+        # always written: a file must not change integrator when the engine's default does
+        "integrator": str(world.integrator),
+        "drift": float(world.drift),
         "linear_solver": str(world.linear_solver),
         "epsilon": float(world.epsilon),
     }
