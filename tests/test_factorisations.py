@@ -81,9 +81,10 @@ def test_kkt_equals_schur_rope_through_32_rings(solver):
     _compare(runs, f"rope through {RINGS} rings ({solver})")
 
 
-# Scenes stepped by the explicit integrator: the implicit step (the shoelace since issue 14)
-# factors its own saddle-point system whatever linear_solver says (kkt_analyses stays 0).
-SCENES = ["fixed-vs-sliding", "spiral-lace", "hanging-knot", "double-sliding", "two-patches"]
+# Scenes stepped by the explicit integrator: the implicit step (shoelace, spiral-lace, suture
+# since issue 14) factors its own saddle-point system whatever linear_solver says (kkt_analyses
+# stays 0), so those are not compared here.
+SCENES = ["fixed-vs-sliding", "direct-edit", "hanging-knot", "double-sliding", "two-patches"]
 
 
 @pytest.mark.parametrize("solver", ["epsilon", "exact"])

@@ -214,7 +214,7 @@ def _arc(curve, samples: int = 4001) -> float:
 
 
 # the shipped scenes converted to physical materials (docs/scenes.md, "Shipped scenes")
-CONVERTED = {"shoelace": "lace"}
+CONVERTED = {"shoelace": "lace", "spiral-lace": "lace", "suture": "thread"}
 
 
 @pytest.mark.parametrize("name", sorted(CONVERTED))
