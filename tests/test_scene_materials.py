@@ -214,7 +214,12 @@ def _arc(curve, samples: int = 4001) -> float:
 
 
 # the shipped scenes converted to physical materials (docs/scenes.md, "Shipped scenes")
-CONVERTED = {"shoelace": "lace", "spiral-lace": "lace", "suture": "thread"}
+CONVERTED = {
+    "shoelace": "lace",
+    "spiral-lace": "lace",
+    "suture": "thread",
+    "suture-tissue": "thread",
+}
 
 
 @pytest.mark.parametrize("name", sorted(CONVERTED))
