@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from slidespline.scene import load_scene
 from slidespline.viewer import ViewerError, run_viewer
+from slidespline.viewer.nodes import PANEL_HEIGHTS
 from tolerance import (
     CLICK_S_RANGE,
     EDIT_MOVED,
@@ -223,9 +224,11 @@ def test_click_on_the_curve_adds_a_sliding_point(viewer, page):
     wait_for(lambda: viewer.panel.g["click"].value == "Add sliding point", what="the click mode")
     page.keyboard.press("Escape")
     time.sleep(0.5)
-    # direct-edit is seen along +y, centred on the straight curve: the horizontal line through
-    # the view centre is on it (the centre itself holds the 'edit' point's gizmo)
-    page.mouse.click(VIEWPORT["width"] / 2 - 100, VIEWPORT["height"] / 2)
+    # direct-edit is seen along +y, the straight curve's centre PANEL_HEIGHTS / 2 view heights
+    # left of the canvas centre (the camera frames the area left of the panel): the horizontal
+    # line through the view centre is on the curve (its centre holds the 'edit' point's ring)
+    centre = VIEWPORT["width"] / 2 - PANEL_HEIGHTS * VIEWPORT["height"] / 2
+    page.mouse.click(centre - 100, VIEWPORT["height"] / 2)
     wait_for(
         lambda: "slide1" in viewer.read(lambda sc: sc.objects),
         what=f"a new sliding point (last click: {viewer.last_click})",

@@ -318,3 +318,23 @@ KINK_AT_REST_KE = 1e-9
 #: Shipped laces and sutures on physical materials: max over the run of length / rest length
 #: - 1 while pulled, the issue's target (0.5 %; the paper's springs gave 2.8-15.6 %).
 SCENE_STRETCH = 5e-3
+
+# --- issue 11: direct manipulation in the viewer (tests/test_viewer_grab.py) ----------------
+#: A drag of N pixels moves the grabbed point (and the probe's target) by N pixels' worth of
+#: world length in the plane through it parallel to the screen: the issue's 10 %.
+DRAG_DISTANCE = 0.10
+#: 1 - cos of the angle between the grabbed point's motion and the drag direction on screen
+#: (0.05: 18 degrees; the lace also slides along itself through the eyelets while it follows).
+DRAG_FOLLOW = 0.05
+#: A pixel is "curve-coloured" within this distance (relative to |colour|) of the line through
+#: black and the curve's colour: the shading scales the colour, antialiasing mixes in the
+#: background near the silhouette only.
+TUBE_COLOR = 0.15
+#: The issue's test: a row across the lace crosses at least 3 curve-coloured pixels.
+TUBE_RUN_PX = 3
+#: The point a press grabs is the material point under the pointer, within the tube's radius
+#: (the press hits the tube's skin) plus this many pixels (the press is rounded to a pixel).
+GRAB_PICK_PX = 2.0
+#: The canvas' render size (viser lowers it on a slow renderer) keeps the viewport's aspect to
+#: its rounding to whole pixels: one pixel of height.
+RENDER_ROUNDING_PX = 1.0

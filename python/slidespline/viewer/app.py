@@ -12,6 +12,7 @@ bounds, camera, gizmos and the per-scene GUI come from the new scene alone.
 
 from __future__ import annotations
 
+import queue
 import threading
 from collections import deque
 from pathlib import Path
@@ -27,13 +28,26 @@ from .edits import add_constraint, movable_targets, new_name, remove_constraint
 from .gui import CLICK_MODES, Panel
 from .loop import SimLoop
 from .nodes import GRAB, SceneGraph
-from .picking import pick
+from .params import ParameterRefused, set_checked
+from .picking import nearest_curve_s, nearest_surface_uv, pick
 from .security import PathPolicy
 
 DEFAULT_SCENE = "shoelace"
 FPS = 30.0  # frames per wall-clock second (stepping and drawing), default
 HISTORY = 400  # samples kept for the energy / residual plot
 NOTICES = 50  # notifications remembered (for tests and debugging)
+
+
+def marker_axis(h):
+    """The axis of a sliding point's ring: the curve's tangent P'(s), or a surface point's
+    normal (the ring lies in the surface); None for other constraints."""
+    if h is None or kind_of(h).name not in ("SlidingPoint", "RunningKnot"):
+        return None
+    body = h.curve
+    if isinstance(body, ss.Surface):
+        uv = np.asarray(h.uv, dtype=float)
+        return np.asarray(body.normal(uv), dtype=float).reshape(3)
+    return np.asarray(body.derivative(float(h.s)), dtype=float).reshape(3)
 
 
 class ViewerState:
@@ -44,11 +58,14 @@ class ViewerState:
         self.scene = scene
         self.label = label  # shipped scene name or file path, for reset / display
         self.initial = scene.current_spec()  # what Reset goes back to
-        self.paused = False
+        self.paused = True  # until the first browser connects (``waiting``)
+        self.waiting = True  # the clock starts when a browser first connects
+        self.time_scale: float | None = 1.0  # simulated / wall seconds; None: as fast as possible
         self.script_on = True
         self.single_steps = 0  # steps requested by the Step button while paused
         self.behind = False  # last frames could not keep real time
         self.grab = None  # (handle, kind) of the probe or control-point grab
+        self.hand = None  # the drag in progress: {"key", "start", "offset" | "target0"}
         self.history: deque = deque(maxlen=HISTORY)  # (t, energy, residual)
         self.step_us = 0.0  # mean wall time per step, µs
         self.rate = 0.0  # simulated seconds per wall second
@@ -81,9 +98,14 @@ class Viewer:
         self.state = ViewerState(scene, label)
         self.notices: deque = deque(maxlen=NOTICES)  # (title, body, color) as shown
         self.last_click = None
+        self.last_drag = None  # (key, phase, pointer) of the last drag event applied
+        self._refused = None  # (what, message) of the last parameter change refused
         self.graph = SceneGraph(server)
+        self.drags: queue.SimpleQueue = queue.SimpleQueue()  # drag events, in arrival order
+        self.graph.drag_handler = self._drag_callback
         self.panel = Panel(self, DEFAULT_SCENE)
         self.server.scene.on_click()(self._on_click)
+        self.server.on_client_connect(self._on_connect)
         self.set_scene(scene, label)
         self.loop = SimLoop(self)
         self.loop.start()
@@ -118,7 +140,10 @@ class Viewer:
         st = self.state
         with st.lock:
             self._release_grab()
+            st.hand = None
             self.graph.clear()  # before anything reads the new scene through old names
+            if st.waiting and self.graph.generation > 0:
+                st.waiting, st.paused = False, False  # another scene asked for: run it
             st.scene, st.label = scene, label
             st.initial = scene.current_spec()
             st.history.clear()
@@ -167,10 +192,45 @@ class Viewer:
                 lambda tmp: save_scene(self.scene, tmp), text, overwrite=overwrite
             )
 
+    def set_parameter(self, label: str, setter, value: float, unit: str) -> None:
+        """A panel change of a world or body parameter, kept only if the step stays stable
+        (``params.set_checked``: a trial run from the current state, then put back); refused
+        with a message naming the stable range otherwise (ParameterRefused, a ValueError)."""
+        with self.state.lock:
+            w = self.scene.world
+            old = {"timestep": lambda: w.timestep}.get(label)
+            if old is None:
+                body = self.scene.bodies[self.panel.g["body"].value]
+                current = float(getattr(body, label))
+            else:
+                current = float(old())
+            key = (self.graph.generation, label, float(value), current)
+            if self._refused is not None and self._refused[0] == key:
+                raise ParameterRefused(self._refused[1])  # the slider repeats a refused value
+            try:
+                set_checked(w, self.size, label, setter, value, current, unit)
+            except ParameterRefused as e:
+                self._refused = (key, str(e))
+                raise
+
+    def _on_connect(self, client) -> None:
+        """The first browser starts the clock: the scene runs from t = 0 as the user sees it
+        (a scripted scene was over before the page opened)."""
+        st = self.state
+        with st.lock:
+            if st.waiting:
+                st.waiting, st.paused = False, False
+
+    def frame_scene(self) -> None:
+        """The "Frame scene" button: the camera a fresh open of the scene sets."""
+        with self.state.lock:
+            self.graph.set_camera(self.scene, capture(self.scene))
+
     def play(self) -> None:
         st = self.state
         with st.lock:
             st.error = ""
+            st.waiting = False
             st.paused = False
 
     def guarded(self, action) -> None:
@@ -194,12 +254,18 @@ class Viewer:
         frame["grab"] = None
         if grab is not None:
             h, kind = grab
-            if kind == "probe":
+            if kind == "probe" and h.uv is not None:
+                a, b = h.curve.evaluate(np.asarray(h.uv, dtype=float)), h.target
+            elif kind == "probe":
                 a, b = h.curve.evaluate(float(h.s)), h.target
             else:
                 a = b = h.curve.control_points[h.index]
             frame["grab"] = np.array([a, b], dtype=float).reshape(2, 3)
         objects = self.scene.objects
+        for m in frame["markers"]:
+            axis = marker_axis(objects.get(m["name"]))
+            if axis is not None:
+                m["axis"] = axis
         frame["targets"] = {
             name: np.asarray(objects[name].target, dtype=float)
             for name in self.graph.gizmos
@@ -210,6 +276,93 @@ class Viewer:
     def draw(self) -> None:
         """One frame of the current state (call with the lock held)."""
         self.graph.draw(self.snapshot(), show_poly=self.panel.g["polygon"].value)
+
+    # ---- direct manipulation: drags on the curves, surfaces and markers --------------------
+
+    def _drag_callback(self, key: tuple):
+        """The callback of a node's drag gesture.  viser runs ``async`` callbacks in order on
+        its event loop (sync ones may run out of order in a thread pool); this one only queues
+        the event: the simulation thread applies it under the lock before its next steps
+        (:meth:`apply_drags`), so a drag never waits for a step nor races with one."""
+        generation = self.graph.generation
+
+        async def on_drag(ev) -> None:
+            start = np.array(ev.start_position, dtype=float)
+            end = np.array(ev.end_position, dtype=float)
+            self.drags.put((generation, key, ev.phase, start, end))
+
+        return on_drag
+
+    def apply_drags(self) -> None:
+        """Apply the queued drag events (call with the lock held; the loop does, each frame).
+
+        A drag on a curve or surface holds the material point nearest to where it started with
+        a probe (``ss.Probe``, a spring of *Probe stiffness*) whose target follows the pointer
+        in the plane through that point parallel to the screen (viser's drag plane); release
+        removes the probe.  A drag on a constraint's marker moves its target by the pointer's
+        displacement in that plane."""
+        while True:
+            try:
+                generation, key, phase, start, end = self.drags.get_nowait()
+            except queue.Empty:
+                return
+            if generation != self.graph.generation:
+                continue  # a gesture on a node of a previous scene
+            try:
+                self._drag_event(key, phase, start, end)
+            except (ValueError, KeyError, RuntimeError) as e:
+                self.state.hand = None
+                self.notify("Drag refused", f"{key[1]}: {e}", color="red")
+
+    def _drag_event(self, key: tuple, phase: str, start, end) -> None:
+        st = self.state
+        hand = st.hand
+        if phase == "start" or hand is None or hand["key"] != key:
+            if phase == "end":
+                return  # the end of a gesture whose start was dropped
+            hand = self._begin_drag(key, start)
+        if key[0] == "marker":
+            target = hand["target0"] + (end - hand["start"])
+            self.scene.objects[key[1]].target = target
+        else:
+            st.grab[0].target = end + hand["offset"]
+        if phase == "end":
+            st.hand = None
+            if key[0] != "marker":
+                self._release_grab()
+        self.last_drag = (key, phase, np.array(end))
+
+    def _begin_drag(self, key: tuple, start) -> dict:
+        """The start of a drag: the probe on the nearest material point, or the marker's
+        target as it is."""
+        kind, name = key
+        st = self.state
+        if kind == "marker":
+            h = self.scene.objects[name]
+            if not hasattr(h, "target") or kind_of(h).path_property != "target":
+                raise ValueError("this constraint has no target to move")
+            self._take_over(name)
+            hand = {"key": key, "start": start, "target0": np.array(h.target, dtype=float)}
+        else:
+            self._release_grab()
+            body = self.scene.bodies[name]
+            k = float(self.panel.g["stiffness"].value)
+            if kind == "surface":
+                uv = nearest_surface_uv(body, start)
+                probe = self.scene.world.add(ss.Probe(body, uv=uv, stiffness=k))
+                held = np.asarray(body.evaluate(np.asarray(uv)), dtype=float).reshape(3)
+            else:
+                s = nearest_curve_s(body, start)
+                probe = self.scene.world.add(ss.Probe(body, s, stiffness=k))
+                held = np.asarray(body.evaluate(s), dtype=float).reshape(3)
+            st.grab = (probe, "probe")
+            self.panel.g["release"].disabled = False
+            # the pointer moves in the plane through the grab point (on the tube's skin): the
+            # target keeps the held point's offset from it, so a drag that does not move
+            # leaves the target on the point (no jump)
+            hand = {"key": key, "start": start, "offset": held - start}
+        st.hand = hand
+        return hand
 
     # ---- gizmos and edits -------------------------------------------------------------------
 
@@ -340,6 +493,8 @@ class Viewer:
 
     def _release_grab(self) -> None:
         st = self.state
+        if st.hand is not None and st.hand["key"][0] != "marker":
+            st.hand = None
         if st.grab is not None:
             h, _ = st.grab
             try:

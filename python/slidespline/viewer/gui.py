@@ -19,6 +19,22 @@ from .edits import free_variables, movable_targets
 from .nodes import GRAB
 
 CLICK_MODES = ("Grab (probe)", "Add sliding point", "Off")
+#: the time-scale choices: simulated seconds per wall second (None: as fast as possible)
+SPEEDS = {
+    "0.1×": 0.1,
+    "0.2×": 0.2,
+    "0.5×": 0.5,
+    "1×": 1.0,
+    "2×": 2.0,
+    "5×": 5.0,
+    "10×": 10.0,
+    "as fast as possible": None,
+}
+BODY_PARAMS = ("stretch", "bend", "damping")  # the body energy weights with sliders
+LOG_STEP = 0.05  # log10 slider step (12 % per notch)
+LOG_DECADES = 2.0  # log10 sliders span this many decades either side of the scene's value
+#: top of the range of a body weight the scene sets to 0 (the paper's energies, SI units)
+LOG_ZERO_TOP = {"stretch": 1.0, "bend": -1.0, "damping": 1.0}
 READOUT_PERIOD = 0.2  # seconds between refreshes of the numbers (5 Hz)
 
 
@@ -32,6 +48,7 @@ class Panel:
         self._list_handles: dict[str, Any] = {}
         self._list_buttons: list = []
         self._last_readout = 0.0
+        self._zero_at_min: dict[str, bool] = {}  # log slider whose left end means 0
         self._build(default_scene)
 
     def _build(self, default_scene: str) -> None:
@@ -80,6 +97,14 @@ class Panel:
             else:
                 v.guarded(v.reset)
 
+        g["frame"] = gui.add_button("Frame scene")
+        g["frame"].on_click(lambda _ev: v.frame_scene())
+        g["speed"] = gui.add_dropdown("Time scale", tuple(SPEEDS), initial_value="1×")
+
+        @g["speed"].on_update
+        def _(ev) -> None:
+            st.time_scale = SPEEDS[ev.target.value]
+
         g["status"] = gui.add_markdown("")
         g["script"] = gui.add_checkbox("Play scene script", True)
 
@@ -88,7 +113,7 @@ class Panel:
             st.script_on = bool(ev.target.value)
 
         g["polygon"] = gui.add_checkbox("Control polygon", False)
-        g["gizmos"] = gui.add_checkbox("Target gizmos", True)
+        g["gizmos"] = gui.add_checkbox("Target gizmos", False)
         g["grid"] = gui.add_checkbox("Grid", True)
 
         @g["gizmos"].on_update
@@ -154,20 +179,14 @@ class Panel:
         with gui.add_folder("Readouts"):
             g["numbers"] = gui.add_markdown("")
             zero = np.zeros(2)
+            self._plot_units = ("J", "m")
+            series, axes = plot_layout(*self._plot_units)
             g["plot"] = gui.add_uplot(
                 (zero, zero, zero),
-                (
-                    uplot.Series(label="t (s)"),
-                    uplot.Series(label="energy (J)", stroke="#f5a623", width=2, scale="e"),
-                    uplot.Series(label="residual (m)", stroke="#4a90e2", width=2, scale="r"),
-                ),
+                series,
                 scales={"x": uplot.Scale(time=False), "e": {"auto": True}, "r": {"auto": True}},
-                axes=(
-                    uplot.Axis(stroke="#aaa"),
-                    uplot.Axis(scale="e", stroke="#f5a623"),
-                    uplot.Axis(scale="r", side=1, stroke="#4a90e2"),
-                ),
-                aspect=1.6,
+                axes=axes,
+                aspect=1.4,
             )
 
     def _files(self, gui) -> None:
@@ -209,15 +228,15 @@ class Panel:
         """Timestep, solver, ε, τ, and the body energies."""
         v, g = self.viewer, self.g
         with gui.add_folder("Parameters", expand_by_default=False):
-            g["dt"] = gui.add_slider("Timestep (ms)", 0.05, 5.0, 0.05, 1.0)
+            g["dt"] = gui.add_slider("Timestep (ms)", 0.1, 10.0, 0.05, 1.0)
             g["solver"] = gui.add_dropdown("Solver", ("epsilon", "exact"), initial_value="epsilon")
             g["eps"] = gui.add_slider("log10 ε", -6.0, 0.0, 0.1, -3.0)
             g["tau_auto"] = gui.add_checkbox("τ = 2·timestep", True)
             g["tau"] = gui.add_slider("Baumgarte τ (ms)", 0.1, 50.0, 0.1, 2.0)
             g["body"] = gui.add_dropdown("Body", ("-",), initial_value="-")
-            g["stretch"] = gui.add_slider("Stretch", 0.0, 10.0, 0.01, 0.0)
-            g["bend"] = gui.add_slider("Bend", 0.0, 1.0, 0.001, 0.0)
-            g["damping"] = gui.add_slider("Damping", 0.0, 20.0, 0.1, 0.0)
+            for key in BODY_PARAMS:
+                g[key] = gui.add_slider(f"log10 {key}", -2.0, 2.0, LOG_STEP, 0.0)
+            g["values"] = gui.add_markdown("")
             g["substeps"] = gui.add_number("Sub-step cap / frame", v.max_substeps, min=1, step=1)
 
         def world_setter(key, convert):
@@ -230,25 +249,67 @@ class Panel:
             g[key].on_update(cb)
 
         w = lambda: v.scene.world  # noqa: E731
-        world_setter("dt", lambda x: setattr(w(), "timestep", x * 1e-3))
+
+        def set_dt(x) -> None:
+            try:
+                v.set_parameter("timestep", lambda y: setattr(w(), "timestep", y), x * 1e-3, " s")
+            finally:
+                if abs(g["dt"].value - w().timestep * 1e3) > 1e-9:
+                    g["dt"].value = w().timestep * 1e3  # refused: the slider goes back
+                self.show_values(v.scene)
+
+        world_setter("dt", set_dt)
         world_setter("solver", lambda x: setattr(w(), "solver", x))
         world_setter("eps", lambda x: setattr(w(), "epsilon", 10.0**x))
         world_setter("tau", lambda x: setattr(w(), "tau", x * 1e-3))
         world_setter(
             "tau_auto", lambda x: setattr(w(), "tau", None if x else g["tau"].value * 1e-3)
         )
-        for key in ("stretch", "bend", "damping"):
+        for key in BODY_PARAMS:
             world_setter(key, self._body_setter(key))
         world_setter("body", lambda x: self.sync_scene(v.scene))
         world_setter("substeps", lambda x: setattr(v, "max_substeps", max(1, int(x))))
 
     def _body_setter(self, key: str):
+        """A log10 slider of a body energy weight: the slider at its left end is 0 when the
+        scene's value is 0 (a log scale has no 0).  Changes go through the stability trial
+        (:meth:`Viewer.set_parameter`)."""
+
         def set_value(x) -> None:
-            body = self.viewer.scene.bodies.get(self.g["body"].value)
-            if body is not None:
-                setattr(body, key, float(x))
+            v = self.viewer
+            body = v.scene.bodies.get(self.g["body"].value)
+            if body is None:
+                return
+            current = float(getattr(body, key))
+            if current > 0 and abs(float(x) - math.log10(current)) < 0.5 * LOG_STEP:
+                return  # the notch the value is on (the browser rounds to the step): no change
+            value = 10.0 ** float(x)
+            if self._zero_at_min.get(key) and float(x) <= self.g[key].min + 0.5 * LOG_STEP:
+                if current == 0.0:
+                    return
+                value = 0.0
+            try:
+                v.set_parameter(key, lambda y: setattr(body, key, y), value, "")
+            finally:
+                self.show_slider(key, float(getattr(body, key)))
+                self.show_values(v.scene)
 
         return set_value
+
+    def show_slider(self, key: str, x: float) -> None:
+        """Put slider ``key`` (log10) at value ``x`` (its left end for 0)."""
+        g = self.g[key]
+        pos = g.min if x <= 0.0 else min(max(math.log10(x), g.min), g.max)
+        if abs(g.value - pos) > 1e-12:
+            g.value = pos
+
+    def show_values(self, scene) -> None:
+        """The values the log sliders stand for, and the world's timestep and integrator."""
+        body = scene.bodies.get(self.g["body"].value)
+        w = scene.world
+        parts = [f"{k} = {float(getattr(body, k)):.4g}" for k in BODY_PARAMS] if body else []
+        parts.append(f"timestep = {w.timestep * 1e3:.4g} ms ({w.integrator})")
+        self.g["values"].content = ", ".join(parts)
 
     # ---- per scene ----------------------------------------------------------------------------
 
@@ -256,7 +317,10 @@ class Panel:
         """Every per-scene widget shows ``scene`` (call with the lock held): parameters, the
         target list, picker, description, save name and the constraint list."""
         g, w = self.g, scene.world
-        g["dt"].value = round(w.timestep * 1e3, 4)
+        # ranges from the scene's own values: the timestep from 1/10 to 10 times the scene's
+        dt = w.timestep * 1e3
+        g["dt"].min, g["dt"].max, g["dt"].step = dt / 10.0, dt * 10.0, dt / 20.0
+        g["dt"].value = dt
         g["solver"].value = w.solver
         g["eps"].value = round(math.log10(w.epsilon), 2)
         g["tau"].value = round(w.tau * 1e3, 3)
@@ -267,10 +331,16 @@ class Panel:
         if g["body"].value not in names:
             g["body"].value = names[0]
         body = scene.bodies[g["body"].value]
-        for key, top in (("stretch", 10.0), ("bend", 1.0), ("damping", 20.0)):
+        # body energies: two decades either side of the scene's value (log10 sliders); a value of
+        # 0 gets the decades below LOG_ZERO_TOP[key] and 0 at the left end
+        for key in BODY_PARAMS:
             x = float(getattr(body, key))
-            g[key].max = max(top, 4.0 * x)
-            g[key].value = x
+            centre = math.log10(x) if x > 0 else LOG_ZERO_TOP[key] - LOG_DECADES
+            centre = round(centre / LOG_STEP) * LOG_STEP  # ends on the slider's notches
+            g[key].min, g[key].max = centre - LOG_DECADES, centre + LOG_DECADES
+            self._zero_at_min[key] = x <= 0.0
+            self.show_slider(key, x)
+        self.show_values(scene)
         self.sync_targets(scene)
         if g["picker"].value != scene.name and scene.name in list_scenes():
             g["picker"].value = scene.name
@@ -346,16 +416,61 @@ class Panel:
             self.g["numbers"].content = text
             self.g["status"].content = self.status_line()
             if hist is not None:
-                self.g["plot"].data = (hist[:, 0], hist[:, 1], hist[:, 2])
+                self.plot(hist)
             for name, value in actives.items():
                 self._list_handles[name].value = value
+
+    def plot(self, hist: np.ndarray) -> None:
+        """Energy and residual over time, each in the SI unit (J, mJ, µJ, ... / m, mm, µm, ...)
+        that puts its largest value in [1, 1000): uPlot's default tick labels then show real
+        numbers (in J and m, a residual of 1e-6 m was labelled 0 on every tick)."""
+        (e, eu), (r, ru) = si_scaled(hist[:, 1], "J"), si_scaled(hist[:, 2], "m")
+        if (eu, ru) != self._plot_units:
+            self._plot_units = (eu, ru)
+            series, axes = plot_layout(eu, ru)
+            self.g["plot"].series, self.g["plot"].axes = series, axes
+        self.g["plot"].data = (hist[:, 0], e, r)
 
     def status_line(self) -> str:
         st = self.viewer.state
         run = "**paused**" if st.paused else "**running**"
+        if st.waiting:
+            run = "**waiting for a browser**"
         slow = " — <span style='color:#ff6b6b'>slower than real time</span>" if st.behind else ""
         err = f"<br><span style='color:#ff6b6b'>{html.escape(st.error)}</span>" if st.error else ""
         return f"{run}, t = {self.viewer.scene.time:.3f} s, ×{st.rate:.2f}{slow}{err}"
+
+
+SI_PREFIXES = {-12: "p", -9: "n", -6: "µ", -3: "m", 0: "", 3: "k", 6: "M", 9: "G"}
+
+
+def si_scaled(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
+    """``values`` in ``unit`` scaled by 10^-3k, k the multiple of 3 with max |values| in
+    [1, 1000) (clamped to p ... G), and the prefixed unit."""
+    top = float(np.nanmax(np.abs(values))) if len(values) else 0.0
+    if not math.isfinite(top) or top == 0.0:
+        return np.asarray(values, dtype=float), unit
+    k = min(max(3 * math.floor(math.log10(top) / 3), -12), 9)
+    return np.asarray(values, dtype=float) * 10.0**-k, SI_PREFIXES[k] + unit
+
+
+def plot_layout(energy_unit: str, residual_unit: str) -> tuple:
+    """Series and axes of the readout plot, labelled with their units."""
+    import viser.uplot as uplot
+
+    series = (
+        uplot.Series(label="t (s)"),
+        uplot.Series(label=f"energy ({energy_unit})", stroke="#f5a623", width=2, scale="e"),
+        uplot.Series(label=f"residual ({residual_unit})", stroke="#4a90e2", width=2, scale="r"),
+    )
+    axes = (
+        uplot.Axis(stroke="#aaa", label="t (s)", labelSize=18),
+        uplot.Axis(scale="e", stroke="#f5a623", label=f"energy ({energy_unit})", labelSize=18),
+        uplot.Axis(
+            scale="r", side=1, stroke="#4a90e2", label=f"residual ({residual_unit})", labelSize=18
+        ),
+    )
+    return series, axes
 
 
 def _target_of(scene, name: str):

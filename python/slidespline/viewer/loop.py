@@ -1,6 +1,7 @@
 """The simulation thread: real-time stepping, one drawn frame per wall-clock frame.
 
-Each frame takes ``n = floor((debt + elapsed) / dt)`` steps, capped by the sub-step limit and by
+Each frame takes ``n = floor((debt + k * elapsed) / dt)`` steps (``k`` the time scale, 0.1 ... 10;
+*as fast as possible*: the whole budget), capped by the sub-step limit and by
 a time budget of ``STEP_BUDGET`` of the frame (from the measured mean step time).  Time owed
 carries over between frames, but not when paused or behind: a slow frame is lost, never caught
 up faster than real time.  Any exception in a frame (stepping, capture, drawing) pauses the
@@ -73,10 +74,12 @@ class SimLoop:
             now = time.perf_counter()
             elapsed, last = min(now - last, MAX_ELAPSED), now
             with st.lock:
+                v.apply_drags()  # the user's hand first: the steps below see it
                 scene = v.scene
                 dt = scene.world.timestep
                 n = self.steps_this_frame(elapsed, dt, debt)
-                debt = 0.0 if st.paused or st.behind else max(0.0, debt + elapsed - n * dt)
+                owed = debt + elapsed * (st.time_scale or 0.0)
+                debt = 0.0 if st.paused or st.behind else max(0.0, owed - n * dt)
                 if n:
                     self.advance(n)
                 window.append((now, scene.time))
@@ -90,7 +93,8 @@ class SimLoop:
                 # a deletion never races with a frame of the previous state
                 v.draw()
             if len(window) > 1 and window[-1][0] > window[0][0]:
-                st.rate = (window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0])
+                # never negative: a reset or switch clears the window above
+                st.rate = max(0.0, window[-1][1] - window[0][1]) / (window[-1][0] - window[0][0])
             self.frames += 1
             v.panel.update_readouts()
             time.sleep(max(0.0, v.frame - (time.perf_counter() - now)))
@@ -103,9 +107,12 @@ class SimLoop:
             n, st.single_steps = st.single_steps, 0
             st.behind = False
             return n
-        want = int((debt + elapsed) / dt)
         budget = STEP_BUDGET * v.frame / max(st.step_us * 1e-6, 1e-7)
         cap = max(1, min(v.max_substeps, int(budget)))
+        if st.time_scale is None:  # as fast as possible: the whole budget, never "behind"
+            st.behind = False
+            return cap
+        want = int((debt + elapsed * st.time_scale) / dt)
         st.behind = want > cap
         return min(want, cap)
 

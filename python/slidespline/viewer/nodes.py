@@ -39,6 +39,8 @@ INACTIVE_RGB = (110, 110, 110)  # the palette's inactive grey is for a white pag
 PROBE_RGB = on_dark(MARKER_COLORS["probe"])
 ARROW_RGB = on_dark(MARKER_COLORS["arrow"])
 POLYGON_RGB = (120, 160, 255)
+RING_MAJOR, RING_MINOR = 2.2, 0.6  # sliding-point ring radii, in marker radii (tube radius)
+SPHERE_FIXED, SPHERE_OTHER = 2.2, 1.5  # fixed-point / hole and link sphere radii, the same
 SCENERY_RGB = (190, 190, 200)
 
 
@@ -86,6 +88,71 @@ def cylinder(base, height: float, radius: float, k: int = 24) -> tuple[np.ndarra
     return verts.astype(np.float32), np.concatenate([side, caps]).astype(np.uint32)
 
 
+TUBE_SIDES = 10  # vertices around a tube's cross-section
+MIN_TUBE = 0.004  # thinnest tube radius drawn, fraction of the scene size (≈ 3 px at 1.15 sizes)
+PANEL_HEIGHTS = 0.45  # the control panel's width in view heights (340 px of 700-800)
+MIN_MARKER = 0.008  # smallest marker radius scale: a ring of ≈ 7 px radius, easy to press
+
+
+def tube_frames(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normals and binormals along a polyline by parallel transport (Bishop frame):
+    ``n_{k+1} = n_k - (n_k·t_{k+1}) t_{k+1}``, renormalised, so a tube does not twist where a
+    fixed reference axis would flip.  Tangents by central differences."""
+    p = np.asarray(samples, dtype=float).reshape(-1, 3)
+    t = np.gradient(p, axis=0)
+    norm = np.linalg.norm(t, axis=1, keepdims=True)
+    t = np.where(norm > 0, t / np.maximum(norm, 1e-300), [[1.0, 0.0, 0.0]])
+    ref = np.eye(3)[int(np.argmin(np.abs(t[0])))]
+    n = np.empty_like(p)
+    n0 = ref - (ref @ t[0]) * t[0]
+    n[0] = n0 / np.linalg.norm(n0)
+    for k in range(1, len(p)):
+        q = n[k - 1] - (n[k - 1] @ t[k]) * t[k]
+        qn = np.linalg.norm(q)
+        n[k] = q / qn if qn > 1e-12 else n[k - 1]
+    return n, np.cross(t, n)
+
+
+def tube_faces(count: int, sides: int = TUBE_SIDES) -> np.ndarray:
+    """Triangles of a tube of ``count`` rings of ``sides`` vertices (open ends)."""
+    i, j = np.meshgrid(np.arange(count - 1), np.arange(sides), indexing="ij")
+    a = (i * sides + j).ravel()
+    b = (i * sides + (j + 1) % sides).ravel()
+    c, d = a + sides, b + sides
+    return np.concatenate([np.stack([a, c, b], 1), np.stack([b, c, d], 1)]).astype(np.uint32)
+
+
+def tube_vertices(samples: np.ndarray, radius: float, sides: int = TUBE_SIDES) -> np.ndarray:
+    """Vertices of a tube of ``radius`` around a polyline: ring k is
+    ``p_k + r (cos θ n_k + sin θ b_k)`` (``count * sides`` rows, ring-major)."""
+    p = np.asarray(samples, dtype=float).reshape(-1, 3)
+    n, b = tube_frames(p)
+    th = np.linspace(0.0, 2.0 * np.pi, sides, endpoint=False)
+    ring = np.cos(th)[None, :, None] * n[:, None, :] + np.sin(th)[None, :, None] * b[:, None, :]
+    return np.ascontiguousarray((p[:, None, :] + radius * ring).reshape(-1, 3), dtype=np.float32)
+
+
+def torus(major: float, minor: float, k: int = 32, sides: int = 8) -> tuple:
+    """A ring (torus) around +z as (vertices, faces): a tube around the circle of ``major``."""
+    th = np.linspace(0.0, 2.0 * np.pi, k + 1)
+    circle = np.stack([major * np.cos(th), major * np.sin(th), np.zeros(k + 1)], 1)
+    verts = tube_vertices(circle, minor, sides)
+    return verts, tube_faces(k + 1, sides)
+
+
+def quat_z_to(axis) -> tuple[float, float, float, float]:
+    """The rotation (w, x, y, z) taking +z to the unit vector along ``axis``:
+    ``q = (1 + z·a, z × a)`` normalised (half-angle form); +z to -z is a turn about x."""
+    a = np.asarray(axis, dtype=float)
+    a = a / max(float(np.linalg.norm(a)), 1e-300)
+    w = 1.0 + a[2]
+    if w < 1e-9:
+        return (0.0, 1.0, 0.0, 0.0)
+    q = np.array([w, -a[1], a[0], 0.0])
+    q /= np.linalg.norm(q)
+    return tuple(float(x) for x in q)
+
+
 def frame_min_z(frame: dict) -> float:
     """Lowest z of what a frame shows (curves, surfaces, markers, scenery), for the grid."""
     return float(frame_points(frame)[:, 2].min())
@@ -108,7 +175,12 @@ class SceneGraph:
         self.camera: tuple = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
         self.curve_colors: list = []  # RGB of each curve of the frame, in frame order
         self.surface_colors: list = []
+        self.tube_radii: list = []  # drawn radius of each curve's tube, in frame order
+        self.marker_radius = 0.0  # radius scale of the constraint markers
         self.generation = 0  # bumped by every build: viser names are never reused
+        # ``drag_handler(key)`` -> the callback of a node's drag gesture; ``key`` says what is
+        # dragged: ("curve", body), ("surface", body) or ("marker", constraint name)
+        self.drag_handler: Callable[[tuple], Callable] | None = None
         self._root = None  # the frame /scene<generation> every node of the scene hangs from
 
     def path(self, name: str) -> str:
@@ -140,8 +212,22 @@ class SceneGraph:
         # the frame carries the palette's colour of every body (one order, render's too)
         self.curve_colors = [on_dark(c["color"]) for c in frame["curves"]]
         self.surface_colors = [on_dark(sf["color"]) for sf in frame.get("surfaces", [])]
+        self.tube_radii = [self.tube_radius(scene.bodies[c["name"]]) for c in frame["curves"]]
+        self.marker_radius = max(self.tube_radii + [MIN_MARKER * self.size])
         self.add_static(frame, grid_visible=grid_visible)
         self.set_camera(scene, frame)
+
+    def tube_radius(self, body) -> float:
+        """The thread's radius (its material's ``radius``), never below ``MIN_TUBE`` sizes."""
+        material = getattr(body, "material", None) or {}
+        return max(float(material.get("radius", 0.0) or 0.0), MIN_TUBE * self.size)
+
+    def draggable(self, handle, key: tuple):
+        """Route left-drags on ``handle`` to the viewer (viser intercepts a left-drag that
+        starts on a node with a drag callback: the camera does not orbit)."""
+        if self.drag_handler is not None:
+            handle.on_drag("left")(self.drag_handler(key))
+        return handle
 
     def add_static(self, frame: dict, *, grid_visible: bool) -> None:
         """Scenery (rings, spheres, segments, polylines, stakes) and a faint grid."""
@@ -225,11 +311,22 @@ class SceneGraph:
         return g
 
     def set_camera(self, scene, frame: dict) -> None:
-        """Look at the scene along the normal of its [view] plane, from 1.15 sizes away."""
+        """Look at the scene along the normal of its [view] plane, from 1.15 sizes away, its
+        centre in the middle of the area left of the control panel.
+
+        The panel covers about ``PANEL_HEIGHTS`` of the view's height on the right: the camera
+        and the point it looks at move right by half that, ``PANEL_HEIGHTS / 2 * 2 d
+        tan(fov / 2)`` at the distance d, so the scene's centre lands that far left of the
+        canvas centre (the same pose for every browser: one camera, whatever its size)."""
         # the plane render's pictures use: chosen from every point the frame shows
         proj = Projection.for_scene(scene.view, scene.world.gravity, frame_points(frame))
-        position = tuple(float(x) for x in self.center + proj.normal * self.size * 1.15)
-        look_at = tuple(float(x) for x in self.center)
+        d = self.size * 1.15
+        fov = float(self.server.initial_camera.fov)
+        right = np.cross(-proj.normal, proj.up)
+        right = right / max(float(np.linalg.norm(right)), 1e-300)
+        shift = right * PANEL_HEIGHTS * d * math.tan(0.5 * fov)
+        position = tuple(float(x) for x in self.center + proj.normal * d + shift)
+        look_at = tuple(float(x) for x in self.center + shift)
         up = tuple(float(x) for x in proj.up)
         self.camera = (position, look_at, up)
         cam = self.server.initial_camera
@@ -248,12 +345,13 @@ class SceneGraph:
         with self.server.atomic():
             for i, c in enumerate(frame["curves"]):
                 color = on_dark(c["color"])
-                self._lines(f"/curve/{i}", segments(c["samples"]), color, 0.008)
+                radius = self.tube_radii[i] if i < len(self.tube_radii) else MIN_TUBE * self.size
+                self._tube(f"/curve/{i}", c["samples"], radius, color, ("curve", c["name"]))
                 self._lines(f"/polygon/{i}", segments(c["control"]), POLYGON_RGB, 0.002, show_poly)
                 self._points(f"/cpoints/{i}", c["control"], POLYGON_RGB, 0.012, show_poly)
             for i, sf in enumerate(frame.get("surfaces", [])):
                 color = on_dark(sf["color"])
-                self._mesh(f"/surface/{i}", sf["mesh"], color)
+                self._mesh(f"/surface/{i}", sf["mesh"], color, ("surface", sf["name"]))
                 net = net_segments(sf["control"])
                 self._lines(f"/net/{i}", net, POLYGON_RGB, 0.002, show_poly)
                 cp = sf["control"].reshape(-1, 3)
@@ -278,7 +376,28 @@ class SceneGraph:
         if h.visible != visible:
             h.visible = visible
 
-    def _mesh(self, name, grid, color) -> None:
+    def _tube(self, name, samples, radius, color, key) -> None:
+        """A curve as a shaded tube of ``radius`` through its samples, updated in place."""
+        verts = tube_vertices(samples, radius)
+        h = self.nodes.get(name)
+        if h is None or len(h.vertices) != len(verts):
+            if h is not None:
+                h.remove()
+            self.nodes[name] = self.draggable(
+                self.server.scene.add_mesh_simple(
+                    self.path(name),
+                    verts,
+                    tube_faces(len(verts) // TUBE_SIDES),
+                    color=color,
+                    cast_shadow=False,
+                    receive_shadow=False,
+                ),
+                key,
+            )
+            return
+        h.vertices = verts
+
+    def _mesh(self, name, grid, color, key=None) -> None:
         """A shaded surface mesh from an ``(m, n, 3)`` grid of points, updated in place."""
         m, n = grid.shape[:2]
         verts = np.ascontiguousarray(grid.reshape(-1, 3), dtype=np.float32)
@@ -286,7 +405,7 @@ class SceneGraph:
         if h is None or len(h.vertices) != len(verts):
             if h is not None:
                 h.remove()
-            self.nodes[name] = self.server.scene.add_mesh_simple(
+            h = self.server.scene.add_mesh_simple(
                 self.path(name),
                 verts,
                 grid_faces(m, n),
@@ -295,6 +414,7 @@ class SceneGraph:
                 cast_shadow=False,
                 receive_shadow=False,
             )
+            self.nodes[name] = h if key is None else self.draggable(h, key)
             return
         h.vertices = verts
 
@@ -320,26 +440,40 @@ class SceneGraph:
             h.visible = visible
 
     def _draw_markers(self, frame: dict) -> None:
-        """One sphere per marker, coloured by its registry style; inactive ones grey."""
+        """Sliding points (and running knots) as rings around the curve, their axis along its
+        tangent (``m["axis"]``, set by the viewer; a surface point's ring lies in the surface);
+        fixed points as spheres; suture holes and link points as small spheres.  Colours by
+        the registry style; released (inactive) constraints grey.  Every marker is draggable:
+        dragging it moves the constraint's target."""
         sc, nodes = self.server.scene, self.nodes
+        r = self.marker_radius
         for m in frame["markers"]:
             name = f"/marker/{m['name']}"
             color = STYLE_RGB.get(m["style"], STYLE_RGB["sliding"])
             if not m["active"]:
                 color = INACTIVE_RGB
+            ring = m["style"] == "sliding"
+            wxyz = quat_z_to(m.get("axis", (0.0, 0.0, 1.0))) if ring else (1.0, 0.0, 0.0, 0.0)
             h = nodes.get(name)
-            if h is None or tuple(h.color) != color:
-                if h is not None:
-                    h.remove()
-                nodes[name] = sc.add_icosphere(
-                    self.path(name),
-                    self.size * 0.009,
-                    color,
-                    subdivisions=2,
-                    position=tuple(m["pos"]),
-                )
-            else:
-                h.position = tuple(m["pos"])
+            if h is None:
+                if ring:
+                    verts, faces = torus(RING_MAJOR * r, RING_MINOR * r)
+                    h = sc.add_mesh_simple(
+                        self.path(name), verts, faces, color=color, cast_shadow=False,
+                        receive_shadow=False, wxyz=wxyz, position=tuple(m["pos"]),
+                    )  # fmt: skip
+                else:
+                    k = SPHERE_FIXED if m["style"] == "fixed" else SPHERE_OTHER
+                    h = sc.add_icosphere(
+                        self.path(name), k * r, color, subdivisions=2, position=tuple(m["pos"])
+                    )
+                nodes[name] = self.draggable(h, ("marker", m["name"]))
+                continue
+            if tuple(h.color) != tuple(color):
+                h.color = color
+            h.position = tuple(m["pos"])
+            if ring:
+                h.wxyz = wxyz
 
     def _draw_arrows(self, frame: dict) -> None:
         """Tangent / normal constraints: from the constrained point, the target direction

@@ -71,3 +71,33 @@ def pick(scene, origin, direction, size: float, *, control_points: bool) -> tupl
         if cdist < min(dist, CONTROL_RADIUS * size):
             return ("control", cbody, idx), dist / size
     return ("curve", body, s), dist / size
+
+
+def nearest_curve_s(curve, point) -> float:
+    """The s of the curve point nearest to ``point`` (the grab point a drag starts at):
+    ``argmin |P(s) - p|`` on ``CURVE_SAMPLES * 2`` samples, refined on 41 samples between the
+    neighbours of the best one."""
+    p = np.asarray(point, dtype=float).reshape(3)
+    s = np.linspace(0.0, 1.0, CURVE_SAMPLES * 2)
+    d = np.linalg.norm(np.asarray(curve.evaluate(s)).reshape(-1, 3) - p, axis=1)
+    i = int(np.argmin(d))
+    fine = np.linspace(s[max(i - 1, 0)], s[min(i + 1, len(s) - 1)], 41)
+    df = np.linalg.norm(np.asarray(curve.evaluate(fine)).reshape(-1, 3) - p, axis=1)
+    return float(fine[int(np.argmin(df))])
+
+
+def nearest_surface_uv(surface, point, m: int = 41) -> tuple[float, float]:
+    """The (u, v) of the surface point nearest to ``point``: the best of an ``m x m`` grid,
+    refined on an ``m x m`` grid spanning the neighbouring cells."""
+    p = np.asarray(point, dtype=float).reshape(3)
+    lo, hi = np.zeros(2), np.ones(2)
+    best = (0.5, 0.5)
+    for _ in range(2):
+        gu, gv = np.linspace(lo[0], hi[0], m), np.linspace(lo[1], hi[1], m)
+        U, V = np.meshgrid(gu, gv, indexing="ij")
+        uv = np.stack([U.ravel(), V.ravel()], 1)
+        d = np.linalg.norm(np.asarray(surface.evaluate(uv)).reshape(-1, 3) - p, axis=1)
+        best = tuple(float(x) for x in uv[int(np.argmin(d))])
+        step = (hi - lo) / (m - 1)
+        lo, hi = np.maximum(np.array(best) - step, 0.0), np.minimum(np.array(best) + step, 1.0)
+    return best

@@ -1,0 +1,447 @@
+"""Direct manipulation in the browser (issue 11): real mouse gestures on the canvas.
+
+Debian's /usr/bin/chromium through Playwright (never ``playwright install``), one viewer and one
+page for the module.  Every test runs paused and steps a fixed number of single steps (under the
+viewer's lock), never a wall-clock wait for the physics, so a loaded machine changes nothing but
+the duration.  Where a gesture lands is computed here from the camera the browser reports
+(position, look-at, up, vertical field of view, canvas size): a pinhole projection written in
+this file, independent of the viewer's own code.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import socket
+import time
+
+import numpy as np
+import pytest
+from slidespline.viewer import run_viewer
+from slidespline.viewer.nodes import RING_MAJOR
+from tolerance import (
+    DRAG_DISTANCE,
+    DRAG_FOLLOW,
+    EDIT_REACHED,
+    GRAB_PICK_PX,
+    RENDER_ROUNDING_PX,
+    ROUNDOFF,
+    TUBE_COLOR,
+    TUBE_RUN_PX,
+    assert_close,
+    assert_less,
+)
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-sync"]
+# viser's "Software WebGL rendering detected" notice (SwiftShader) must not be in screenshots
+HIDE_NOTICES = ".mantine-Notifications-root { display: none !important; }"
+VIEWPORT = {"width": 1100, "height": 700}
+DRAG_PX = 100.0  # the issue's drag: 100 pixels
+SETTLE = 1.0  # simulated seconds stepped while the mouse holds the grab
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(predicate, timeout=30.0, what="condition"):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def viewer(tmp_path_factory):
+    root = tmp_path_factory.mktemp("grab-root")
+    v = run_viewer("shoelace", port=free_port(), block=False, verbose=False, fps=10, root=root)
+    yield v
+    v.stop()
+
+
+@pytest.fixture(scope="module")
+def page(viewer, tmp_path_factory):
+    if not os.path.exists(CHROMIUM):
+        pytest.fail(f"{CHROMIUM} not found: apt-get install -y chromium", pytrace=False)
+    from playwright.sync_api import sync_playwright
+
+    profile = tmp_path_factory.mktemp("chromium-grab")
+    with sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            str(profile),
+            executable_path=CHROMIUM,
+            headless=True,
+            args=CHROMIUM_ARGS,
+            viewport=VIEWPORT,
+        )
+        pg = ctx.new_page()
+        pg.set_default_timeout(20000)
+        pg.goto(viewer.url)
+        pg.get_by_role("button", name="Pause").wait_for()
+        pg.add_style_tag(content=HIDE_NOTICES)
+        yield pg
+        ctx.close()
+
+
+# --------------------------------------------------------------------------------------------
+# the browser's camera, as it reports it, and a pinhole projection
+
+
+class Camera:
+    """The one client's camera: position, look-at, up, vertical fov; the canvas size."""
+
+    def __init__(self, viewer):
+        cams = [c.camera for c in viewer.server.get_clients().values()]
+        assert len(cams) == 1, f"{len(cams)} clients"
+        c = cams[0]
+        self.position = np.array(c.position, dtype=float)
+        self.look_at = np.array(c.look_at, dtype=float)
+        self.fov = float(c.fov)
+        # the canvas fills the page: CSS pixels are the viewport's (the size the camera
+        # reports is its render resolution, which viser lowers on a slow software renderer)
+        self.width, self.height = VIEWPORT["width"], VIEWPORT["height"]
+        # ... with the viewport's aspect, to the render size's rounding to whole pixels
+        off = abs(c.image_width * self.height - c.image_height * self.width) / self.width
+        assert off <= RENDER_ROUNDING_PX, f"render size {c.image_width}x{c.image_height}"
+        f = self.look_at - self.position
+        self.forward = f / np.linalg.norm(f)
+        r = np.cross(self.forward, np.array(c.up_direction, dtype=float))
+        self.right = r / np.linalg.norm(r)
+        self.up = np.cross(self.right, self.forward)
+        # pixels per unit of x/z at the canvas: (H/2) / tan(fov/2)
+        self.focal = 0.5 * self.height / np.tan(0.5 * self.fov)
+
+    def pose(self) -> np.ndarray:
+        return np.concatenate([self.position, self.look_at])
+
+    def depth(self, p) -> float:
+        return float((np.asarray(p, dtype=float) - self.position) @ self.forward)
+
+    def pixel(self, p) -> np.ndarray:
+        rel = np.asarray(p, dtype=float) - self.position
+        z = rel @ self.forward
+        return np.array(
+            [
+                0.5 * self.width + self.focal * (rel @ self.right) / z,
+                0.5 * self.height - self.focal * (rel @ self.up) / z,
+            ]
+        )
+
+    def world_per_pixel(self, p) -> float:
+        """World length of one pixel in the plane through ``p`` parallel to the screen."""
+        return self.depth(p) / self.focal
+
+
+def paused_at_start(viewer, page, scene: str) -> None:
+    """``scene`` opened, paused at t = 0, its script off (the hand is the user's)."""
+    if viewer.read(lambda sc: sc.name) != scene:
+        viewer.open(scene)
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: viewer.state.paused, what="pause")
+    viewer.reset()
+    viewer.state.paused = True
+    viewer.state.script_on = False
+    wait_for(lambda: len(viewer.server.get_clients()) == 1, what="the browser")
+    time.sleep(1.0)  # the new scene's nodes reach the browser (drawing only, paused)
+
+
+def step(viewer, seconds: float) -> None:
+    """Exactly round(seconds / dt) steps, taken by the paused loop under the lock."""
+    with viewer.state.lock:
+        dt = viewer.scene.world.timestep
+        t0 = viewer.scene.time
+        n = round(seconds / dt)
+        viewer.state.single_steps += n
+    wait_for(lambda: viewer.time >= t0 + (n - 0.5) * dt, what=f"{n} steps")
+
+
+def drag(page, viewer, start_px, delta_px, hold) -> None:
+    """Press at ``start_px``, move by ``delta_px`` in 10 moves (the browser sends a throttled
+    update ~20 times a second: each move waits for it), call ``hold()`` with the button still
+    down, release."""
+    x0, y0 = (float(a) for a in start_px)
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(x0 + delta_px[0] * k / 10, y0 + delta_px[1] * k / 10)
+        time.sleep(0.08)
+    try:
+        hold()
+    finally:
+        page.mouse.up()
+
+
+def wait_for_pointer(viewer, cam: Camera, px, what: str) -> None:
+    """Until the last drag event the loop applied has the pointer at pixel ``px``."""
+
+    def there():
+        d = viewer.last_drag
+        return d is not None and np.linalg.norm(cam.pixel(d[2]) - px) < 1.0
+
+    wait_for(there, what=f"{what} (last drag: {viewer.last_drag})")
+
+
+# --------------------------------------------------------------------------------------------
+# tests
+
+
+def test_drag_the_lace_moves_it_and_not_the_camera(viewer, page):
+    paused_at_start(viewer, page, "shoelace")
+    cam = Camera(viewer)
+    # a point near the tip of the tail before the first eyelet: the part of the lace nothing
+    # else holds (the other end is held by the scene's "hand", a fixed point).  Dragged 100 px
+    # right, toward below the first eyelet, the tail folds (no bend stiffness) and the held
+    # point can follow all the way; dragged away from the eyelet it could not (the lace is
+    # inextensible and its other end fixed)
+    s = np.linspace(0.0, 1.0, 2001)
+    pts = viewer.read(lambda sc: sc.bodies["lace"].evaluate(s))
+    want = np.array([-0.036, -0.0275, 0.0])
+    i = int(np.argmin(np.linalg.norm(pts - want, axis=1)))
+    p0 = pts[i]
+    start = cam.pixel(p0)
+    delta = np.array([DRAG_PX, 0.0])  # right
+    expected = DRAG_PX * cam.world_per_pixel(p0)  # world distance of the drag
+    result = {}
+
+    def hold():
+        wait_for_pointer(viewer, cam, start + delta, "the end of the drag")
+        probe = viewer.state.grab[0]
+        s_held = float(probe.s)
+        result["target"] = np.array(probe.target)
+        result["s"] = s_held
+        result["before"] = viewer.read(lambda sc: sc.bodies["lace"].evaluate(s_held))
+        step(viewer, SETTLE)
+        result["after"] = viewer.read(lambda sc: sc.bodies["lace"].evaluate(s_held))
+        result["probes"] = viewer.read(lambda sc: len(sc.world.probes))
+
+    drag(page, viewer, start, delta, hold)
+    wait_for(lambda: viewer.state.grab is None, what="the release")
+    assert viewer.read(lambda sc: len(sc.world.probes)) == 0, "the probe stays after release"
+    assert result["probes"] == 1
+    # the point held is the one under the pointer: within the tube's radius (the pointer hits
+    # its skin) and the pixel the press was rounded to
+    near = viewer.graph.tube_radii[0] + GRAB_PICK_PX * cam.world_per_pixel(p0)
+    assert_less(np.linalg.norm(result["before"] - p0), near, "held point to the pressed one")
+    moved_target = np.linalg.norm(result["target"] - result["before"])
+    moved = np.linalg.norm(result["after"] - result["before"])
+    print(
+        f"drag {DRAG_PX:.0f} px = {expected * 1e3:.2f} mm: target {moved_target * 1e3:.2f} mm,"
+        f" lace point {moved * 1e3:.2f} mm after {SETTLE} s"
+    )
+    assert_close(moved_target, expected, DRAG_DISTANCE, "target moved / expected", relative=True)
+    assert_close(moved, expected, DRAG_DISTANCE, "grabbed point moved / expected", relative=True)
+    along = (result["after"] - result["before"]) @ cam.right / moved
+    assert_less(1.0 - along, DRAG_FOLLOW, "1 - cos(angle) of the motion to the screen's right")
+    assert_close(Camera(viewer).pose(), cam.pose(), ROUNDOFF, "camera pose after the drag")
+    assert np.all(np.isfinite(viewer.read(lambda sc: sc.bodies["lace"].control_points)))
+
+
+def ring_rim(viewer, cam: Camera, name: str) -> np.ndarray:
+    """A world point on the rim of sliding point ``name``'s ring, toward the screen's up (the
+    ring's axis is the curve's tangent; the rim direction is the screen's up made normal to
+    it)."""
+
+    def read(sc):
+        h = sc.objects[name]
+        return np.array(h.target), np.array(h.curve.derivative(float(h.s)))
+
+    centre, tangent = viewer.read(read)
+    t = tangent / np.linalg.norm(tangent)
+    e = cam.up - (cam.up @ t) * t
+    e /= np.linalg.norm(e)
+    return centre + RING_MAJOR * viewer.graph.marker_radius * e
+
+
+def test_drag_a_sliding_point_marker_moves_its_target(viewer, page):
+    paused_at_start(viewer, page, "direct-edit")
+    cam = Camera(viewer)
+    target0 = viewer.read(lambda sc: np.array(sc.objects["edit"].target))
+    rim = ring_rim(viewer, cam, "edit")
+    start = cam.pixel(rim)
+    delta = np.array([0.0, -60.0])
+    expected = 60.0 * cam.world_per_pixel(rim) * cam.up  # the target's displacement
+
+    def hold():
+        wait_for_pointer(viewer, cam, start + delta, "the end of the drag")
+
+    drag(page, viewer, start, delta, hold)
+    assert viewer.state.grab is None, "a drag on the marker grabbed the curve"
+    target = viewer.read(lambda sc: np.array(sc.objects["edit"].target))
+    moved = target - target0
+    print(f"target moved {moved * 1e3} mm, expected {expected * 1e3} mm")
+    assert_close(moved, expected, DRAG_DISTANCE * np.linalg.norm(expected), "target displacement")
+    step(viewer, SETTLE)
+
+    def through(sc):
+        s = np.linspace(0.0, 1.0, 4001)
+        pts = sc.bodies["curve"].evaluate(s)
+        return float(np.linalg.norm(pts - target, axis=1).min()), sc.world.max_residual
+
+    gap, residual = viewer.read(through)
+    print(f"curve to the new target: {gap * 1e3:.3f} mm, residual {residual:.2e} m")
+    assert_less(gap, EDIT_REACHED, "distance of the curve to the dragged target")
+    assert_close(Camera(viewer).pose(), cam.pose(), ROUNDOFF, "camera pose after the drag")
+
+
+def test_drag_a_patch(viewer, page):
+    paused_at_start(viewer, page, "patch-sliding")
+    cam = Camera(viewer)
+    # a point of the patch away from its sliding points: the one nearest to the view centre
+    # among a grid, kept only if no marker is within 15 % of the scene size
+
+    def read(sc):
+        body = next(iter(sc.bodies.values()))
+        g = np.linspace(0.1, 0.9, 9)
+        uv = np.array([(u, v) for u in g for v in g])
+        pts = np.asarray(body.evaluate(uv))
+        marks = [np.array(sc.objects[c["name"]].target) for c in sc.spec["constraints"]]
+        return body, uv, pts, marks
+
+    body_name = viewer.read(lambda sc: next(iter(sc.bodies)))
+    _, uv, pts, marks = viewer.read(read)
+    far = [min(np.linalg.norm(p - m) for m in marks) for p in pts]
+    i = int(np.argmax(far))
+    p0 = pts[i]
+    start = cam.pixel(p0)
+    delta = np.array([0.0, -DRAG_PX * 0.6])
+    expected = DRAG_PX * 0.6 * cam.world_per_pixel(p0)
+    result = {}
+
+    def hold():
+        wait_for_pointer(viewer, cam, start + delta, "the end of the drag")
+        probe = viewer.state.grab[0]
+        result["uv"] = np.array(probe.uv)
+        result["target"] = np.array(probe.target)
+        held = tuple(result["uv"])
+        result["before"] = viewer.read(lambda sc: sc.bodies[body_name].evaluate(np.array(held)))
+        step(viewer, SETTLE)
+        result["after"] = viewer.read(lambda sc: sc.bodies[body_name].evaluate(np.array(held)))
+
+    drag(page, viewer, start, delta, hold)
+    wait_for(lambda: viewer.state.grab is None, what="the release")
+    assert_close(result["uv"], uv[i], 0.05, "(u, v) held vs under the pointer")
+    moved_target = np.linalg.norm(result["target"] - np.asarray(result["before"]).reshape(3))
+    moved = (np.asarray(result["after"]) - np.asarray(result["before"])).reshape(3)
+    print(
+        f"patch: drag {expected * 1e3:.1f} mm, target {moved_target * 1e3:.1f} mm,"
+        f" point {np.linalg.norm(moved) * 1e3:.1f} mm"
+    )
+    assert_close(moved_target, expected, DRAG_DISTANCE, "target moved / expected", relative=True)
+    assert_less(0.5 * expected, moved @ cam.up, "the patch point's motion up the screen")
+    assert_close(Camera(viewer).pose(), cam.pose(), ROUNDOFF, "camera pose after the drag")
+
+
+def screenshot(page) -> np.ndarray:
+    from PIL import Image
+
+    png = page.screenshot()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+
+
+def curve_coloured(pixels: np.ndarray, color) -> np.ndarray:
+    """Pixels of the curve's colour, shaded: ``pixel ≈ k * color`` for a k in [0.3, 1.3]
+    (the lights darken or brighten the tube across it), within ``TUBE_COLOR`` of that line in
+    RGB relative to |color|."""
+    c = np.asarray(color, dtype=float)
+    k = pixels @ c / (c @ c)
+    off = np.linalg.norm(pixels - k[..., None] * c, axis=-1) / np.linalg.norm(c)
+    return (k > 0.3) & (k < 1.3) & (off < TUBE_COLOR)
+
+
+def longest_run(mask: np.ndarray) -> int:
+    best = run = 0
+    for m in mask:
+        run = run + 1 if m else 0
+        best = max(best, run)
+    return best
+
+
+def test_the_lace_is_drawn_as_a_tube(viewer, page):
+    paused_at_start(viewer, page, "shoelace")
+    page.get_by_label("Grid", exact=True).uncheck()
+    time.sleep(1.0)
+    cam = Camera(viewer)
+    # the row through the middle of the lace between the first eyelet and the second
+    mid = viewer.read(lambda sc: sc.bodies["lace"].evaluate(0.3))
+    s = np.linspace(0.0, 1.0, 2001)
+    pts = viewer.read(lambda sc: sc.bodies["lace"].evaluate(s))
+    want = np.array([0.0125, 0.0, 0.0])
+    mid = pts[int(np.argmin(np.linalg.norm(pts - want, axis=1)))]
+    x, y = cam.pixel(mid)
+    img = screenshot(page)
+    page.get_by_label("Grid", exact=True).check()
+    row = img[int(round(y)), max(0, int(x) - 40) : int(x) + 40]
+    color = viewer.graph.curve_colors[0]
+    run = longest_run(curve_coloured(row, color))
+    radius_px = viewer.graph.tube_radii[0] / cam.world_per_pixel(mid)
+    print(f"tube: {run} curve-coloured pixels in a row (radius {radius_px:.1f} px)")
+    assert run >= TUBE_RUN_PX, f"{run} curve-coloured pixels across the lace"
+
+
+def slide_to_the_right_end(page, label: str) -> None:
+    """Press the thumb of the slider labelled ``label`` and drag it past the track's right
+    end with the mouse (viser's slider is Mantine's: the thumb has role "slider")."""
+    row = page.locator("div").filter(has=page.get_by_text(label, exact=True))
+    thumb = row.filter(has=page.get_by_role("slider")).last.get_by_role("slider")
+    thumb.scroll_into_view_if_needed()
+    time.sleep(0.3)
+    box = thumb.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(x + 30.0 * k, y)
+        time.sleep(0.03)
+    page.mouse.up()
+
+
+def open_parameters(page) -> None:
+    if not page.get_by_text("log10 bend", exact=True).is_visible():
+        page.get_by_text("Parameters", exact=True).click()
+        page.get_by_text("log10 bend", exact=True).wait_for()
+
+
+@pytest.mark.parametrize(
+    ("scene", "key"), [("direct-edit", "bend"), ("patch-sliding", "bend"), ("shoelace", "damping")]
+)
+def test_a_parameter_slid_to_the_end_leaves_a_finite_state(viewer, page, scene, key):
+    paused_at_start(viewer, page, scene)
+    open_parameters(page)
+    slider = viewer.panel.g[key]
+    top = 10.0**slider.max
+    body = viewer.panel.g["body"].value
+    before = viewer.read(lambda sc: float(getattr(sc.bodies[body], key)))
+    notices = len(viewer.notices)
+    slide_to_the_right_end(page, f"log10 {key}")
+
+    def settled():
+        value = viewer.read(lambda sc: float(getattr(sc.bodies[body], key)))
+        refused = any("refused" in b for _, b, _ in list(viewer.notices)[notices:])
+        return refused or value == pytest.approx(top)
+
+    wait_for(settled, what=f"{key} at the end of its range, or refused")
+    value = viewer.read(lambda sc: float(getattr(sc.bodies[body], key)))
+    refusals = [b for _, b, _ in list(viewer.notices)[notices:] if "refused" in b]
+    step(viewer, SETTLE)
+
+    def state(sc):
+        cps = [np.asarray(b.control_points) for b in sc.bodies.values()]
+        return all(np.all(np.isfinite(c)) for c in cps), sc.world.max_residual, sc.world.integrator
+
+    finite, residual, integrator = viewer.read(state)
+    print(f"{scene} {key}: {before:.3g} -> {value:.3g} ({integrator}); {refusals}")
+    assert finite and np.isfinite(residual), f"{scene}: a non-finite state after {key} = {value}"
+    assert viewer.state.error == "", viewer.state.error
+    if refusals:  # refused: the message names the stable range; the value is the last one
+        # accepted on the way (the slider sends values while it moves), inside that range
+        assert "stable up to about" in refusals[-1], refusals[-1]
+        stable = float(refusals[-1].split("stable up to about ")[1].split()[0])
+        assert before <= value <= stable < top, (before, value, stable, top)
+        assert integrator == "explicit", "the implicit step refused a change"
+    else:
+        assert_close(value, top, ROUNDOFF, f"{key} at the right end", relative=True)
