@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 from slidespline.scene import load_scene
 from slidespline.viewer import run_viewer
@@ -140,3 +141,67 @@ def test_viewer_click_point_then_delete(viewer, tmp_path):
     t0 = viewer.time
     wait_for(lambda: viewer.time > t0, "time to advance after the deletions")
     assert viewer.state.error == ""
+
+
+def test_viewer_time_scale_sets_the_steps_per_frame(viewer):
+    """Time scale k: a frame of wall time w owes floor(k w / dt) steps (capped by the frame's
+    budget); 'as fast as possible' takes the whole budget, ¾ of the frame / the step time."""
+    from slidespline.viewer.gui import SPEEDS
+    from slidespline.viewer.loop import STEP_BUDGET
+
+    viewer.open("direct-edit")
+    st = viewer.state
+    with st.lock:  # the loop thread must not step or change these meanwhile
+        paused, scale, step_us = st.paused, st.time_scale, st.step_us
+        try:
+            st.paused = False
+            st.step_us = 1.0  # a 1 µs step: the budget is far above what 10× real time needs
+            dt, wall = 1e-3, 0.05
+            for label, k in SPEEDS.items():
+                st.time_scale = k
+                n = viewer.loop.steps_this_frame(wall, dt, 0.0)
+                budget = int(STEP_BUDGET * viewer.frame / 1e-6)
+                want = budget if k is None else int(k * wall / dt)
+                assert n == min(want, viewer.max_substeps, budget), (label, n, want)
+                assert not st.behind
+        finally:
+            st.paused, st.time_scale, st.step_us = paused, scale, step_us
+    viewer.play()
+
+
+def test_viewer_rate_is_never_negative_after_a_reset(viewer):
+    viewer.open("direct-edit")
+    viewer.play()
+    t0 = viewer.time
+    wait_for(lambda: viewer.time > t0 + 0.05, "time to advance")
+    for _ in range(3):
+        viewer.reset()
+        end = time.monotonic() + 0.6
+        while time.monotonic() < end:
+            assert viewer.state.rate >= 0.0, viewer.state.rate
+            time.sleep(0.02)
+
+
+def test_viewer_plot_axes_carry_si_units(viewer):
+    """Each plotted quantity in the SI unit that puts its largest value in [1, 1000), named in
+    its axis label (in plain J and m, uPlot labelled a 1e-6 m residual 0 on every tick)."""
+    from slidespline.viewer.gui import si_scaled
+
+    values, unit = si_scaled(np.array([2.0e-6, -7.5e-6, 1.0e-7]), "m")
+    assert unit == "µm"
+    assert_close(values, [2.0, -7.5, 0.1], ROUNDOFF, "residuals in µm")
+    assert si_scaled(np.array([1234.0]), "J")[1] == "kJ"
+    assert si_scaled(np.zeros(3), "J")[1] == "J"
+    viewer.open("direct-edit")
+    viewer.play()
+    t0 = viewer.time
+    wait_for(lambda: viewer.time > t0 + 0.1 and len(viewer.state.history) > 3, "a history")
+    viewer.panel.update_readouts(force=True)
+    plot = viewer.panel.g["plot"]
+    t, e, r = (np.asarray(x) for x in plot.data)
+    labels = [a["label"] for a in plot.axes]
+    _, eu = si_scaled(np.asarray(viewer.state.history)[:, 1], "J")
+    assert labels[1] == f"energy ({eu})" and labels[2].startswith("residual ("), labels
+    for name, x in (("energy", e), ("residual", r)):
+        top = float(np.abs(x).max())
+        assert top == 0.0 or 1.0 <= top < 1000.0, (name, top)

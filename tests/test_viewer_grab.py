@@ -23,9 +23,12 @@ from tolerance import (
     DRAG_DISTANCE,
     DRAG_FOLLOW,
     EDIT_REACHED,
+    FRAME_CENTRE_PX,
     GRAB_PICK_PX,
+    PIXEL_CHANGED,
     RENDER_ROUNDING_PX,
     ROUNDOFF,
+    SWITCH_PICTURE_CHANGED,
     TUBE_COLOR,
     TUBE_RUN_PX,
     assert_close,
@@ -241,6 +244,35 @@ def test_drag_the_lace_moves_it_and_not_the_camera(viewer, page):
     assert np.all(np.isfinite(viewer.read(lambda sc: sc.bodies["lace"].control_points)))
 
 
+def test_pulling_the_lacing_keeps_it_in_its_eyelets(viewer, page):
+    """Regression: the grab spring was 100 N/m whatever the scene; on a lace control point
+    (0.5 g / 120) at dt = 1 ms that is ω dt = 4.8, beyond the explicit bound 2 (the probe's
+    force is not in the implicit solve): a 3 cm pull between two eyelets overshot, crumpled the
+    lace and left it 2.8 cm off its eyelets after 20 steps.  The stiffness now comes from the
+    scene (ω dt = 0.5): the eyelets hold the lace to 1 mm all along the pull."""
+    paused_at_start(viewer, page, "shoelace")
+    cam = Camera(viewer)
+    s = np.linspace(0.0, 1.0, 2001)
+    pts = viewer.read(lambda sc: sc.bodies["lace"].evaluate(s))
+    # the middle of the straight run from the second eyelet (top) to the third (bottom)
+    p0 = pts[int(np.argmin(np.linalg.norm(pts - np.array([0.0375, 0.0, 0.0]), axis=1)))]
+    start = cam.pixel(p0)
+    delta = np.array([60.0, 0.0])
+    residuals = []
+
+    def hold():
+        wait_for_pointer(viewer, cam, start + delta, "the end of the drag")
+        for _ in range(15):  # 20 steps at a time: the transient is in the first tens of steps
+            step(viewer, 20 * viewer.read(lambda sc: sc.world.timestep))
+            residuals.append(viewer.read(lambda sc: sc.world.max_residual))
+
+    drag(page, viewer, start, delta, hold)
+    active = viewer.read(lambda sc: [bool(h.active) for h in sc.world.constraints])
+    print(f"max residual while pulled: {max(residuals):.2e} m; active: {active}")
+    assert_less(max(residuals), EDIT_REACHED, "max constraint residual while pulled")
+    assert all(active), "an eyelet let the lace go"
+
+
 def ring_rim(viewer, cam: Camera, name: str) -> np.ndarray:
     """A world point on the rim of sliding point ``name``'s ring, toward the screen's up (the
     ring's axis is the curve's tangent; the rim direction is the screen's up made normal to
@@ -445,3 +477,138 @@ def test_a_parameter_slid_to_the_end_leaves_a_finite_state(viewer, page, scene, 
         assert integrator == "explicit", "the implicit step refused a change"
     else:
         assert_close(value, top, ROUNDOFF, f"{key} at the right end", relative=True)
+
+
+# --------------------------------------------------------------------------------------------
+# camera and time
+
+
+def panel_left(page) -> float:
+    """The x of the control panel's left edge (the panel floats over the canvas)."""
+    box = page.get_by_role("button", name="Frame scene").bounding_box()
+    return box["x"] - 10.0  # the panel's padding left of its buttons (measured: ~10 px)
+
+
+def test_the_camera_frames_the_scene_left_of_the_panel(viewer, page):
+    paused_at_start(viewer, page, "shoelace")
+    viewer.frame_scene()
+    wait_for(
+        lambda: np.allclose(Camera(viewer).pose(), np.concatenate(viewer.graph.camera[:2])),
+        what="the framed camera to reach the browser",
+    )
+    cam = Camera(viewer)
+    # everything the scene shows: the lace, the hand (the fixed point at its end), the eyelets
+    s = np.linspace(0.0, 1.0, 400)
+    pts = viewer.read(lambda sc: sc.bodies["lace"].evaluate(s))
+    xs = np.array([cam.pixel(p)[0] for p in pts])
+    left = panel_left(page)
+    print(f"lace from x = {xs.min():.0f} to {xs.max():.0f} px; the panel starts at {left:.0f} px")
+    assert_less(xs.max(), left, "rightmost pixel of the lace vs the panel's left edge")
+    assert_less(0.0, xs.min(), "leftmost pixel of the lace")
+    # the centre of the scene is in the middle of the free area, to the panel's width estimate
+    centre = cam.pixel(viewer.graph.center)[0]
+    assert_close(centre, 0.5 * left, FRAME_CENTRE_PX, "scene centre vs the free area's middle")
+
+
+def test_frame_scene_button_restores_the_camera(viewer, page):
+    paused_at_start(viewer, page, "direct-edit")
+    framed = np.concatenate(viewer.graph.camera[:2])
+    # orbit: a drag that starts in empty space (bottom left, below the curve) moves the camera
+    page.mouse.move(60, VIEWPORT["height"] - 60)
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(60 + 15 * k, VIEWPORT["height"] - 60 - 5 * k)
+        time.sleep(0.05)
+    page.mouse.up()
+    wait_for(
+        lambda: np.linalg.norm(Camera(viewer).pose() - framed) > 0.01 * viewer.size,
+        what="the camera to orbit",
+    )
+    page.get_by_role("button", name="Frame scene").click()
+    wait_for(
+        lambda: np.linalg.norm(Camera(viewer).pose() - framed) < ROUNDOFF * viewer.size + 1e-9,
+        what="the camera back where the scene opened",
+    )
+
+
+def test_a_scene_waits_for_the_first_browser(page, tmp_path):
+    v = run_viewer("shoelace", port=free_port(), block=False, verbose=False, fps=10, root=tmp_path)
+    other = None
+    try:
+        frames = v.loop.frames
+        wait_for(lambda: v.loop.frames > frames + 5, what="frames without a browser")
+        assert v.time == 0.0 and v.state.waiting and v.state.paused
+        assert "waiting for a browser" in v.panel.status_line()
+        other = page.context.new_page()
+        other.goto(v.url)
+        other.get_by_role("button", name="Pause").wait_for()
+        wait_for(lambda: v.time > 0.0, what="the clock to start with the first browser")
+        assert not v.state.waiting
+    finally:
+        if other is not None:
+            other.close()
+        v.stop()
+
+
+# --------------------------------------------------------------------------------------------
+# scene switches from the page
+
+
+def pick(page, label: str, option: str) -> None:
+    """Choose ``option`` in the viser dropdown labelled ``label``."""
+    page.get_by_label(label, exact=True).click(no_wait_after=True)
+    page.get_by_role("option", name=option, exact=True).click(no_wait_after=True)
+
+
+def view_pixels(page) -> np.ndarray:
+    """The canvas left of the panel."""
+    left = int(panel_left(page))
+    return screenshot(page)[:, :left]
+
+
+def readout(viewer, name: str) -> int:
+    viewer.panel.update_readouts(force=True)
+    line = next(x for x in viewer.panel.g["numbers"].content.splitlines() if f"| {name} |" in x)
+    return int(line.split("|")[2].split()[0])
+
+
+def test_every_scene_switch_in_the_browser(viewer, page):
+    """The covering set: every shipped scene opened after a different one, in both orders of
+    the list (names + reversed names: each scene follows two different scenes), from the
+    page's picker.  After each: no exception in the loop, a different picture, and the
+    readouts (DOFs, free variables) of the new scene."""
+    from slidespline.scene import list_scenes
+    from slidespline.viewer.edits import free_variables
+
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: viewer.state.paused, what="pause")
+    names = list_scenes()
+    order = names + names[::-1]
+    failures = viewer.loop.failures
+    if viewer.read(lambda sc: sc.name) != order[0]:
+        pick(page, "Scene", order[0])
+        wait_for(lambda: viewer.read(lambda sc: sc.name) == order[0], what=order[0])
+    time.sleep(1.5)
+    before = view_pixels(page)
+    for a, b in zip(order, order[1:]):
+        if a == b:
+            continue
+        pick(page, "Scene", b)
+        wait_for(lambda b=b: viewer.read(lambda sc: sc.name) == b, what=f"{a} -> {b}")
+        time.sleep(1.5)  # drawing only (paused): the new nodes reach the page
+        after = view_pixels(page)
+        changed = int(np.count_nonzero(np.abs(after - before).sum(axis=2) > PIXEL_CHANGED))
+        dofs, free = viewer.read(
+            lambda sc: (
+                sum(np.asarray(x.control_points).size for x in sc.bodies.values()),
+                free_variables(sc),
+            )
+        )
+        print(f"{a} -> {b}: {changed} pixels changed, {dofs} DOFs, {free} free")
+        assert viewer.loop.failures == failures and viewer.state.error == "", (
+            f"{a} -> {b}: {viewer.state.error}"
+        )
+        assert changed > SWITCH_PICTURE_CHANGED, f"{a} -> {b}: only {changed} pixels changed"
+        assert readout(viewer, "DOFs") == dofs, f"{a} -> {b}: DOFs"
+        assert readout(viewer, "free variables") == free, f"{a} -> {b}: free variables"
+        before = after

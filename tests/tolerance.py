@@ -338,3 +338,10 @@ GRAB_PICK_PX = 2.0
 #: The canvas' render size (viser lowers it on a slow renderer) keeps the viewport's aspect to
 #: its rounding to whole pixels: one pixel of height.
 RENDER_ROUNDING_PX = 1.0
+#: The scene's centre lands in the middle of the canvas area left of the panel to this many
+#: pixels: the camera shifts by a fixed estimate of the panel's width (0.45 view heights,
+#: viewer.nodes.PANEL_HEIGHTS) whatever the window, and the panel is ~340 px wide at 1100 px.
+FRAME_CENTRE_PX = 30.0
+#: A scene switch changes at least this many pixels of the canvas left of the panel (a
+#: different scene: other curves, markers and scenery; the grid alone moves with the bounds).
+SWITCH_PICTURE_CHANGED = 500

@@ -241,6 +241,8 @@ class Viewer:
             self.notify("Error", str(e), color="red")
 
     def notify(self, title: str, body: str, color: str = "blue") -> None:
+        if self.notices and self.notices[-1] == (title, body, color):
+            return  # the same again (a slider repeating a refused value): shown already
         self.notices.append((title, body, color))
         for client in self.server.get_clients().values():
             client.add_notification(title, body, auto_close_seconds=4.0, color=color)
@@ -346,7 +348,7 @@ class Viewer:
         else:
             self._release_grab()
             body = self.scene.bodies[name]
-            k = float(self.panel.g["stiffness"].value)
+            k = self.panel.probe_stiffness()
             if kind == "surface":
                 uv = nearest_surface_uv(body, start)
                 probe = self.scene.world.add(ss.Probe(body, uv=uv, stiffness=k))
@@ -467,7 +469,7 @@ class Viewer:
         with self.state.lock:
             self._release_grab()
             curve = self.scene.bodies[body]
-            k = float(self.panel.g["stiffness"].value)
+            k = self.panel.probe_stiffness()
             probe = self.scene.world.add(ss.Probe(curve, float(s), stiffness=k))
             self.state.grab = (probe, "probe")
             self._add_gizmo(GRAB, probe.target, self._target_setter(probe))

@@ -35,6 +35,8 @@ LOG_STEP = 0.05  # log10 slider step (12 % per notch)
 LOG_DECADES = 2.0  # log10 sliders span this many decades either side of the scene's value
 #: top of the range of a body weight the scene sets to 0 (the paper's energies, SI units)
 LOG_ZERO_TOP = {"stretch": 1.0, "bend": -1.0, "damping": 1.0}
+PROBE_WDT = 0.5  # default grab stiffness: ω dt of the lightest control point (see sync_probe)
+PROBE_MAX_WDT = 1.0  # the stiffest grab the slider allows, the same measure
 READOUT_PERIOD = 0.2  # seconds between refreshes of the numbers (5 Hz)
 
 
@@ -147,7 +149,7 @@ class Panel:
             g["click"] = gui.add_dropdown(
                 "Click on curve", CLICK_MODES, initial_value=CLICK_MODES[0]
             )
-            g["stiffness"] = gui.add_slider("Probe stiffness", 1.0, 1000.0, 1.0, 100.0)
+            g["stiffness"] = gui.add_slider("log10 probe N/m", -2.0, 0.0, LOG_STEP, -1.0)
             g["release"] = gui.add_button("Release grab", disabled=True)
             g["edit_which"] = gui.add_dropdown("Target of", ("-",), initial_value="-")
             g["edit_target"] = gui.add_vector3("Target", (0.0, 0.0, 0.0), step=1e-4)
@@ -158,7 +160,7 @@ class Panel:
 
         @g["stiffness"].on_update
         def _(ev) -> None:
-            v.set_grab_stiffness(float(ev.target.value))
+            v.set_grab_stiffness(self.probe_stiffness())
 
         @g["edit_which"].on_update
         def _(ev) -> None:
@@ -257,6 +259,7 @@ class Panel:
                 if abs(g["dt"].value - w().timestep * 1e3) > 1e-9:
                     g["dt"].value = w().timestep * 1e3  # refused: the slider goes back
                 self.show_values(v.scene)
+                self.sync_probe(v.scene)
 
         world_setter("dt", set_dt)
         world_setter("solver", lambda x: setattr(w(), "solver", x))
@@ -295,6 +298,31 @@ class Panel:
                 self.show_values(v.scene)
 
         return set_value
+
+    def probe_stiffness(self) -> float:
+        """The grab probe's stiffness (N/m) the log10 slider stands for."""
+        return 10.0 ** float(self.g["stiffness"].value)
+
+    def sync_probe(self, scene) -> None:
+        """The probe stiffness range from the scene: a spring k on a control point of mass m
+        (body mass / control points, the lightest body) with the step dt oscillates at
+        ω = sqrt(k / m); the probe's force is not in the implicit solve, so an explicit bound
+        holds for both integrators: ω dt < 2, and the slider stops at ω dt = ``PROBE_MAX_WDT``
+        (measured on the shoelace: a 3 cm pull at ω dt = 4.8 overshoots and leaves the eyelets'
+        residual at 2.8 cm after 20 steps; at ω dt = 0.95, 1e-5 m).  Default ω dt =
+        ``PROBE_WDT``, the range down two decades."""
+        dt = scene.world.timestep
+        masses = [
+            float(b.mass) / max(1, np.asarray(b.control_points).size // 3)
+            for b in scene.bodies.values()
+        ]
+        m = min(masses, default=1.0)
+        # on the slider's notches (the browser rounds to them): the top rounded down
+        top = math.floor(math.log10(PROBE_MAX_WDT**2 * m / dt**2) / LOG_STEP) * LOG_STEP
+        default = round(math.log10(PROBE_WDT**2 * m / dt**2) / LOG_STEP) * LOG_STEP
+        g = self.g["stiffness"]
+        g.min, g.max = top - 2.0 - LOG_DECADES, top
+        g.value = default
 
     def show_slider(self, key: str, x: float) -> None:
         """Put slider ``key`` (log10) at value ``x`` (its left end for 0)."""
@@ -341,6 +369,7 @@ class Panel:
             self._zero_at_min[key] = x <= 0.0
             self.show_slider(key, x)
         self.show_values(scene)
+        self.sync_probe(scene)
         self.sync_targets(scene)
         if g["picker"].value != scene.name and scene.name in list_scenes():
             g["picker"].value = scene.name

@@ -225,7 +225,7 @@ class SceneGraph:
     def draggable(self, handle, key: tuple):
         """Route left-drags on ``handle`` to the viewer (viser intercepts a left-drag that
         starts on a node with a drag callback: the camera does not orbit)."""
-        if self.drag_handler is not None:
+        if self.drag_handler is not None and key is not None:
             handle.on_drag("left")(self.drag_handler(key))
         return handle
 
@@ -502,7 +502,8 @@ class SceneGraph:
             self._lines(f"/probe/{i}", seg, PROBE_RGB, 0.003, p["active"])
         name = "/probe/grab"
         if frame.get("grab") is not None:
-            self._lines(name, segments(frame["grab"]), PROBE_RGB, 0.004)
+            # a thin tube (a mesh: the browser redrew an updated line node only now and then)
+            self._tube(name, frame["grab"], 0.5 * self.marker_radius, PROBE_RGB, None)
         elif name in self.nodes:
             self.nodes.pop(name).remove()
 
