@@ -205,3 +205,45 @@ def test_viewer_plot_axes_carry_si_units(viewer):
     for name, x in (("energy", e), ("residual", r)):
         top = float(np.abs(x).max())
         assert top == 0.0 or 1.0 <= top < 1000.0, (name, top)
+
+
+def test_viewer_record_button_writes_a_record_and_a_gif(viewer, tmp_path):
+    """Record, five paused single-step batches, Stop: an .npz record (slidespline.record's
+    format) with the starting frame and one row per frame whose time moved, its last row the
+    scene's state, and a GIF of as many pictures (sub-sampled to 20 per second of wall
+    time)."""
+    from slidespline.viewer.security import PathPolicy
+
+    paths, viewer.paths = viewer.paths, PathPolicy(tmp_path)
+    try:
+        record_and_check(viewer, tmp_path)
+    finally:
+        viewer.paths = paths
+        viewer.play()
+
+
+def record_and_check(viewer, tmp_path) -> None:
+    from PIL import Image
+    from slidespline.record import load_record
+
+    viewer.open("direct-edit")
+    viewer.state.paused = True
+    viewer.start_recording()
+    assert "Stop recording" == viewer.panel.g["record"].label
+    dt = viewer.read(lambda sc: sc.world.timestep)
+    for k in range(1, 6):
+        with viewer.state.lock:
+            viewer.state.single_steps += 10
+        wait_for(lambda k=k: len(viewer.recording) >= k + 1, f"recorded frame {k}")
+    npz, gif, thread = viewer.stop_recording()
+    assert viewer.recording is None and viewer.panel.g["record"].label == "Record"
+    rec = load_record(npz)
+    assert_close(rec["time"], dt * 10 * np.arange(0, 6), ROUNDOFF, "recorded times")
+    cp = viewer.read(lambda sc: sc.bodies["curve"].control_points)
+    assert_close(rec["control_points_0"][-1], cp, ROUNDOFF, "last recorded control points")
+    thread.join(timeout=120)
+    assert gif.exists() and npz.parent == tmp_path == gif.parent
+    with Image.open(gif) as im:
+        pictures = im.n_frames
+    step = max(1, round(1.0 / (20.0 * viewer.frame)))
+    assert pictures == len(range(0, 6, step)), pictures

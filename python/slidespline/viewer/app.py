@@ -30,6 +30,7 @@ from .loop import SimLoop
 from .nodes import GRAB, SceneGraph
 from .params import ParameterRefused, set_checked
 from .picking import nearest_curve_s, nearest_surface_uv, pick
+from .recording import MAX_FRAMES, Recording
 from .security import PathPolicy
 
 DEFAULT_SCENE = "shoelace"
@@ -100,6 +101,8 @@ class Viewer:
         self.last_click = None
         self.last_drag = None  # (key, phase, pointer) of the last drag event applied
         self._refused = None  # (what, message) of the last parameter change refused
+        self.recording: Recording | None = None  # the Record button's recording in progress
+        self.last_recording = None  # (npz path, gif path, rendering thread) of the last one
         self.graph = SceneGraph(server)
         self.drags: queue.SimpleQueue = queue.SimpleQueue()  # drag events, in arrival order
         self.graph.drag_handler = self._drag_callback
@@ -141,6 +144,8 @@ class Viewer:
         with st.lock:
             self._release_grab()
             st.hand = None
+            if self.recording is not None:
+                self.stop_recording()  # the record's columns belong to the previous scene
             self.graph.clear()  # before anything reads the new scene through old names
             if st.waiting and self.graph.generation > 0:
                 st.waiting, st.paused = False, False  # another scene asked for: run it
@@ -276,8 +281,41 @@ class Viewer:
         return frame
 
     def draw(self) -> None:
-        """One frame of the current state (call with the lock held)."""
-        self.graph.draw(self.snapshot(), show_poly=self.panel.g["polygon"].value)
+        """One frame of the current state (call with the lock held); kept by the recording."""
+        frame = self.snapshot()
+        self.graph.draw(frame, show_poly=self.panel.g["polygon"].value)
+        rec = self.recording
+        if rec is not None:
+            if rec.scene is not self.scene or rec.version != self.state.version:
+                self.stop_recording()  # a constraint added or deleted: the columns changed
+            else:
+                rec.add(self.scene, frame)
+                if len(rec) >= MAX_FRAMES:
+                    self.stop_recording()
+
+    # ---- recording ----------------------------------------------------------------------------
+
+    def start_recording(self) -> None:
+        """The Record button: keep every drawn frame from now (``recording.py``)."""
+        with self.state.lock:
+            if self.recording is None:
+                self.recording = Recording(self.scene, self.state.version, self.frame)
+                self.recording.add(self.scene, self.snapshot())  # the state it starts from
+                self.panel.show_recording(True)
+
+    def stop_recording(self):
+        """Stop: the ``.npz`` record is written in the root now, the GIF in the background.
+        Returns (npz, gif, thread), or None when nothing was recorded."""
+        with self.state.lock:
+            rec, self.recording = self.recording, None
+            self.panel.show_recording(False)
+            if rec is None or len(rec) == 0:
+                self.notify("Recording", "nothing recorded (the simulation did not run)")
+                return None
+            self.last_recording = rec.save(self.paths, self.scene.name)
+            npz, gif, _ = self.last_recording
+            self.notify("Recorded", f"{len(rec)} frames: {npz.name}; {gif.name} being drawn")
+            return self.last_recording
 
     # ---- direct manipulation: drags on the curves, surfaces and markers --------------------
 

@@ -99,6 +99,15 @@ class Panel:
             else:
                 v.guarded(v.reset)
 
+        g["record"] = gui.add_button("Record")
+
+        @g["record"].on_click
+        def _(_ev) -> None:
+            if v.recording is None:
+                v.start_recording()
+            else:
+                v.guarded(v.stop_recording)
+
         g["frame"] = gui.add_button("Frame scene")
         g["frame"].on_click(lambda _ev: v.frame_scene())
         g["speed"] = gui.add_dropdown("Time scale", tuple(SPEEDS), initial_value="1×")
@@ -299,6 +308,11 @@ class Panel:
 
         return set_value
 
+    def show_recording(self, on: bool) -> None:
+        """The Record button reads "Stop recording" while recording."""
+        self.g["record"].label = "Stop recording" if on else "Record"
+        self.g["record"].color = "red" if on else None
+
     def probe_stiffness(self) -> float:
         """The grab probe's stiffness (N/m) the log10 slider stands for."""
         return 10.0 ** float(self.g["stiffness"].value)
@@ -465,6 +479,9 @@ class Panel:
         run = "**paused**" if st.paused else "**running**"
         if st.waiting:
             run = "**waiting for a browser**"
+        rec = self.viewer.recording
+        if rec is not None:
+            run += f" <span style='color:#ff6b6b'>● recording ({len(rec)} frames)</span>"
         slow = " — <span style='color:#ff6b6b'>slower than real time</span>" if st.behind else ""
         err = f"<br><span style='color:#ff6b6b'>{html.escape(st.error)}</span>" if st.error else ""
         return f"{run}, t = {self.viewer.scene.time:.3f} s, ×{st.rate:.2f}{slow}{err}"
