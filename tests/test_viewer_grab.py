@@ -221,11 +221,13 @@ def test_drag_the_lace_moves_it_and_not_the_camera(viewer, page):
         step(viewer, SETTLE)
         result["after"] = viewer.read(lambda sc: sc.bodies["lace"].evaluate(s_held))
         result["probes"] = viewer.read(lambda sc: len(sc.world.probes))
+        result["spring"] = "/probe/grab" in viewer.graph.nodes
 
     drag(page, viewer, start, delta, hold)
     wait_for(lambda: viewer.state.grab is None, what="the release")
     assert viewer.read(lambda sc: len(sc.world.probes)) == 0, "the probe stays after release"
-    assert result["probes"] == 1
+    assert result["probes"] == 1 and result["spring"], "the probe and its drawn spring"
+    wait_for(lambda: "/probe/grab" not in viewer.graph.nodes, what="the spring to go")
     # the point held is the one under the pointer: within the tube's radius (the pointer hits
     # its skin) and the pixel the press was rounded to
     near = viewer.graph.tube_radii[0] + GRAB_PICK_PX * cam.world_per_pixel(p0)
