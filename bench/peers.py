@@ -634,9 +634,15 @@ def print_tables(rows: list[Row], ring, args) -> None:
             fastest = min(peers, key=lambda r: r.cost)
             good = [r for r in ours if r.err <= fastest.err]
             if not good:
+                best = min(ours, key=lambda r: (r.err, r.cost))
                 print(
                     f"* catenary n = {n}, EA = {ea:g} N: no slidespline setting at or below the "
-                    f"fastest peer's error ({fastest.engine}, {fastest.err * 1e3:.3f} mm)."
+                    f"fastest peer's error ({fastest.engine} at {fastest.h_label}, "
+                    f"{fastest.cost:.4g} wall s per sim s, {fastest.err * 1e3:.3f} mm); the most "
+                    f"accurate, {best.engine.split()[1]} at {best.h_label} ({best.cost:.4g}, "
+                    f"{best.err * 1e3:.3f} mm, {(best.err - fastest.err) * 1e6:+.1f} µm), is "
+                    f"{fastest.cost / best.cost:.1f}× faster wall "
+                    f"({fastest.cpu_cost / best.cpu_cost:.1f}× CPU): target **not met as stated**."
                 )
                 continue
             best = min(good, key=lambda r: r.cost)
