@@ -614,3 +614,20 @@ def test_every_scene_switch_in_the_browser(viewer, page):
         assert readout(viewer, "DOFs") == dofs, f"{a} -> {b}: DOFs"
         assert readout(viewer, "free variables") == free, f"{a} -> {b}: free variables"
         before = after
+
+
+def test_names_checkbox_labels_every_marker(viewer, page):
+    paused_at_start(viewer, page, "shoelace")
+    page.get_by_label("Names", exact=True).check()
+    names = viewer.read(lambda sc: [c["name"] for c in sc.spec["constraints"]])
+    try:
+        wait_for(lambda: all(f"/label/{n}" in viewer.graph.nodes for n in names), what="the labels")
+        for n in names:
+            h = viewer.graph.nodes[f"/label/{n}"]
+            assert h.visible and h.text.startswith(f"{n} ("), h.text
+    finally:
+        page.get_by_label("Names", exact=True).uncheck()
+    wait_for(
+        lambda: not any(viewer.graph.nodes[f"/label/{n}"].visible for n in names),
+        what="the labels hidden",
+    )

@@ -126,6 +126,11 @@ class Panel:
         g["polygon"] = gui.add_checkbox("Control polygon", False)
         g["gizmos"] = gui.add_checkbox("Target gizmos", False)
         g["grid"] = gui.add_checkbox("Grid", True)
+        g["names"] = gui.add_checkbox("Names", False)
+
+        @g["names"].on_update
+        def _(ev) -> None:
+            v.graph.show_names = bool(ev.target.value)
 
         @g["gizmos"].on_update
         def _(ev) -> None:

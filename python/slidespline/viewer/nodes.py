@@ -175,6 +175,7 @@ class SceneGraph:
         self.camera: tuple = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
         self.curve_colors: list = []  # RGB of each curve of the frame, in frame order
         self.surface_colors: list = []
+        self.show_names = False  # constraint names next to their markers ("Names" checkbox)
         self.tube_radii: list = []  # drawn radius of each curve's tube, in frame order
         self.marker_radius = 0.0  # radius scale of the constraint markers
         self.generation = 0  # bumped by every build: viser names are never reused
@@ -474,6 +475,33 @@ class SceneGraph:
             h.position = tuple(m["pos"])
             if ring:
                 h.wxyz = wxyz
+        self._draw_names(frame)
+
+    def _draw_names(self, frame: dict) -> None:
+        """Each constraint's name (and kind) beside its marker, when *Names* is ticked."""
+        sc, nodes = self.server.scene, self.nodes
+        for m in frame["markers"]:
+            name = f"/label/{m['name']}"
+            h = nodes.get(name)
+            pos = tuple(float(x) for x in np.asarray(m["pos"], dtype=float))
+            text = f"{m['name']} ({m['kind']}{'' if m['active'] else ', released'})"
+            if h is None:
+                if not self.show_names:
+                    continue
+                nodes[name] = sc.add_label(
+                    self.path(name),
+                    text,
+                    position=pos,
+                    font_screen_scale=0.8,
+                    anchor="bottom-left",
+                )
+                continue
+            if h.visible != self.show_names:
+                h.visible = self.show_names
+            if self.show_names:
+                h.position = pos
+                if h.text != text:
+                    h.text = text
 
     def _draw_arrows(self, frame: dict) -> None:
         """Tangent / normal constraints: from the constrained point, the target direction
