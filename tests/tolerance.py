@@ -313,3 +313,35 @@ KINK_LACE_SAME_REST = 1e-3
 #: comparison (its potential energy is ~0.13 J; a residual sway of 1e-9 J moves the ring by
 #: far less than a micrometre, measured: the ring's s varies in the 7th digit).
 KINK_AT_REST_KE = 1e-9
+
+# --- issue 14: scene files with physical materials (tests/test_scene_materials.py) ----------
+#: Shipped laces and sutures on physical materials: max over the run of length / rest length
+#: - 1 while pulled, the issue's target (0.5 %; the paper's springs gave 2.8-15.6 %).
+SCENE_STRETCH = 5e-3
+
+# --- issue 11: direct manipulation in the viewer (tests/test_viewer_grab.py) ----------------
+#: A drag of N pixels moves the grabbed point (and the probe's target) by N pixels' worth of
+#: world length in the plane through it parallel to the screen: the issue's 10 %.
+DRAG_DISTANCE = 0.10
+#: 1 - cos of the angle between the grabbed point's motion and the drag direction on screen
+#: (0.05: 18 degrees; the lace also slides along itself through the eyelets while it follows).
+DRAG_FOLLOW = 0.05
+#: A pixel is "curve-coloured" within this distance (relative to |colour|) of the line through
+#: black and the curve's colour: the shading scales the colour, antialiasing mixes in the
+#: background near the silhouette only.
+TUBE_COLOR = 0.15
+#: The issue's test: a row across the lace crosses at least 3 curve-coloured pixels.
+TUBE_RUN_PX = 3
+#: The point a press grabs is the material point under the pointer, within the tube's radius
+#: (the press hits the tube's skin) plus this many pixels (the press is rounded to a pixel).
+GRAB_PICK_PX = 2.0
+#: The canvas' render size (viser lowers it on a slow renderer) keeps the viewport's aspect to
+#: its rounding to whole pixels: one pixel of height.
+RENDER_ROUNDING_PX = 1.0
+#: The scene's centre lands in the middle of the canvas area left of the panel to this many
+#: pixels: the camera shifts by a fixed estimate of the panel's width (0.45 view heights,
+#: viewer.nodes.PANEL_HEIGHTS) whatever the window, and the panel is ~340 px wide at 1100 px.
+FRAME_CENTRE_PX = 30.0
+#: A scene switch changes at least this many pixels of the canvas left of the panel (a
+#: different scene: other curves, markers and scenery; the grid alone moves with the bounds).
+SWITCH_PICTURE_CHANGED = 500
