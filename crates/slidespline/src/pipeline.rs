@@ -62,8 +62,13 @@ pub fn step(
     {
         force::kink::follow(bodies, &mut ws.wraps);
     }
-    // 1. Forces B.
-    force::accumulate(bodies, probes, set.free(), settings.gravity(), &mut ws.forces, &mut ws.scratch);
+    // 1. Forces B (and, for the implicit step, its matrix H in the same pass).
+    if settings.integrator == Integrator::Implicit {
+        let (g, h) = (settings.gravity(), settings.timestep());
+        implicit::forces(bodies, probes, set.free(), g, h, &mut ws.forces, &mut ws.implicit);
+    } else {
+        force::accumulate(bodies, probes, set.free(), settings.gravity(), &mut ws.forces, &mut ws.scratch);
+    }
     // Springs that straddle a ring with `kink` on are measured through it (issue 15).
     set.kink_wraps(&mut ws.wraps);
     force::kink::apply(bodies, &mut ws.wraps, Some(&mut ws.forces));

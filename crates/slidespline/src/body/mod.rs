@@ -132,31 +132,21 @@ impl Body {
             Body::Surface(s) => s.mass_mul(x, out, &mut scratch.flat),
         }
     }
-    /// The matrix of the linearly implicit step, `(1 + hγ) M ⊗ I₃ + h² K`, as a `3n × 3n`
-    /// band (see [`Curve::implicit_matrix`]). A surface's elastic and cloth forces are not
-    /// linearised (`K = 0`: they stay explicit); its band is as wide as its mass matrix.
-    pub(crate) fn implicit_matrix(&self, h: f64, out: &mut crate::math::band::Band) {
+    /// `B` as [`Body::forces`] and the matrix of the linearly implicit step
+    /// `(1 + hγ) M ⊗ I₃ + h² K` into `out` (see [`Curve::forces_and_implicit_matrix`]): for
+    /// curves only (a surface's `H` is separable, factored by its mass matrix's Kronecker
+    /// factors).
+    pub(crate) fn forces_and_implicit_matrix(
+        &self,
+        gravity: [f64; 3],
+        f: &mut [[f64; 3]],
+        scratch: &mut Scratch,
+        h: f64,
+        out: &mut crate::math::block_band::BlockBand,
+    ) {
         match self {
-            Body::Curve(c) => c.implicit_matrix(h, out),
-            Body::Surface(s) => {
-                let trip = s.mass_upper_triplets();
-                let reach = trip.iter().map(|&(i, j, _)| i.abs_diff(j)).max().unwrap_or(0);
-                let bw = 3 * reach + 2;
-                if out.n() != 3 * s.len() || out.bandwidth() != bw {
-                    *out = crate::math::band::Band::zeros(3 * s.len(), bw);
-                } else {
-                    out.fill_zero();
-                }
-                let cm = 1.0 + h * s.params.damping;
-                for (i, j, v) in trip {
-                    for a in 0..3 {
-                        out.add(3 * i + a, 3 * j + a, cm * v);
-                        if i != j {
-                            out.add(3 * j + a, 3 * i + a, cm * v);
-                        }
-                    }
-                }
-            }
+            Body::Curve(c) => c.forces_and_implicit_matrix(gravity, f, &mut scratch.points, h, out),
+            Body::Surface(s) => s.forces(gravity, f, &mut scratch.flat),
         }
     }
     pub(crate) fn mass_diag(&self, i: usize) -> f64 {

@@ -1,6 +1,8 @@
-//! Linear algebra and floating-point helpers: banded Cholesky ([`band`]), faer's sparse
+//! Linear algebra and floating-point helpers: banded Cholesky ([`band`]), the implicit step's
+//! `3 × 3` block band and its Cholesky ([`block_band`]), faer's sparse
 //! `LDLᵀ` ([`sparse`]), denormal flushing ([`fpu`]).
 
 pub mod band;
+pub mod block_band;
 pub mod fpu;
 pub mod sparse;

@@ -5,6 +5,7 @@ use crate::error::{self, Error, Result};
 use crate::force::material::{Material, MaterialParams};
 use crate::force::springs::{SpringParams, Springs};
 use crate::math::band::{Band, BandCholesky};
+use crate::math::block_band::BlockBand;
 
 /// Physical parameters of a curve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -221,6 +222,41 @@ impl Curve {
     /// Damping `−γ M q̇` is left to the solver: its acceleration is exactly `−γ q̇`, which the
     /// Schur path adds without a product by `M`; the KKT path adds `−γ M q̇` to its right-hand side.
     pub(crate) fn forces(&self, gravity: [f64; 3], f: &mut [[f64; 3]], scratch: &mut [Vec<[f64; 3]>; 2]) {
+        self.forces_with(gravity, f, scratch, None);
+    }
+
+    /// `B` as [`Curve::forces`] and, in the same pass over the material's quadrature points,
+    /// the matrix of the linearly implicit step `H = (1 + hγ) M ⊗ I₃ + h² K` into `out`
+    /// (its lower triangle, `3 × 3` blocks), with `K = (α K1 + β K2) ⊗ I₃` plus the
+    /// material's projected Hessian. The discrete springs' Jacobian is not included (they stay
+    /// explicit).
+    pub(crate) fn forces_and_implicit_matrix(
+        &self,
+        gravity: [f64; 3],
+        f: &mut [[f64; 3]],
+        scratch: &mut [Vec<[f64; 3]>; 2],
+        h: f64,
+        out: &mut BlockBand,
+    ) {
+        let (n, p) = (self.len(), self.basis.degree());
+        out.reset(n, p);
+        let cm = 1.0 + h * self.params.damping;
+        let h2 = h * h;
+        for i in 0..n {
+            for j in i.saturating_sub(p)..=i {
+                out.add_scalar_block(i, j, cm * self.mass.get(i, j) + h2 * self.stiffness.get(i, j));
+            }
+        }
+        self.forces_with(gravity, f, scratch, Some((h2, out)));
+    }
+
+    fn forces_with(
+        &self,
+        gravity: [f64; 3],
+        f: &mut [[f64; 3]],
+        scratch: &mut [Vec<[f64; 3]>; 2],
+        hessian: Option<(f64, &mut BlockBand)>,
+    ) {
         let [pts, fk] = scratch;
         if self.params.stretch > 0.0 || self.params.bend > 0.0 {
             self.stiffness.mul3(&self.q, f);
@@ -237,34 +273,10 @@ impl Curve {
             sp.add_forces(&self.q, f, pts, fk);
         }
         if let Some(mat) = &self.material {
-            mat.add_forces(&self.q, f);
-        }
-    }
-
-    /// The matrix of the linearly implicit step, `(1 + hγ) M ⊗ I₃ + h² K` into `out`
-    /// (`3n × 3n`, half-bandwidth `3p + 2`, unknown `3i + a` = axis `a` of point `i`), with
-    /// `K = (α K1 + β K2) ⊗ I₃` plus the material's projected Hessian. The discrete springs'
-    /// Jacobian is not included (they stay explicit).
-    pub(crate) fn implicit_matrix(&self, h: f64, out: &mut Band) {
-        let (n, p) = (self.len(), self.basis.degree());
-        let bw = 3 * p + 2;
-        if out.n() != 3 * n || out.bandwidth() != bw {
-            *out = Band::zeros(3 * n, bw);
-        } else {
-            out.fill_zero();
-        }
-        let cm = 1.0 + h * self.params.damping;
-        let h2 = h * h;
-        for i in 0..n {
-            for j in i.saturating_sub(p)..(i + p + 1).min(n) {
-                let v = cm * self.mass.get(i, j) + h2 * self.stiffness.get(i, j);
-                for a in 0..3 {
-                    out.add(3 * i + a, 3 * j + a, v);
-                }
+            match hessian {
+                Some((scale, out)) => mat.add_forces_and_hessian(&self.q, f, scale, out),
+                None => mat.add_forces(&self.q, f),
             }
-        }
-        if let Some(mat) = &self.material {
-            mat.add_hessian(&self.q, h2, out);
         }
     }
 

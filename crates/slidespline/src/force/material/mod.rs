@@ -34,6 +34,7 @@
 use crate::basis::{gauss_legendre, Basis, MAX_SUPPORT};
 use crate::error::{self, Error, Result};
 use crate::math::band::Band;
+use crate::math::block_band::BlockBand;
 
 /// Physical parameters of a material curve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,6 +101,7 @@ fn combine(first: usize, d: &[f64], len: usize, q: &[[f64; 3]]) -> [f64; 3] {
 
 /// `κ(x, y) = y/|x|² − (x·y) x/|x|⁴` and its Jacobians `∂κ/∂x`, `∂κ/∂y` (row `a`, column `b`:
 /// `∂κ_a/∂x_b`).
+#[inline(always)]
 fn curvature(x: [f64; 3], y: [f64; 3]) -> ([f64; 3], M3, M3) {
     let ia = 1.0 / dot(x, x);
     let xy = dot(x, y);
@@ -228,109 +230,147 @@ impl Material {
         }
     }
 
-    /// Add `scale · K` to the `3n × 3n` band `out` (half-bandwidth ≥ `3p + 2`; unknown `3i + a`
-    /// is axis `a` of control point `i`), `K` the projected Hessian of the module docs.
+    /// Add the elastic force `−∂E/∂q` to `f` and `scale · K` to the lower triangle of `out`
+    /// (`K` the projected Hessian of the module docs; unknown `3i + a` = axis `a` of point
+    /// `i`), in one pass over the quadrature points: `x`, `y`, `κ` and its Jacobians are
+    /// computed once for both.
     ///
-    /// Per point, `G = ∂²E/∂(x, y)²` (6 × 6: the stretch block on `xx`, Gauss–Newton bending on
-    /// all four), then `K_ij += [d1_i I, d2_i I] G [d1_j I, d2_j I]ᵀ`, accumulated per span in a
-    /// dense `3(p+1)` block before it goes into the band.
-    pub fn add_hessian(&self, q: &[[f64; 3]], scale: f64, out: &mut Band) {
+    /// Per point the projected `G = ∂²E/∂(x, y)²` is a sum of outer products: the stretch
+    /// block is `a x̂x̂ᵀ + b I` with `a = (EA w/ℓ₀)/max(|x|, ℓ₀) > 0`,
+    /// `b = (EA w/ℓ₀) max(e, 0)/|x|`, and Gauss–Newton bending is `EI w Jᵀ J = EI w Σ_r J_rᵀ J_r`
+    /// over the three rows of `J = [J_x, J_y]`. With `U_i = [b'_i I, b''_i I]ᵀ`,
+    /// `K_ij = U_iᵀ G U_j = Σ_r z_{r,i} z_{r,j}ᵀ + b b'_i b'_j I`, `z_{0,i} = √a b'_i x̂`,
+    /// `z_{r,i} = √(EI w) (b'_i J_x + b''_i J_y)ᵀ e_r`: a rank-4 (rank-1 without bending)
+    /// update of the span's `3(p + 1)` block, upper blocks `i ≤ j` only, in fixed-size arrays
+    /// (the support `p + 1` is a const parameter), written once per span into the band.
+    pub fn add_forces_and_hessian(&self, q: &[[f64; 3]], f: &mut [[f64; 3]], scale: f64, out: &mut BlockBand) {
+        // (support P, rows R = 3P, rank vectors per span L = P × (4 with bending, else 1)).
+        macro_rules! dispatch {
+            ($($p:literal, $r:literal => $l1:literal, $l4:literal);*) => {
+                match (self.support, self.params.bend_stiffness > 0.0) {
+                    $(($p, false) => self.kernel::<$p, $r, $l1>(q, f, scale, out),
+                      ($p, true) => self.kernel::<$p, $r, $l4>(q, f, scale, out),)*
+                    _ => unreachable!("support between 3 and {MAX_SUPPORT}"),
+                }
+            };
+        }
+        dispatch!(3, 9 => 3, 12; 4, 12 => 4, 16; 5, 15 => 5, 20; 6, 18 => 6, 24; 7, 21 => 7, 28;
+                  8, 24 => 8, 32; 9, 27 => 9, 36; 10, 30 => 10, 40)
+    }
+
+    /// [`Material::add_forces_and_hessian`] for support `P`, `R = 3P` unknowns per span and
+    /// `L = P · ranks` rank vectors per span (`P` quadrature points × 1 stretch + 3 bending).
+    fn kernel<const P: usize, const R: usize, const L: usize>(
+        &self,
+        q: &[[f64; 3]],
+        f: &mut [[f64; 3]],
+        scale: f64,
+        out: &mut BlockBand,
+    ) {
+        debug_assert!(P == self.support && R == 3 * P);
         let (ea, ei) = (self.params.stretch_stiffness, self.params.bend_stiffness);
-        let p1 = self.support;
-        let m = 3 * p1;
-        let mut local = vec![0.0; m * m];
+        let bend = L == 4 * P;
+        // Per span: zt[3i + a][k], row (i, a) of the span's rank vectors z_k, and the stretch's
+        // identity part iso_ij = Σ b b'_i b'_j.
+        let mut zt = [[0.0f64; L]; R];
+        let mut iso = [[0.0f64; P]; P];
         let mut first = usize::MAX;
-        let flush = |first: usize, local: &mut [f64], out: &mut Band| {
+        let mut slot = 0;
+        let flush = |first: usize, zt: &mut [[f64; L]; R], iso: &mut [[f64; P]; P], out: &mut BlockBand| {
             if first == usize::MAX {
                 return;
             }
-            // Mirror the upper blocks (j > i) into the lower ones.
-            for i in 0..p1 {
-                for j in i + 1..p1 {
-                    for a in 0..3 {
-                        for b in 0..3 {
-                            local[(3 * j + b) * m + 3 * i + a] = local[(3 * i + a) * m + 3 * j + b];
-                        }
+            // K_rc = Σ_k z_k[r] z_k[c] (+ iso on the same axis), lower triangle c ≤ r.
+            let r0 = 3 * first;
+            let mut run = [0.0; R];
+            for r in 0..R {
+                for c in 0..=r {
+                    let mut v = 0.0;
+                    for k in 0..L {
+                        v += zt[r][k] * zt[c][k];
                     }
+                    run[c] = v;
                 }
+                for c in (r % 3..=r).step_by(3) {
+                    run[c] += iso[r / 3][c / 3];
+                }
+                out.add_lower_run(r0 + r, r0, &run[..=r]);
             }
-            for r in 0..m {
-                out.add_row(3 * first + r, 3 * first, &local[r * m..(r + 1) * m]);
-            }
-            local.iter_mut().for_each(|x| *x = 0.0);
+            *zt = [[0.0; L]; R];
+            *iso = [[0.0; P]; P];
         };
         for pt in &self.pts {
-            if pt.first != first {
-                flush(first, &mut local, out);
+            if pt.first != first || slot == P {
+                flush(first, &mut zt, &mut iso, out);
                 first = pt.first;
+                slot = 0;
             }
-            let x = combine(pt.first, &pt.d1, p1, q);
-            let len = dot(x, x).sqrt();
-            if len == 0.0 {
+            let qs = &q[pt.first..pt.first + P];
+            let (mut x, mut y) = ([0.0; 3], [0.0; 3]);
+            for j in 0..P {
+                for a in 0..3 {
+                    x[a] += pt.d1[j] * qs[j][a];
+                    y[a] += pt.d2[j] * qs[j][a];
+                }
+            }
+            let xx = dot(x, x);
+            if xx == 0.0 {
                 continue;
             }
+            let len = xx.sqrt();
+            let il = 1.0 / len;
             let strain = len / pt.l0 - 1.0;
-            // G = [[gxx, gxy], [gxyᵀ, gyy]].
-            let mut gxx = [[0.0; 3]; 3];
-            let mut gxy = [[0.0; 3]; 3];
-            let mut gyy = [[0.0; 3]; 3];
-            // Stretch: (EA w/ℓ₀) [x̂x̂ᵀ/ℓ₀ + (max(e, 0)/|x|)(I − x̂x̂ᵀ)].
+            // Stretch: ∂E/∂x = (EA w/ℓ₀) e x̂; K: a x̂x̂ᵀ + b I (see above).
+            let cs = ea * pt.w * strain / (pt.l0 * len);
+            let mut gx = [cs * x[0], cs * x[1], cs * x[2]];
+            let mut gy = [0.0; 3];
             let c = scale * ea * pt.w / pt.l0;
-            let xh = [x[0] / len, x[1] / len, x[2] / len];
-            let tr = strain.max(0.0) / len;
-            for a in 0..3 {
-                for b in 0..3 {
-                    let id = if a == b { 1.0 } else { 0.0 };
-                    gxx[a][b] = c * (xh[a] * xh[b] / pt.l0 + tr * (id - xh[a] * xh[b]));
-                }
-            }
-            let bend = ei > 0.0;
-            if bend {
-                // Gauss–Newton: EI w Jᵀ J with J = [J_x, J_y].
-                let y = combine(pt.first, &pt.d2, p1, q);
-                let (_, jx, jy) = curvature(x, y);
-                let cb = scale * ei * pt.w;
+            let sa = (c / len.max(pt.l0)).sqrt() * il;
+            let bi = c * strain.max(0.0) * il;
+            let k0 = if bend { 4 * slot } else { slot };
+            for j in 0..P {
                 for a in 0..3 {
-                    for b in 0..3 {
-                        let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
-                        for r in 0..3 {
-                            xx += jx[r][a] * jx[r][b];
-                            xy += jx[r][a] * jy[r][b];
-                            yy += jy[r][a] * jy[r][b];
-                        }
-                        gxx[a][b] += cb * xx;
-                        gxy[a][b] = cb * xy;
-                        gyy[a][b] = cb * yy;
-                    }
+                    zt[3 * j + a][k0] = pt.d1[j] * sa * x[a];
+                }
+                for i in 0..P {
+                    iso[i][j] += bi * pt.d1[i] * pt.d1[j];
                 }
             }
-            // Upper blocks j ≥ i only; the lower ones are mirrored when the span is flushed.
-            for i in 0..p1 {
-                let (d1i, d2i) = (pt.d1[i], pt.d2[i]);
-                for j in i..p1 {
-                    let (d1j, d2j) = (pt.d1[j], pt.d2[j]);
-                    let (cxx, cxy, cyx, cyy) = (d1i * d1j, d1i * d2j, d2i * d1j, d2i * d2j);
+            if bend {
+                let (k, jx, jy) = curvature(x, y);
+                let r = [k[0] - pt.kappa0[0], k[1] - pt.kappa0[1], k[2] - pt.kappa0[2]];
+                let cb = ei * pt.w;
+                for b in 0..3 {
                     for a in 0..3 {
-                        let row = &mut local[(3 * i + a) * m + 3 * j..(3 * i + a) * m + 3 * j + 3];
-                        if bend {
-                            for b in 0..3 {
-                                row[b] += cxx * gxx[a][b] + cxy * gxy[a][b] + cyx * gxy[b][a] + cyy * gyy[a][b];
-                            }
-                        } else {
-                            for b in 0..3 {
-                                row[b] += cxx * gxx[a][b];
-                            }
+                        gx[b] += cb * jx[a][b] * r[a];
+                        gy[b] += cb * jy[a][b] * r[a];
+                    }
+                }
+                let sb = (scale * cb).sqrt();
+                for rr in 0..3 {
+                    let (jxr, jyr) = (jx[rr], jy[rr]);
+                    for j in 0..P {
+                        let (d1, d2) = (sb * pt.d1[j], sb * pt.d2[j]);
+                        for a in 0..3 {
+                            zt[3 * j + a][k0 + 1 + rr] = d1 * jxr[a] + d2 * jyr[a];
                         }
                     }
                 }
             }
+            for j in 0..P {
+                let fj = &mut f[pt.first + j];
+                for a in 0..3 {
+                    fj[a] -= pt.d1[j] * gx[a] + pt.d2[j] * gy[a];
+                }
+            }
+            slot += 1;
         }
-        flush(first, &mut local, out);
+        flush(first, &mut zt, &mut iso, out);
     }
 
     /// The term dropped by the stretch projection, `Σ (EA w/ℓ₀)(min(e, 0)/|x|)(I − x̂x̂ᵀ) ⊗ b'b'ᵀ`,
     /// added to `out` (for the tests: full Hessian = projected + this, with `EI = 0`).
-    pub fn add_dropped_stretch_term(&self, q: &[[f64; 3]], out: &mut Band) {
+    pub fn add_dropped_stretch_term(&self, q: &[[f64; 3]], out: &mut BlockBand) {
         let p1 = self.support;
         for pt in &self.pts {
             let x = combine(pt.first, &pt.d1, p1, q);
@@ -343,7 +383,10 @@ impl Material {
                         for b in 0..3 {
                             let id = if a == b { 1.0 } else { 0.0 };
                             let v = c * pt.d1[i] * pt.d1[j] * (id - x[a] * x[b] / (len * len));
-                            out.add(3 * (pt.first + i) + a, 3 * (pt.first + j) + b, v);
+                            let (r, c) = (3 * (pt.first + i) + a, 3 * (pt.first + j) + b);
+                            if c <= r {
+                                out.add_lower(r, c, v);
+                            }
                         }
                     }
                 }

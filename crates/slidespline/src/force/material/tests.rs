@@ -6,6 +6,9 @@ use super::*;
 /// truncation `h² E'''` ≈ 1e-10, round-off `u E/h` ≈ 1e-10; relative 1e-6 leaves a margin.
 const FD_REL: f64 = 1e-6;
 const FD_STEP: f64 = 1e-6;
+/// The fused force-and-Hessian pass and `add_forces` evaluate the same sums in a different
+/// order: round-off of a few ulps of the largest term.
+const FUSED_REL: f64 = 1e-12;
 
 fn shape(n: usize, stretch: f64, wave: f64) -> Vec<[f64; 3]> {
     (0..n)
@@ -73,16 +76,24 @@ fn fd_hessian(m: &Material, q: &[[f64; 3]]) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn band_hessian(m: &Material, q: &[[f64; 3]], dropped: bool) -> Band {
-    let mut b = Band::zeros(3 * q.len(), 3 * m.support - 1);
-    m.add_hessian(q, 1.0, &mut b);
+fn band_hessian(m: &Material, q: &[[f64; 3]], dropped: bool) -> BlockBand {
+    let mut b = BlockBand::default();
+    b.reset(q.len(), m.support - 1);
+    let mut f = vec![[0.0; 3]; q.len()];
+    m.add_forces_and_hessian(q, &mut f, 1.0, &mut b);
+    // The fused pass gives the same force as `add_forces`.
+    let f0 = force(m, q);
+    let scale = max_abs(&f0).max(1.0);
+    for (a, b) in flat(&f).iter().zip(&f0) {
+        assert!((a - b).abs() < FUSED_REL * scale, "fused force {a} vs {b}");
+    }
     if dropped {
         m.add_dropped_stretch_term(q, &mut b);
     }
     b
 }
 
-fn compare(h: &Band, fd: &[Vec<f64>]) {
+fn compare(h: &BlockBand, fd: &[Vec<f64>]) {
     let scale = fd.iter().map(|r| max_abs(r)).fold(0.0, f64::max);
     for (i, row) in fd.iter().enumerate() {
         for (j, v) in row.iter().enumerate() {
@@ -113,8 +124,9 @@ fn stretch_hessian_projection_drops_exactly_the_compressive_term() {
     let (hp, hf) = (band_hessian(&m, &q, false), band_hessian(&m, &q, true));
     let n3 = 3 * q.len();
     let mut min_full = f64::INFINITY;
-    let quad =
-        |h: &Band, v: &[f64]| -> f64 { (0..n3).map(|i| (0..n3).map(|j| v[i] * h.get(i, j) * v[j]).sum::<f64>()).sum() };
+    let quad = |h: &BlockBand, v: &[f64]| -> f64 {
+        (0..n3).map(|i| (0..n3).map(|j| v[i] * h.get(i, j) * v[j]).sum::<f64>()).sum()
+    };
     for t in 0..200 {
         let v: Vec<f64> = (0..n3).map(|k| ((k * 7 + t * 13) as f64 * 0.37).sin()).collect();
         assert!(quad(&hp, &v) >= -1e-12 * quad(&hp, &v).abs().max(1.0));

@@ -19,8 +19,10 @@
 //!   `σ̇⁺ = Ls⁺ (−β g/h − L v⁺)` (least squares by `Ls = Q R`),
 //!
 //! so the same transform (`crate::solver::transform`) serves both resolutions. The system is
-//! solved by its Schur complement: one banded Cholesky of `H` per body (`3n × 3n`, half-bandwidth
-//! `3p + 2`, since `K` couples the axes), one banded solve per constraint row touching the body,
+//! solved by its Schur complement: one Cholesky `H = L Lᵀ` per body (`3n × 3n` in `3 × 3`
+//! blocks of block half-bandwidth `p`, since `K` couples the axes: `math::block_band`), the
+//! forward substitution `Y = L⁻¹ [M v + h f, C_bᵀ]` of the body's columns (its share of
+//! `S` is `Yᵀ Y`), one backward substitution for `v⁺`,
 //! a dense Cholesky of `S = C H⁻¹ Cᵀ + D` (SPD: `H` is SPD because `K` is projected PSD).
 //!
 //! **Error map of the drift correction.** With `w = (v⁺, σ̇⁺)` and `J = [L, Ls]`, Taylor's
@@ -45,8 +47,11 @@
 //! Not linearised: the discrete springs and probes (explicit forces inside the implicit step),
 //! a surface's elastic and cloth forces (`Body::implicit_matrix`).
 
+use crate::arena::Arena;
 use crate::body::{Body, BodySet, Scratch};
+use crate::force::probe::Probe;
 use crate::math::band::{Band, BandCholesky};
+use crate::math::block_band::BlockBand;
 use crate::solver::{Rows, Solution, SolverKind};
 use crate::term::{FreeVarId, FreeVars};
 use faer::dyn_stack::MemBuffer;
@@ -60,8 +65,9 @@ mod schur;
 enum Factor {
     /// Not factored (yet, or it failed).
     None,
-    /// `H` couples the axes (a material's Hessian): `3n × 3n` band, refactored every step.
-    Coupled(BandCholesky),
+    /// `H` couples the axes (a material's Hessian): its Cholesky factor in a `3 × 3` block
+    /// band, refactored every step.
+    Coupled(BlockBand),
     /// `H = ((1 + hγ) M + h² (α K1 + β K2)) ⊗ I₃` (a curve without material): the `n × n`
     /// band, factored once per `(h, γ, α, β)`.
     Separable { key: [f64; 4], llt: BandCholesky },
@@ -90,12 +96,19 @@ fn at(coupled: bool, k: usize, i: usize, a: usize, col: usize) -> usize {
 #[derive(Default)]
 pub struct ImplicitWs {
     factors: Vec<Factor>,
-    bands: Vec<Band>,
+    /// Per body: `H` assembled by [`forces`] (coupled bodies), factored in place by [`solve`].
+    hbands: Vec<Option<BlockBand>>,
     /// Per body, row-major `3n × k`: column 0 `M v + h f`, then one column per row touching it.
     cols: Vec<Vec<f64>>,
     width: Vec<usize>,
     /// Per body: the column of each row of (*) in `cols` (`usize::MAX`: the row does not touch it).
     col_of: Vec<Vec<usize>>,
+    /// Per body: the row of (*) of each column (`usize::MAX` for column 0).
+    row_of: Vec<Vec<usize>>,
+    count: Vec<usize>,
+    gram: Vec<f64>,
+    y: Vec<f64>,
+    lam: Vec<f64>,
     mv: Vec<[f64; 3]>,
     /// Per term: its column in its body's buffer ([`solve_terms`]).
     term_col: Vec<usize>,
@@ -103,6 +116,48 @@ pub struct ImplicitWs {
     s: Vec<f64>,
     rhs: Vec<f64>,
     mem: Option<MemBuffer>,
+}
+
+/// Whether the implicit step assembles a coupled `3n × 3n` `H` for this body (its `K` is not
+/// the same on x, y and z).
+fn is_coupled(body: &Body) -> bool {
+    matches!(body, Body::Curve(c) if c.material.is_some())
+}
+
+/// Stage 1 of the implicit step: `B` of every body and probe as [`crate::force::accumulate`]
+/// and, in the same pass, `H = (1 + hγ) M ⊗ I₃ + h² K` of every coupled body (its lower
+/// triangle; factored by [`solve`]).
+pub fn forces(
+    bodies: &BodySet,
+    probes: &Arena<Probe>,
+    free: &FreeVars,
+    gravity: [f64; 3],
+    h: f64,
+    forces: &mut Vec<Vec<[f64; 3]>>,
+    ws: &mut ImplicitWs,
+) {
+    let nb = bodies.len();
+    forces.resize_with(nb, Vec::new);
+    ws.hbands.resize_with(nb, || None);
+    ws.factors.resize_with(nb, || Factor::None);
+    for (b, (body, f)) in bodies.as_slice().iter().zip(forces.iter_mut()).enumerate() {
+        f.resize(body.len(), [0.0; 3]);
+        // Take back the storage of last step's factor.
+        if ws.factors[b].coupled() {
+            if let Factor::Coupled(band) = std::mem::replace(&mut ws.factors[b], Factor::None) {
+                ws.hbands[b] = Some(band);
+            }
+        }
+        if is_coupled(body) {
+            let band = ws.hbands[b].get_or_insert_with(BlockBand::default);
+            body.forces_and_implicit_matrix(gravity, f, &mut ws.scratch, h, band);
+        } else {
+            body.forces(gravity, f, &mut ws.scratch);
+        }
+    }
+    for p in probes.values() {
+        p.add_force(bodies, free, forces);
+    }
 }
 
 /// Replace the explicit step's right-hand side `E` (eq. 10) by the implicit step's `e`
@@ -126,6 +181,11 @@ pub fn prepare(rows: &mut Rows, free: &FreeVars, solver: SolverKind, h: f64, bet
 
 /// Solve the saddle-point system for `v⁺` (into `sol.acc`, as velocities) and `Λ` (into
 /// `sol.lambda`). A matrix that is not positive definite leaves NaN (the step is then refused).
+///
+/// A coupled body (`H = L Lᵀ` in a block band) needs only the forward substitution of its
+/// columns `[M v + h f, C_bᵀ]`: with `Y = L⁻¹ C_bᵀ` and `y₀ = L⁻¹ (M v + h f)`, its share of
+/// `S = C H⁻¹ Cᵀ` is `Yᵀ Y` and of `C H⁻¹ (M v + h f)` is `Yᵀ y₀`; then one backward
+/// substitution gives `v⁺ = L⁻ᵀ (y₀ + Y Λ)`.
 pub fn solve(
     bodies: &BodySet,
     forces: &[Vec<[f64; 3]>],
@@ -137,23 +197,28 @@ pub fn solve(
     let bodies = bodies.as_slice();
     let nb = bodies.len();
     let c = rows.nrows;
-    ws.bands.resize_with(nb, || Band::zeros(0, 0));
     ws.cols.resize_with(nb, Vec::new);
     ws.col_of.resize_with(nb, Vec::new);
+    ws.row_of.resize_with(nb, Vec::new);
+    ws.hbands.resize_with(nb, || None);
     ws.width.clear();
     // 1. Which rows touch which body: one column each.
-    for co in ws.col_of.iter_mut() {
+    for (co, ro) in ws.col_of.iter_mut().zip(ws.row_of.iter_mut()) {
         co.clear();
         co.resize(c, usize::MAX);
+        ro.clear();
+        ro.push(usize::MAX);
     }
-    let mut count = vec![1usize; nb];
+    ws.count.clear();
+    ws.count.resize(nb, 1);
     for g in &rows.groups {
         for &t in &g.terms {
             let b = rows.terms[t].body.index();
             for r in 0..g.nrows {
                 if ws.col_of[b][g.row0 + r] == usize::MAX {
-                    ws.col_of[b][g.row0 + r] = count[b];
-                    count[b] += 1;
+                    ws.col_of[b][g.row0 + r] = ws.count[b];
+                    ws.row_of[b].push(g.row0 + r);
+                    ws.count[b] += 1;
                 }
             }
         }
@@ -173,8 +238,21 @@ pub fn solve(
                 }
             }
             Body::Curve(_) => {
-                body.implicit_matrix(h, &mut ws.bands[b]);
-                *f = BandCholesky::new(&ws.bands[b]).map_or(Factor::None, Factor::Coupled);
+                *f = match ws.hbands[b].take() {
+                    Some(mut band) if band.n() == 3 * body.len() => {
+                        if band.factor() {
+                            Factor::Coupled(band)
+                        } else {
+                            ws.hbands[b] = Some(band);
+                            Factor::None
+                        }
+                    }
+                    // Not assembled by `forces` (the world's integrator changed mid-step).
+                    other => {
+                        ws.hbands[b] = other;
+                        Factor::None
+                    }
+                };
             }
             Body::Surface(sf) => *f = Factor::Surface(1.0 + h * sf.params.damping),
         }
@@ -185,7 +263,7 @@ pub fn solve(
         return;
     }
     for (b, body) in bodies.iter().enumerate() {
-        let (n, k) = (body.len(), count[b]);
+        let (n, k) = (body.len(), ws.count[b]);
         ws.width.push(k);
         let f = &ws.factors[b];
         if matches!(f, Factor::None) {
@@ -221,7 +299,7 @@ pub fn solve(
             }
         }
         match f {
-            Factor::Coupled(llt) => llt.solve_rows_in_place(buf, k),
+            Factor::Coupled(llt) => llt.forward_rows(buf, k),
             Factor::Separable { llt, .. } => llt.solve_rows_in_place(buf, 3 * k),
             Factor::Surface(cm) => {
                 body.mass_solve_rows(buf, 3 * k);
@@ -240,7 +318,8 @@ pub fn solve(
         }
         return;
     }
-    // 4. S = C H⁻¹ Cᵀ + D and e − C H⁻¹ (M v + h f), term by term.
+    // 4. S = C H⁻¹ Cᵀ + D and e − C H⁻¹ (M v + h f): term by term on the separable bodies,
+    //    Yᵀ Y on the coupled ones.
     if c > 0 {
         ws.s.clear();
         ws.s.resize(c * c, 0.0);
@@ -254,8 +333,10 @@ pub fn solve(
                 for (kt, &t) in g.terms.iter().enumerate() {
                     let td = &rows.terms[t];
                     let b = td.body.index();
+                    if ws.factors[b].coupled() {
+                        continue;
+                    }
                     let (k, buf, cof) = (ws.width[b], &ws.cols[b], &ws.col_of[b]);
-                    let cp = ws.factors[b].coupled();
                     let coef = &g.c[r * w3 + 3 * kt..r * w3 + 3 * kt + 3];
                     // Row r of C on this term, applied to every column of the body.
                     for i in 0..td.len {
@@ -264,13 +345,40 @@ pub fn solve(
                             if cw == 0.0 {
                                 continue;
                             }
-                            ws.rhs[row] -= cw * buf[at(cp, k, td.idx[i], a, 0)];
+                            ws.rhs[row] -= cw * buf[at(false, k, td.idx[i], a, 0)];
                             for (r2, &col) in cof.iter().enumerate() {
                                 if col != usize::MAX {
-                                    ws.s[r2 * c + row] += cw * buf[at(cp, k, td.idx[i], a, col)];
+                                    ws.s[r2 * c + row] += cw * buf[at(false, k, td.idx[i], a, col)];
                                 }
                             }
                         }
+                    }
+                }
+            }
+        }
+        for b in 0..nb {
+            if !ws.factors[b].coupled() || ws.count[b] == 1 {
+                continue;
+            }
+            let k = ws.count[b];
+            ws.gram.clear();
+            ws.gram.resize(k * k, 0.0);
+            for yr in ws.cols[b].chunks_exact(k) {
+                for c1 in 0..k {
+                    let v = yr[c1];
+                    for (gv, y2) in ws.gram[c1 * k + c1..(c1 + 1) * k].iter_mut().zip(&yr[c1..]) {
+                        *gv += v * y2;
+                    }
+                }
+            }
+            let ro = &ws.row_of[b];
+            for c1 in 1..k {
+                ws.rhs[ro[c1]] -= ws.gram[c1];
+                for c2 in c1..k {
+                    let v = ws.gram[c1 * k + c2];
+                    ws.s[ro[c1] * c + ro[c2]] += v;
+                    if c2 != c1 {
+                        ws.s[ro[c2] * c + ro[c1]] += v;
                     }
                 }
             }
@@ -279,19 +387,28 @@ pub fn solve(
         factor_and_solve(c, ws);
         sol.lambda.copy_from_slice(&ws.rhs);
     }
-    // 6. v⁺ = H⁻¹ (M v + h f) + Σ_r (H⁻¹ C_rᵀ) Λ_r.
+    // 6. v⁺ = H⁻¹ (M v + h f) + Σ_r (H⁻¹ C_rᵀ) Λ_r (coupled: L⁻ᵀ (y₀ + Σ_r Y_r Λ_r)).
     for (b, body) in bodies.iter().enumerate() {
         let (k, buf, cof) = (ws.width[b], &ws.cols[b], &ws.col_of[b]);
-        let cp = ws.factors[b].coupled();
         let out = &mut sol.acc[b];
         out.clear();
+        if let Factor::Coupled(llt) = &ws.factors[b] {
+            ws.lam.clear();
+            ws.lam.extend(ws.row_of[b][1..].iter().map(|&r| sol.lambda[r]));
+            let lam = &ws.lam;
+            ws.y.clear();
+            ws.y.extend(buf.chunks_exact(k).map(|yr| yr[0] + yr[1..].iter().zip(lam).map(|(a, l)| a * l).sum::<f64>()));
+            llt.backward(&mut ws.y);
+            out.extend(ws.y.chunks_exact(3).map(|v| [v[0], v[1], v[2]]));
+            continue;
+        }
         for i in 0..body.len() {
             let mut v = [0.0; 3];
             for (a, va) in v.iter_mut().enumerate() {
-                *va = buf[at(cp, k, i, a, 0)];
+                *va = buf[at(false, k, i, a, 0)];
                 for (r, &col) in cof.iter().enumerate() {
                     if col != usize::MAX {
-                        *va += buf[at(cp, k, i, a, col)] * sol.lambda[r];
+                        *va += buf[at(false, k, i, a, col)] * sol.lambda[r];
                     }
                 }
             }
