@@ -192,6 +192,50 @@ def test_stiff_thread_with_sliding_points_is_stable_and_gains_no_energy(solver, 
     tol.assert_less(w.max_residual, 1e-6, "ring residuals (m)")
 
 
+def _springs_probe_patch(h: float, integrator: str) -> ss.World:
+    """A lace with stiff discrete springs through a ring, pulled by a probe, and a membrane
+    patch hanging from two corners; undamped."""
+    w = ss.World(timestep=h, gravity=(0.0, 0.0, -G), integrator=integrator)
+    lace = w.add_curve(
+        ss.bspline(np.linspace([0, 0, 0], [1, 0, 0], 21)),
+        mass=0.05,
+        springs=ss.Springs(stretch=1e4, bend=1e2, samples=2),
+    )
+    w.add(ss.FixedPoint(lace, 0.0, target=(0, 0, 0)))
+    w.add(ss.SlidingPoint(lace, s=0.5))
+    w.add(ss.Probe(lace, s=1.0, target=(0.9, 0.0, -0.3), stiffness=1e3))
+    u, v = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 6), indexing="ij")
+    patch = w.add_surface(
+        ss.bspline_surface(np.stack([u, v + 1.0, 0 * u], axis=-1)), mass=0.01, stretch=50.0
+    )
+    w.add(ss.FixedPoint(patch, uv=(0.0, 0.0)))
+    w.add(ss.FixedPoint(patch, uv=(1.0, 0.0)))
+    return w
+
+
+@pytest.mark.parametrize("h", [1 / 60, 1e-3])
+def test_stiff_springs_probe_and_surface_are_linearised(h):
+    """Every force of the implicit step has its Hessian in H (springs, probe, membrane): 600
+    undamped steps at time steps beyond the explicit limit (springs of 1e4 N/m between samples
+    of about 1 g: the explicit step needs h below ~0.5 ms, and diverges here, checked), the
+    energy (kinetic + gravity + elastic + springs + probe) never rises."""
+    w = _springs_probe_patch(h, "implicit")
+    energy = [w.energy()]
+    for _ in range(60):
+        w.step(10)
+        energy.append(w.energy())
+    energy = np.array(energy)
+    assert np.all(np.isfinite(energy))
+    tol.assert_less(np.diff(energy).max(), tol.ENERGY_NO_GAIN_SPRINGS, "energy rise (J)")
+    tol.assert_less(energy[-1], energy[0] - 1e-3, "the lace and the patch fell (J)")
+    ex = _springs_probe_patch(h, "explicit")
+    with pytest.raises(RuntimeError):
+        for _ in range(60):
+            ex.step(10)
+            if not np.isfinite(ex.energy()) or ex.energy() > 1e6:
+                raise RuntimeError(f"explicit diverged: energy {ex.energy()}")
+
+
 @pytest.mark.parametrize("solver", ["epsilon", "exact"])
 def test_implicit_step_converges_to_the_explicit_dense_reference_at_first_order(solver):
     """The paper's energies (mass, stretch, bend, damping), ends fixed, a ring at s = 0.3,

@@ -287,6 +287,9 @@ THREAD_AT_REST_VELOCITY = 1e-5
 #: Undamped implicit step with fixed rings: the energy never rises between samples by more than
 #: round-off of sums of ~1e3 terms of order 1e-2 J (measured: 9e-16 J).
 ENERGY_NO_GAIN = 1e-12
+#: The same with stiff discrete springs (1e4 N/m), a probe and a membrane, undamped (energies
+#: of order 1 J summed over ~1e3 terms): round-off (relative 1e-15 per term).
+ENERGY_NO_GAIN_SPRINGS = 1e-11
 #: First-order convergence: ratio of successive errors when h halves. Measured 1.87 and 1.93
 #: at h = 0.5, 0.25, 0.125 ms (the O(h^2) remainder still visible); 2 +- 0.3 admits that and
 #: refuses order 0.5 (1.41) and order 1.5 (2.83).

@@ -292,6 +292,32 @@ impl Surface {
         out
     }
 
+    /// The matrix of the linearly implicit step `H = (1 + hγ) M + h² K` (the same on x, y and
+    /// z; `K` the constant membrane and thin-plate stiffness of the module docs: the elastic
+    /// force `−K q` is linear, so its Jacobian is exact), as an `n × n` band of half-bandwidth
+    /// `p_u n_v + p_v` (grid row by row). The cloth springs stay explicit.
+    pub(crate) fn implicit_band(&self, h: f64) -> Band {
+        let (nu, nv) = self.shape();
+        let (pu, pv) = (self.g[0].bandwidth(), self.g[1].bandwidth());
+        let mut out = Band::zeros(nu * nv, pu * nv + pv);
+        let (cm, h2) = ((1.0 + h * self.params.damping) * self.params.mass, h * h);
+        let (al, be) = (self.params.stretch, self.params.bend);
+        let ([gu, gv], [k1u, k1v], [k2u, k2v]) = (&self.g, &self.k1, &self.k2);
+        for i1 in 0..nu {
+            for i2 in i1.saturating_sub(pu)..(i1 + pu + 1).min(nu) {
+                let (g, k1, k2) = (gu.get(i1, i2), k1u.get(i1, i2), k2u.get(i1, i2));
+                for j1 in 0..nv {
+                    for j2 in j1.saturating_sub(pv)..(j1 + pv + 1).min(nv) {
+                        let (gb, k1b, k2b) = (gv.get(j1, j2), k1v.get(j1, j2), k2v.get(j1, j2));
+                        let k = al * (k1 * gb + g * k1b) + be * (k2 * gb + 2.0 * k1 * k1b + g * k2b);
+                        out.add(i1 * nv + j1, i2 * nv + j2, cm * g * gb + h2 * k);
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Generalised forces without damping: gravity, membrane, thin plate, cloth springs.
     pub(crate) fn forces(&self, gravity: [f64; 3], f: &mut [[f64; 3]], tmp: &mut Vec<f64>) {
         self.stiffness_mul(&self.q, f, tmp);
@@ -388,3 +414,7 @@ impl Surface {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "surface_tests.rs"]
+mod tests;

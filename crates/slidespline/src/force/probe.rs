@@ -3,6 +3,7 @@
 
 use crate::body::{Body, BodySet};
 use crate::error::{self, Result};
+use crate::math::block_band::BlockBand;
 use crate::term::{BodyId, FreeVars, Param, Term};
 
 /// A spring of stiffness `k` between `P_body(s)` and `target`.
@@ -66,6 +67,23 @@ impl Probe {
         }
     }
 
+    /// Add `scale · K` to the lower triangle of `out`, `K = −∂f/∂q = k w wᵀ ⊗ I₃` (`w_i` the
+    /// weights of its point: exact and constant, positive semi-definite). Curves only (the
+    /// unknowns `3i + a` of `out` are the curve's control points).
+    pub fn add_hessian(&self, bodies: &BodySet, free: &FreeVars, scale: f64, out: &mut BlockBand) {
+        if !self.enabled || self.stiffness <= 0.0 {
+            return;
+        }
+        let te = bodies[self.body].eval_term(&self.term(), free);
+        let d = &te.data;
+        for i in 0..d.len {
+            for j in 0..=i {
+                // Block (idx_i, idx_j), idx_j ≤ idx_i: a curve's weights are in increasing order.
+                out.add_scalar_block(d.idx[i], d.idx[j], scale * self.stiffness * d.w[i] * d.w[j]);
+            }
+        }
+    }
+
     /// `½ k |P − target|²` (0 when disabled).
     pub fn energy(&self, bodies: &BodySet, free: &FreeVars) -> f64 {
         if !self.enabled {
@@ -74,5 +92,57 @@ impl Probe {
         let x = bodies[self.body].term_value(&self.term(), free);
         let d2: f64 = (0..3).map(|k| (x[k] - self.target[k]).powi(2)).sum();
         0.5 * self.stiffness * d2
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::basis::Basis;
+    use crate::body::{Curve, CurveParams};
+
+    /// The force is linear in `q`: central differences are exact up to round-off, `u k/δ`
+    /// ≈ 1e-16 · 50/1e-4 ≈ 1e-10 relative to `k`.
+    const FD_REL: f64 = 1e-8;
+
+    /// `K = k w wᵀ ⊗ I₃` against central differences of the force at an interior `s`.
+    #[test]
+    fn probe_hessian_is_minus_the_jacobian_of_its_force() {
+        let n = 9;
+        let q: Vec<[f64; 3]> = (0..n).map(|i| [i as f64 / 8.0, (i as f64).sin() * 0.1, 0.05 * i as f64]).collect();
+        let params = CurveParams { mass: 1.0, stretch: 0.0, bend: 0.0, damping: 0.0 };
+        let mut bodies = BodySet::default();
+        let body = bodies
+            .push(Body::Curve(Box::new(Curve::new(Basis::bspline(n, 3).unwrap(), q.clone(), params, None).unwrap())));
+        let free = FreeVars::default();
+        let k = 50.0;
+        let probe = Probe::new(&bodies, &free, body, [0.37, 0.0], Some([0.3, 0.4, -0.2]), k).unwrap();
+        let mut band = BlockBand::default();
+        band.reset(n, 3);
+        probe.add_hessian(&bodies, &free, 1.0, &mut band);
+        let force = |bodies: &BodySet| {
+            let mut f = vec![vec![[0.0; 3]; n]];
+            probe.add_force(bodies, &free, &mut f);
+            f.remove(0)
+        };
+        let step = 1e-4;
+        let mut nonzero = 0;
+        for j in 0..3 * n {
+            let mut fd = [vec![], vec![]];
+            for (side, sign) in [(0, 1.0), (1, -1.0)] {
+                let mut qq = q.clone();
+                qq[j / 3][j % 3] += sign * step;
+                let Body::Curve(c) = &mut bodies.as_mut_slice()[0] else { unreachable!() };
+                c.set_state("control_points", &qq).unwrap();
+                fd[side] = force(&bodies);
+            }
+            for i in 0..3 * n {
+                let want = -(fd[0][i / 3][i % 3] - fd[1][i / 3][i % 3]) / (2.0 * step);
+                let got = band.get(i, j);
+                assert!((got - want).abs() < FD_REL * k, "({i}, {j}): {got} vs {want}");
+                nonzero += usize::from(got != 0.0);
+            }
+        }
+        assert!(nonzero >= 3 * 16, "a cubic point has 4 weights: at least 4 × 4 blocks × 3 axes");
     }
 }

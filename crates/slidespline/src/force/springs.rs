@@ -3,7 +3,8 @@
 //! springs (every other sample), rest lengths taken from the initial shape.
 //! Forces on the samples are mapped back to the control points by `b_i(s_k)`.
 
-use crate::basis::Basis;
+use crate::basis::{Basis, MAX_SUPPORT};
+use crate::math::block_band::BlockBand;
 
 /// Parameters of the discrete spring model.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -164,9 +165,180 @@ impl Springs {
         energy
     }
 
+    /// Block half-bandwidth of the springs' Hessian: the farthest apart two control points
+    /// that one spring joins (at least the degree).
+    pub(crate) fn reach(&self) -> usize {
+        let p = self.support - 1;
+        let gap = if self.params.bend > 0.0 { 2 } else { 1 };
+        let far = self.first.windows(gap + 1).map(|w| w[gap] - w[0]).max().unwrap_or(0);
+        far + p
+    }
+
+    /// Add `scale · K` (the springs' projected Hessian) to the lower triangle of `out`
+    /// (unknown `3i + a` = axis `a` of control point `i`; block half-bandwidth ≥
+    /// [`Springs::reach`]).
+    ///
+    /// A spring `E = ½ k (|d| − l₀)²` on `d = x_b − x_a = Σ_i c_i q_i`, `c_i = b_i(s_b) − b_i(s_a)`,
+    /// has `∂²E/∂d² = k [d̂d̂ᵀ + (1 − l₀/|d|)(I − d̂d̂ᵀ)]` and `K_ij = c_i c_j ∂²E/∂d²`. Under
+    /// compression (`|d| < l₀`) the transverse term is negative and `K` indefinite (a
+    /// compressed spring buckles sideways); it is clamped to `max(1 − l₀/|d|, 0)`: exact in
+    /// tension, positive semi-definite always (the same projection as the material's stretch,
+    /// Choi–Ko 2002). Springs that straddle a kink ring (issue 15) keep their chord Hessian.
+    pub(crate) fn add_hessian(&self, q: &[[f64; 3]], scale: f64, out: &mut BlockBand) {
+        let p1 = self.support;
+        let nk = self.first.len();
+        let mut c = [0.0; 2 * MAX_SUPPORT];
+        for (gap, rest, k) in [(1, &self.rest_stretch, self.params.stretch), (2, &self.rest_bend, self.params.bend)] {
+            if k == 0.0 || nk <= gap {
+                continue;
+            }
+            for (a, l0) in rest.iter().enumerate() {
+                let b = a + gap;
+                let d = sub(self.sample(q, b), self.sample(q, a));
+                let l = norm(d);
+                if l == 0.0 {
+                    continue;
+                }
+                let dh = [d[0] / l, d[1] / l, d[2] / l];
+                let tr = (1.0 - l0 / l).max(0.0);
+                let mut hd = [[0.0; 3]; 3];
+                for (x, row) in hd.iter_mut().enumerate() {
+                    for (y, v) in row.iter_mut().enumerate() {
+                        let id = if x == y { 1.0 } else { 0.0 };
+                        *v = scale * k * (dh[x] * dh[y] + tr * (id - dh[x] * dh[y]));
+                    }
+                }
+                let (fa, fb) = (self.first[a], self.first[b]);
+                let len = fb + p1 - fa;
+                c[..len].iter_mut().for_each(|v| *v = 0.0);
+                for i in 0..p1 {
+                    c[fb - fa + i] += self.weights[b * p1 + i];
+                    c[i] -= self.weights[a * p1 + i];
+                }
+                for i in 0..len {
+                    for j in 0..=i {
+                        let cc = c[i] * c[j];
+                        if cc == 0.0 {
+                            continue;
+                        }
+                        let blk = hd.map(|row| row.map(|v| cc * v));
+                        out.add_block(fa + i, fa + j, &blk);
+                    }
+                }
+            }
+        }
+    }
+
     /// Spring energy of the shape `q`.
     pub fn energy(&self, q: &[[f64; 3]]) -> f64 {
         let mut f = vec![[0.0; 3]; q.len()];
         self.add_forces(q, &mut f, &mut Vec::new(), &mut Vec::new())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Central differences of the force with step 1e-6 on forces of order 10²: truncation
+    /// `δ² f'''` ≈ 1e-10, round-off `u f/δ` ≈ 1e-8; 1e-6 relative to the largest entry.
+    const FD_REL: f64 = 1e-6;
+    const FD_STEP: f64 = 1e-6;
+
+    fn shape(n: usize, stretch: f64, wave: f64) -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / (n - 1) as f64;
+                [stretch * t, wave * (3.0 * t).sin(), 0.5 * wave * (5.0 * t).cos()]
+            })
+            .collect()
+    }
+
+    fn setup(samples: usize) -> (Basis, Springs) {
+        let basis = Basis::bspline(8, 3).unwrap();
+        let sp = Springs::new(&basis, &shape(8, 1.0, 0.05), SpringParams { stretch: 200.0, bend: 20.0, samples });
+        (basis, sp)
+    }
+
+    fn force(sp: &Springs, q: &[[f64; 3]]) -> Vec<f64> {
+        let mut f = vec![[0.0; 3]; q.len()];
+        sp.add_forces(q, &mut f, &mut Vec::new(), &mut Vec::new());
+        f.iter().flatten().copied().collect()
+    }
+
+    /// `−∂f/∂q` by central differences, dense `3n × 3n`.
+    fn fd_hessian(sp: &Springs, q: &[[f64; 3]]) -> Vec<Vec<f64>> {
+        (0..3 * q.len())
+            .map(|k| {
+                let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+                qp[k / 3][k % 3] += FD_STEP;
+                qm[k / 3][k % 3] -= FD_STEP;
+                let (fp, fm) = (force(sp, &qp), force(sp, &qm));
+                fp.iter().zip(&fm).map(|(a, b)| -(a - b) / (2.0 * FD_STEP)).collect()
+            })
+            .collect()
+    }
+
+    fn hessian(sp: &Springs, q: &[[f64; 3]]) -> BlockBand {
+        let mut b = BlockBand::default();
+        b.reset(q.len(), sp.reach());
+        sp.add_hessian(q, 1.0, &mut b);
+        b
+    }
+
+    /// Every spring stretched (the shape scaled by 1.1): the projection drops nothing and the
+    /// Hessian is exact, for one and two samples per span (bending springs then join samples
+    /// one or two spans apart: the reach covers them).
+    #[test]
+    fn spring_hessian_is_exact_in_tension() {
+        for samples in [1, 2] {
+            let (_, sp) = setup(samples);
+            let q = shape(8, 1.1, 0.06);
+            let (h, fd) = (hessian(&sp, &q), fd_hessian(&sp, &q));
+            let scale = fd.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+            assert!(scale > 10.0, "loaded: {scale}");
+            for (j, col) in fd.iter().enumerate() {
+                for (i, v) in col.iter().enumerate() {
+                    assert!(
+                        (h.get(i, j) - v).abs() < FD_REL * scale,
+                        "samples {samples}, ({i}, {j}): {} vs {v}",
+                        h.get(i, j)
+                    );
+                }
+            }
+        }
+    }
+
+    /// Compressed (the shape scaled by 0.9): the exact Hessian is indefinite (a transverse
+    /// bump lowers its quadratic form below zero), the projected one is positive
+    /// semi-definite, and they differ only by the clamped transverse term, which is negative
+    /// semi-definite: `vᵀ (K_proj − K_exact) v ≥ 0`.
+    #[test]
+    fn spring_hessian_projection_is_psd_under_compression() {
+        let (_, sp) = setup(2);
+        let q = shape(8, 0.9, 0.05);
+        let (h, fd) = (hessian(&sp, &q), fd_hessian(&sp, &q));
+        let n3 = 3 * q.len();
+        let quad_h =
+            |v: &[f64]| -> f64 { (0..n3).map(|i| (0..n3).map(|j| v[i] * h.get(i, j) * v[j]).sum::<f64>()).sum() };
+        let quad_fd =
+            |v: &[f64]| -> f64 { (0..n3).map(|i| (0..n3).map(|j| v[i] * fd[j][i] * v[j]).sum::<f64>()).sum() };
+        let scale = fd.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+        let mut min_exact = f64::INFINITY;
+        for t in 0..100 {
+            let v: Vec<f64> = (0..n3).map(|k| ((k * 7 + t * 13) as f64 * 0.37).sin()).collect();
+            let (a, b) = (quad_h(&v), quad_fd(&v));
+            assert!(a >= -FD_REL * scale * n3 as f64, "projected form {a}");
+            assert!(a - b >= -FD_REL * scale * n3 as f64, "projected − exact {}", a - b);
+            min_exact = min_exact.min(b);
+        }
+        for axis in 1..3 {
+            let v: Vec<f64> = (0..n3)
+                .map(|k| if k % 3 == axis { (std::f64::consts::PI * (k / 3) as f64 / 7.0).sin() } else { 0.0 })
+                .collect();
+            assert!(quad_h(&v) >= 0.0);
+            min_exact = min_exact.min(quad_fd(&v));
+        }
+        assert!(min_exact < 0.0, "the exact compressive Hessian should be indefinite on some vector");
     }
 }

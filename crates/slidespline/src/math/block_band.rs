@@ -204,6 +204,30 @@ impl BlockBand {
         }
     }
 
+    /// [`BlockBand::forward_rows`] when column `c` of `B` is zero above row `starts[c]`
+    /// (`starts` increasing): at row `i` only the columns with `starts[c] ≤ i`, a prefix,
+    /// are active (the others stay zero there).
+    pub fn forward_rows_from(&self, b: &mut [f64], k: usize, starts: &[usize]) {
+        debug_assert!(b.len() == self.n * k && starts.len() == k && starts.windows(2).all(|w| w[0] <= w[1]));
+        let mut m = 0;
+        for i in 0..self.n {
+            while m < k && starts[m] <= i {
+                m += 1;
+            }
+            let fi = self.first(i);
+            let oi = i * self.w + 3 * self.p - 3 * (i / 3);
+            let (done, rest) = b.split_at_mut(i * k);
+            let xi = &mut rest[..m];
+            for (j, l) in (fi..i).zip(&self.data[oi + fi..oi + i]) {
+                for (x, y) in xi.iter_mut().zip(&done[j * k..j * k + m]) {
+                    *x -= l * y;
+                }
+            }
+            let inv = self.inv_diag[i];
+            xi.iter_mut().for_each(|x| *x *= inv);
+        }
+    }
+
     fn forward_k<const K: usize>(&self, b: &mut [f64]) {
         let (w, p3) = (self.w, 3 * self.p);
         for i in 0..self.n {
@@ -298,7 +322,8 @@ mod tests {
             for (u, v) in b.iter().zip(&x) {
                 assert!((u - v).abs() < SOLVE_TOL, "n = {n}, p = {p}: {u} vs {v}");
             }
-            h.forward_rows(&mut b1, 1);
+            // The same, zero above row 2 of the first column, through `forward_rows_from`.
+            h.forward_rows_from(&mut b1, 1, &[0]);
             h.backward(&mut b1);
             for (u, v) in b1.iter().zip(x.iter().step_by(2)) {
                 assert!((u - v).abs() < SOLVE_TOL, "n = {n}, p = {p}, one column: {u} vs {v}");

@@ -228,8 +228,8 @@ impl Curve {
     /// `B` as [`Curve::forces`] and, in the same pass over the material's quadrature points,
     /// the matrix of the linearly implicit step `H = (1 + hγ) M ⊗ I₃ + h² K` into `out`
     /// (its lower triangle, `3 × 3` blocks), with `K = (α K1 + β K2) ⊗ I₃` plus the
-    /// material's projected Hessian. The discrete springs' Jacobian is not included (they stay
-    /// explicit).
+    /// material's and the discrete springs' projected Hessians (`force::material`,
+    /// `force::springs`). Block half-bandwidth: the degree, or the springs' reach.
     pub(crate) fn forces_and_implicit_matrix(
         &self,
         gravity: [f64; 3],
@@ -239,7 +239,7 @@ impl Curve {
         out: &mut BlockBand,
     ) {
         let (n, p) = (self.len(), self.basis.degree());
-        out.reset(n, p);
+        out.reset(n, self.springs.as_ref().map_or(p, |sp| sp.reach().max(p)));
         let cm = 1.0 + h * self.params.damping;
         let h2 = h * h;
         for i in 0..n {
@@ -247,7 +247,17 @@ impl Curve {
                 out.add_scalar_block(i, j, cm * self.mass.get(i, j) + h2 * self.stiffness.get(i, j));
             }
         }
+        if let Some(sp) = &self.springs {
+            sp.add_hessian(&self.q, h2, out);
+        }
         self.forces_with(gravity, f, scratch, Some((h2, out)));
+    }
+
+    /// Whether the implicit step needs a `3n × 3n` `H` for this curve: a material or springs
+    /// (their Hessians couple the axes).
+    pub(crate) fn couples_axes(&self) -> bool {
+        self.material.is_some()
+            || self.springs.as_ref().is_some_and(|sp| sp.params.stretch > 0.0 || sp.params.bend > 0.0)
     }
 
     fn forces_with(

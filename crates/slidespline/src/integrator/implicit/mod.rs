@@ -44,8 +44,14 @@
 //! projection only adds positive definite terms. Stability at any time step follows for the
 //! linear part; the tests check it on stiff threads with sliding points.
 //!
-//! Not linearised: the discrete springs and probes (explicit forces inside the implicit step),
-//! a surface's elastic and cloth forces (`Body::implicit_matrix`).
+//! **What is linearised** (`K`, every Hessian checked against finite differences next to its
+//! force): the paper's `α K1 + β K2` (constant) on curves and surfaces (a surface with
+//! `α, β > 0` then factors its `n × n` band `H` once per `(h, γ, α, β)`,
+//! `Surface::implicit_band`); a curve's material (projected, `force::material`), discrete
+//! springs (projected: a compressed spring's negative transverse term is clamped,
+//! `force::springs`) and probes (exact, `force::probe`). Left explicit inside the implicit
+//! step: cloth springs, probes on surfaces, and the "wrapped − chord" correction of springs
+//! that straddle a kink ring (issue 15: those springs keep their chord Hessian).
 
 use crate::arena::Arena;
 use crate::body::{Body, BodySet, Scratch};
@@ -106,6 +112,12 @@ pub struct ImplicitWs {
     /// Per body: the row of (*) of each column (`usize::MAX` for column 0).
     row_of: Vec<Vec<usize>>,
     count: Vec<usize>,
+    /// Per body: the first non-zero unknown of each column, increasing.
+    starts: Vec<Vec<usize>>,
+    perm: Vec<usize>,
+    tmp_rows: Vec<(usize, usize)>,
+    /// Per body: whether `H` couples the axes (set by [`forces`]).
+    coupled: Vec<bool>,
     gram: Vec<f64>,
     y: Vec<f64>,
     lam: Vec<f64>,
@@ -118,15 +130,11 @@ pub struct ImplicitWs {
     mem: Option<MemBuffer>,
 }
 
-/// Whether the implicit step assembles a coupled `3n × 3n` `H` for this body (its `K` is not
-/// the same on x, y and z).
-fn is_coupled(body: &Body) -> bool {
-    matches!(body, Body::Curve(c) if c.material.is_some())
-}
-
 /// Stage 1 of the implicit step: `B` of every body and probe as [`crate::force::accumulate`]
 /// and, in the same pass, `H = (1 + hγ) M ⊗ I₃ + h² K` of every coupled body (its lower
-/// triangle; factored by [`solve`]).
+/// triangle; factored by [`solve`]). A curve is coupled when a material, springs or an enabled
+/// probe act on it: a probe `½ k |P(s) − target|²` adds `h² k w wᵀ ⊗ I₃` (`w_i = b_i(s)`, its
+/// exact, constant Hessian). Probes on surfaces stay explicit.
 pub fn forces(
     bodies: &BodySet,
     probes: &Arena<Probe>,
@@ -140,6 +148,13 @@ pub fn forces(
     forces.resize_with(nb, Vec::new);
     ws.hbands.resize_with(nb, || None);
     ws.factors.resize_with(nb, || Factor::None);
+    ws.coupled.clear();
+    ws.coupled.extend(bodies.as_slice().iter().map(|b| matches!(b, Body::Curve(c) if c.couples_axes())));
+    for p in probes.values() {
+        if p.enabled && p.stiffness > 0.0 && matches!(bodies[p.body], Body::Curve(_)) {
+            ws.coupled[p.body.index()] = true;
+        }
+    }
     for (b, (body, f)) in bodies.as_slice().iter().zip(forces.iter_mut()).enumerate() {
         f.resize(body.len(), [0.0; 3]);
         // Take back the storage of last step's factor.
@@ -148,7 +163,7 @@ pub fn forces(
                 ws.hbands[b] = Some(band);
             }
         }
-        if is_coupled(body) {
+        if ws.coupled[b] {
             let band = ws.hbands[b].get_or_insert_with(BlockBand::default);
             body.forces_and_implicit_matrix(gravity, f, &mut ws.scratch, h, band);
         } else {
@@ -157,6 +172,10 @@ pub fn forces(
     }
     for p in probes.values() {
         p.add_force(bodies, free, forces);
+        let b = p.body.index();
+        if let (true, Some(band)) = (ws.coupled[b], ws.hbands[b].as_mut()) {
+            p.add_hessian(bodies, free, h * h, band);
+        }
     }
 }
 
@@ -223,13 +242,48 @@ pub fn solve(
             }
         }
     }
+    // Columns in order of their first non-zero unknown (`3 ×` the first control point their
+    // terms touch): a coupled body's forward substitution and `Yᵀ Y` then skip the zero
+    // leading rows of each column (the active columns at unknown `i` are a prefix).
+    ws.starts.resize_with(nb, Vec::new);
+    for (b, st) in ws.starts.iter_mut().enumerate() {
+        st.clear();
+        st.resize(ws.count[b], usize::MAX);
+        st[0] = 0;
+    }
+    for g in &rows.groups {
+        for &t in &g.terms {
+            let td = &rows.terms[t];
+            let b = td.body.index();
+            let lo = 3 * td.idx[..td.len].iter().copied().min().unwrap_or(0);
+            for r in 0..g.nrows {
+                let col = ws.col_of[b][g.row0 + r];
+                ws.starts[b][col] = ws.starts[b][col].min(lo);
+            }
+        }
+    }
+    for b in 0..nb {
+        let (st, ro, co) = (&mut ws.starts[b], &mut ws.row_of[b], &mut ws.col_of[b]);
+        ws.perm.clear();
+        ws.perm.extend(0..st.len());
+        ws.perm[1..].sort_by_key(|&j| st[j]);
+        ws.tmp_rows.clear();
+        ws.tmp_rows.extend(ws.perm.iter().map(|&j| (ro[j], st[j])));
+        for (new, &(row, start)) in ws.tmp_rows.iter().enumerate() {
+            ro[new] = row;
+            st[new] = start;
+            if row != usize::MAX {
+                co[row] = new;
+            }
+        }
+    }
     sol.acc.resize_with(nb, Vec::new);
     ws.factors.resize_with(nb, || Factor::None);
     // 2. H and its Cholesky factor, per body.
     for (b, body) in bodies.iter().enumerate() {
         let f = &mut ws.factors[b];
         match body {
-            Body::Curve(cv) if cv.material.is_none() => {
+            Body::Curve(cv) if !ws.coupled.get(b).copied().unwrap_or(false) => {
                 let p = cv.params;
                 let key = [h, p.damping, p.stretch, p.bend];
                 if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
@@ -253,6 +307,15 @@ pub fn solve(
                         Factor::None
                     }
                 };
+            }
+            Body::Surface(sf) if sf.params.stretch > 0.0 || sf.params.bend > 0.0 => {
+                // K constant (membrane, thin plate): H factored once per (h, γ, α, β).
+                let p = sf.params;
+                let key = [h, p.damping, p.stretch, p.bend];
+                if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
+                    let hb = sf.implicit_band(h);
+                    *f = BandCholesky::new(&hb).map_or(Factor::None, |llt| Factor::Separable { key, llt });
+                }
             }
             Body::Surface(sf) => *f = Factor::Surface(1.0 + h * sf.params.damping),
         }
@@ -299,7 +362,7 @@ pub fn solve(
             }
         }
         match f {
-            Factor::Coupled(llt) => llt.forward_rows(buf, k),
+            Factor::Coupled(llt) => llt.forward_rows_from(buf, k, &ws.starts[b]),
             Factor::Separable { llt, .. } => llt.solve_rows_in_place(buf, 3 * k),
             Factor::Surface(cm) => {
                 body.mass_solve_rows(buf, 3 * k);
@@ -363,10 +426,15 @@ pub fn solve(
             let k = ws.count[b];
             ws.gram.clear();
             ws.gram.resize(k * k, 0.0);
-            for yr in ws.cols[b].chunks_exact(k) {
-                for c1 in 0..k {
+            let st = &ws.starts[b];
+            let mut m = 0;
+            for (i, yr) in ws.cols[b].chunks_exact(k).enumerate() {
+                while m < k && st[m] <= i {
+                    m += 1;
+                }
+                for c1 in 0..m {
                     let v = yr[c1];
-                    for (gv, y2) in ws.gram[c1 * k + c1..(c1 + 1) * k].iter_mut().zip(&yr[c1..]) {
+                    for (gv, y2) in ws.gram[c1 * k + c1..c1 * k + m].iter_mut().zip(&yr[c1..m]) {
                         *gv += v * y2;
                     }
                 }
