@@ -267,6 +267,101 @@ def test_implicit_step_converges_to_the_explicit_dense_reference_at_first_order(
         tol.assert_less(r, hi, f"error ratio (errors {errors})")
 
 
+def _backward_euler_reference(h: float, steps: int, gamma: float):
+    """Backward Euler of the stiff spring thread of ``test_newton_...`` in dense NumPy (bodies
+    and springs from tests/dense_dynamics.py, independent of the engine): per step, solve
+    ``(1 + h gamma) M v+ - M v - h F(q + h v+) - L^T Lambda = 0``,
+    ``L (q + h v+) = targets`` (two fixed points, linear) for ``(v+, Lambda)`` with
+    scipy's MINPACK hybrd to round-off, then ``q += h v+``."""
+    from scipy.optimize import fsolve
+
+    cur = dd.DenseCurve(np.linspace([0, 0, 0], [1, 0, 0], 8), mass=0.1, springs=(1e3, 10.0, 2))
+    n = cur.n
+    m3 = np.kron(cur.M, np.eye(3))
+    rows = []
+    for s0 in (0.0, 1.0):
+        b = cur.basis(s0, 0)
+        rows.append(np.kron(b, np.eye(3)))
+    lmat = np.vstack(rows)  # (6, 3n)
+    target = np.array([0.0, 0.0, 0.0, 1.1, 0.0, 0.0])
+    g = np.array([0.0, 0.0, -G])
+    q, v = cur.q.reshape(-1).copy(), np.zeros(3 * n)
+
+    def residual(x):
+        vp, lam = x[: 3 * n], x[3 * n :]
+        cur.q = (q + h * vp).reshape(n, 3)
+        f = cur.forces(g).reshape(-1)
+        r1 = (1 + h * gamma) * m3 @ vp - m3 @ v - h * f - lmat.T @ lam
+        return np.concatenate([r1, lmat @ (q + h * vp) - target])
+
+    out = []
+    for _ in range(steps):
+        x = fsolve(residual, np.zeros(3 * n + 6), xtol=1e-14)
+        tol.assert_less(np.abs(residual(x)).max(), 1e-10, "reference residual")
+        v = x[: 3 * n]
+        q = q + h * v
+        out.append(q.reshape(n, 3).copy())
+    return out
+
+
+def test_newton_converges_quadratically_to_the_dense_backward_euler_reference():
+    """A thread of 8 points with stiff discrete springs (1e3 N/m, bend 10 N/m), its ends fixed
+    at x = 0 and pulled from x = 1 to 1.1 in one step (every spring stretched: the projected
+    spring Hessian is exact), damping 1/s, gravity, h = 1/60 s. With newton_iterations = 20
+    the engine's step norms fall quadratically (measured on the first step: 1e-1, 3e-3, 7e-6,
+    3e-10, 5e-16 m) to below the tolerance, and the state after 3 steps matches a dense NumPy
+    backward Euler (solved to round-off) within 1e-7 m (the rows' regularisation delta leaves
+    h delta Lambda ~ 1e-9 m; measured 2.6e-9 m); the linearly implicit step is 2.9e-3 m off."""
+    h, gamma = 1 / 60, 1.0
+    ref = _backward_euler_reference(h, 3, gamma)
+    errs = {}
+    for iterations in (1, 20):
+        w = ss.World(
+            timestep=h,
+            gravity=(0.0, 0.0, -G),
+            integrator="implicit",
+            newton_iterations=iterations,
+            newton_tolerance=1e-12,
+        )
+        c = w.add_curve(
+            ss.bspline(np.linspace([0, 0, 0], [1, 0, 0], 8)),
+            mass=0.1,
+            damping=gamma,
+            springs=ss.Springs(stretch=1e3, bend=10.0, samples=2),
+        )
+        w.add(ss.FixedPoint(c, 0.0, target=(0, 0, 0)))
+        w.add(ss.FixedPoint(c, 1.0, target=(1.1, 0, 0)))
+        err = 0.0
+        for k in range(3):
+            w.step(1)
+            hist = w.newton_history
+            if iterations > 1:
+                assert len(hist) >= 3, f"Newton stopped after {hist}"
+                tol.assert_less(hist[-1], 1e-12, "last Newton step norm (m)")
+                for a, b in zip(hist[1:], hist[2:]):
+                    if b > tol.NEWTON_ROUNDOFF:
+                        tol.assert_less(b, a**tol.NEWTON_ORDER, f"quadratic decrease {hist}")
+            else:
+                assert hist == []
+            err = max(err, np.abs(c.control_points - ref[k]).max())
+        errs[iterations] = err
+    tol.assert_less(errs[20], tol.NEWTON_REFERENCE, "Newton vs dense backward Euler (m)")
+    tol.assert_less(1e-4, errs[1], "the linearly implicit step is not backward Euler (m)")
+
+
+def test_newton_settings_errors():
+    """Bad Newton settings name their argument and leave the world unchanged."""
+    w = ss.World(integrator="implicit", newton_iterations=3)
+    assert w.newton_iterations == 3 and w.newton_tolerance == pytest.approx(1e-9)
+    with pytest.raises(ValueError, match="newton_iterations"):
+        w.newton_iterations = 0
+    with pytest.raises(ValueError, match="newton_tolerance"):
+        w.newton_tolerance = -1.0
+    with pytest.raises(ValueError, match="newton_iterations"):
+        ss.World(newton_iterations=1000)
+    assert w.newton_iterations == 3 and w.newton_tolerance == pytest.approx(1e-9)
+
+
 def test_drift_correction_error_map_of_a_linear_constraint():
     """A fixed point 1 mm off its target at h = 1/60 s: each step leaves (1 - drift) of the
     residual (integrator/implicit.rs, error map), for drift = 0.5 and the default 1."""

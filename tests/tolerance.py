@@ -294,6 +294,16 @@ ENERGY_NO_GAIN_SPRINGS = 1e-11
 #: at h = 0.5, 0.25, 0.125 ms (the O(h^2) remainder still visible); 2 +- 0.3 admits that and
 #: refuses order 0.5 (1.41) and order 1.5 (2.83).
 IMPLICIT_FIRST_ORDER_RATIO = (1.7, 2.3)
+#: Newton on backward Euler with exact Hessians (springs in tension, linear constraints):
+#: step norms e_k (m) with e_(k+1) <= e_k ** 1.5 while above round-off (quadratic
+#: convergence gives e_(k+1) ~ C e_k ** 2; measured 3e-3 -> 7e-6 -> 3e-10 -> 5e-16).
+NEWTON_ORDER = 1.5
+#: Step norms below this are round-off of positions of order 1 m (a few ulps, 1e-16 m each,
+#: amplified by the condition of H): no order is asserted there.
+NEWTON_ROUNDOFF = 1e-14
+#: Newton (tolerance 1e-12 m) vs the dense backward-Euler reference: the rows' regularisation
+#: delta = 1e-8 of their scale leaves h delta Lambda ~ 1e-9 m; 1e-7 m keeps a margin.
+NEWTON_REFERENCE = 1e-7
 #: Drift-correction error map of a linear constraint: g+ = (1 - beta) g - h delta Lambda; the
 #: regularisation term is below 1e-7 of the offset (delta = 1e-8 of the rows' scale).
 DRIFT_MAP_REL = 1e-6

@@ -30,6 +30,11 @@ class World:
     ``epsilon``: dimensionless inertia of the free parameters (relative to the
     constrained point's effective mass); ``tau``: Baumgarte time constant in seconds,
     ``None`` for ``2 * timestep`` (stable with this integrator; see DESIGN §2).
+    ``newton_iterations``, ``newton_tolerance`` (m): the fully implicit option of the implicit
+    integrator: Newton iterations of backward Euler with the constraint rows in the same
+    system, until an iteration moves no control point by more than the tolerance
+    (``integrator/implicit/newton.rs``); the default, one iteration, is the linearly implicit
+    step.
     """
 
     def __init__(
@@ -40,6 +45,8 @@ class World:
         epsilon: float = _core.DEFAULT_EPSILON,
         tau: float | None = None,
         integrator: str = "explicit",
+        newton_iterations: int = 1,
+        newton_tolerance: float = _core.DEFAULT_NEWTON_TOLERANCE,
     ) -> None:
         if not isinstance(solver, str):
             raise TypeError(f"solver: expected a string, got {type(solver).__name__}")
@@ -51,8 +58,10 @@ class World:
             solver,
             _number("epsilon", epsilon),
             _opt_number("tau", tau),
+            integrator,
+            _index("newton_iterations", newton_iterations),
+            _number("newton_tolerance", newton_tolerance),
         )
-        self._core.integrator = integrator
         self._curves: list[Curve] = []
         self._surfaces: list[Surface] = []
         self._constraints: dict[int, Constraint] = {}
@@ -81,6 +90,23 @@ class World:
         lambda self, v: setattr(self._core, "integrator", v),
         doc='"explicit" (semi-implicit Euler) or "implicit" (linearly implicit backward Euler).',
     )
+    newton_iterations = property(
+        lambda self: self._core.newton_iterations,
+        lambda self, v: setattr(self._core, "newton_iterations", _index("newton_iterations", v)),
+        doc="Newton iterations of backward Euler per implicit step, 1..100 (1: linearly implicit).",
+    )
+    newton_tolerance = property(
+        lambda self: self._core.newton_tolerance,
+        lambda self, v: setattr(self._core, "newton_tolerance", _number("newton_tolerance", v)),
+        doc="Newton stops when an iteration moves no control point by more than this (m).",
+    )
+
+    @property
+    def newton_history(self) -> list[float]:
+        """The Newton step norms (m) of the last implicit step, one per iteration (empty with
+        ``newton_iterations = 1``)."""
+        return list(self._core.newton_history)
+
     drift = property(
         lambda self: self._core.drift,
         lambda self, v: setattr(self._core, "drift", _number("drift", v)),

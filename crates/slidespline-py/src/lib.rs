@@ -18,6 +18,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<world::World>()?;
     m.add_class::<world::Snapshot>()?;
     m.add("DEFAULT_EPSILON", slidespline::settings::DEFAULT_EPSILON)?;
+    m.add("DEFAULT_NEWTON_TOLERANCE", slidespline::settings::DEFAULT_NEWTON_TOLERANCE)?;
     m.add("DEFAULT_TAU_STEPS", slidespline::settings::DEFAULT_TAU_STEPS)?;
     Ok(())
 }

@@ -37,14 +37,28 @@ pub struct World {
 #[pymethods]
 impl World {
     #[new]
-    #[pyo3(signature = (timestep, gravity, solver, epsilon, tau))]
-    fn new(timestep: f64, gravity: [f64; 3], solver: &str, epsilon: f64, tau: Option<f64>) -> PyResult<Self> {
+    #[pyo3(signature = (timestep, gravity, solver, epsilon, tau, integrator="explicit", newton_iterations=1, newton_tolerance=slidespline::settings::DEFAULT_NEWTON_TOLERANCE))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        timestep: f64,
+        gravity: [f64; 3],
+        solver: &str,
+        epsilon: f64,
+        tau: Option<f64>,
+        integrator: &str,
+        newton_iterations: usize,
+        newton_tolerance: f64,
+    ) -> PyResult<Self> {
         let solver = parse(solver)?;
+        let integrator = parse(integrator)?;
         let mut inner = slidespline::World::new(timestep, gravity).map_err(py_err)?;
         let s = inner.settings_mut();
         s.set_epsilon(epsilon).map_err(py_err)?;
         s.set_tau(tau).map_err(py_err)?;
+        s.set_newton_iterations(newton_iterations).map_err(py_err)?;
+        s.set_newton_tolerance(newton_tolerance).map_err(py_err)?;
         s.solver = solver;
+        s.integrator = integrator;
         Ok(World { inner })
     }
 
@@ -100,6 +114,27 @@ impl World {
     #[setter]
     fn set_drift(&mut self, beta: f64) -> PyResult<()> {
         self.inner.settings_mut().set_drift(beta).map_err(py_err)
+    }
+    #[getter]
+    fn newton_iterations(&self) -> usize {
+        self.inner.settings().newton_iterations()
+    }
+    #[setter]
+    fn set_newton_iterations(&mut self, k: usize) -> PyResult<()> {
+        self.inner.settings_mut().set_newton_iterations(k).map_err(py_err)
+    }
+    #[getter]
+    fn newton_tolerance(&self) -> f64 {
+        self.inner.settings().newton_tolerance()
+    }
+    #[setter]
+    fn set_newton_tolerance(&mut self, tol: f64) -> PyResult<()> {
+        self.inner.settings_mut().set_newton_tolerance(tol).map_err(py_err)
+    }
+    /// The Newton step norms (m) of the last implicit step, one per iteration.
+    #[getter]
+    fn newton_history(&self) -> Vec<f64> {
+        self.inner.newton_history().to_vec()
     }
     #[getter]
     fn epsilon(&self) -> f64 {

@@ -42,6 +42,10 @@ impl Workspace {
     pub fn kkt_analyses(&self) -> usize {
         self.solver.kkt_analyses()
     }
+    /// The Newton step norms of the last implicit step (empty for the linearly implicit one).
+    pub fn newton_history(&self) -> &[f64] {
+        &self.implicit.newton.history
+    }
 }
 
 /// One step. On success, the constraints whose rows conflicted; `None` (and the bodies and
@@ -76,7 +80,7 @@ pub fn step(
     set.update_moving_frames(bodies);
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
     if settings.integrator == Integrator::Implicit {
-        return implicit_stages(bodies, set, settings, ws);
+        return implicit_stages(bodies, set, probes, settings, ws);
     }
     // 3. Transform for the free variables' resolution (eq. 12/13).
     transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
@@ -102,19 +106,56 @@ pub fn step(
 fn implicit_stages(
     bodies: &mut BodySet,
     set: &mut ConstraintSet,
+    probes: &Arena<Probe>,
     settings: &Settings,
     ws: &mut Workspace,
 ) -> Option<Vec<ConstraintId>> {
     let (h, beta) = (settings.timestep(), settings.drift());
-    implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
-    transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
-    implicit::solve(bodies, &ws.forces, &mut ws.rows, h, &mut ws.sol, &mut ws.implicit);
-    // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
-    transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
+    let iterations = settings.newton_iterations();
+    if iterations == 1 {
+        ws.implicit.newton.history.clear();
+        implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
+        implicit_solve(bodies, set, settings, ws);
+    } else {
+        // Newton on backward Euler (integrator/implicit/newton.rs): iteration 0 is the
+        // linearly implicit step; later ones re-linearise at the iterate q + h v^k.
+        ws.implicit.newton.begin(bodies, set.free());
+        for k in 0..iterations {
+            if k > 0 {
+                ws.implicit.newton.set_iterate(bodies, set.free_mut(), h);
+                let (g, fv) = (settings.gravity(), set.free());
+                implicit::forces(bodies, probes, fv, g, h, &mut ws.forces, &mut ws.implicit);
+                set.kink_wraps(&mut ws.wraps);
+                force::kink::apply(bodies, &mut ws.wraps, Some(&mut ws.forces));
+                let mut newton = std::mem::take(&mut ws.implicit.newton);
+                newton.add_jacobian_term(bodies, &mut ws.implicit, h, &mut ws.forces);
+                ws.implicit.newton = newton;
+                set.update_moving_frames(bodies);
+                rows::assemble(bodies, set, &ws.forces, 1.0 / settings.tau(), &mut ws.rows, &mut ws.asm);
+            }
+            ws.implicit.newton.prepare(&mut ws.rows, set.free(), settings.solver, h, beta, k == 0);
+            implicit_solve(bodies, set, settings, ws);
+            let norm = ws.implicit.newton.record(&ws.sol, set.free(), settings.solver, h);
+            if !norm.is_finite() || norm < settings.newton_tolerance() {
+                break;
+            }
+        }
+        ws.implicit.newton.end(bodies, set.free_mut());
+    }
     if !implicit::advance(bodies, set.free(), &ws.sol, settings.solver, h, &mut ws.spare, &mut ws.free_out) {
         return None;
     }
     explicit::commit(bodies, &mut ws.spare);
     integrator::exit(set.free_mut(), &ws.free_out);
     Some(std::mem::take(&mut ws.sol.conflicts))
+}
+
+/// The transform (eq. 12/13), the saddle-point solve with `H` and the recovery of `σ̇⁺` of one
+/// (linearised) implicit system whose rows' right-hand side is set.
+fn implicit_solve(bodies: &BodySet, set: &mut ConstraintSet, settings: &Settings, ws: &mut Workspace) {
+    let (h, beta) = (settings.timestep(), settings.drift());
+    transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
+    implicit::solve(bodies, &ws.forces, &mut ws.rows, h, &mut ws.sol, &mut ws.implicit);
+    // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
+    transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
 }

@@ -32,7 +32,17 @@ pub struct Settings {
     pub integrator: Integrator,
     /// Drift correction `β` of the implicit step (`L v⁺ + Ls σ̇⁺ = −β g/h`), in `(0, 1]`.
     drift: f64,
+    /// Newton iterations of backward Euler per implicit step (1: the linearly implicit step).
+    newton_iterations: usize,
+    /// Newton stops when an iteration moves no control point (and no `h σ̇`) by more (m).
+    newton_tolerance: f64,
 }
+
+/// Default Newton iterations of the implicit step: one (the linearly implicit step).
+pub const DEFAULT_NEWTON_ITERATIONS: usize = 1;
+/// Default Newton tolerance (m): a nanometre, far below any visible motion and above the
+/// round-off of positions of order 1 m (1e-16 m) amplified by the condition of `H`.
+pub const DEFAULT_NEWTON_TOLERANCE: f64 = 1e-9;
 
 /// Default drift correction `β` of the implicit step: the linearised residual after the step
 /// is `(1 − β) g`, so `β = 1` removes the whole residual each step (the error map is then
@@ -51,6 +61,8 @@ impl Settings {
             linear: LinearSolver::Auto,
             integrator: Integrator::Explicit,
             drift: DEFAULT_DRIFT,
+            newton_iterations: DEFAULT_NEWTON_ITERATIONS,
+            newton_tolerance: DEFAULT_NEWTON_TOLERANCE,
         })
     }
     /// Time step `h`.
@@ -131,6 +143,30 @@ impl Settings {
             return Err(Error::arg("drift", format!("must be in (0, 1], got {beta}")));
         }
         self.drift = beta;
+        Ok(())
+    }
+}
+
+impl Settings {
+    /// Largest number of Newton iterations of the implicit step (`1`: linearly implicit).
+    pub fn newton_iterations(&self) -> usize {
+        self.newton_iterations
+    }
+    /// Set it, in `1..=100`; unchanged on error.
+    pub fn set_newton_iterations(&mut self, k: usize) -> Result<()> {
+        if !(1..=100).contains(&k) {
+            return Err(Error::arg("newton_iterations", format!("must be in 1..=100, got {k}")));
+        }
+        self.newton_iterations = k;
+        Ok(())
+    }
+    /// Newton tolerance (m): the largest move of a control point in the last iteration.
+    pub fn newton_tolerance(&self) -> f64 {
+        self.newton_tolerance
+    }
+    /// Set it (positive, finite); unchanged on error.
+    pub fn set_newton_tolerance(&mut self, tol: f64) -> Result<()> {
+        self.newton_tolerance = error::positive("newton_tolerance", tol)?;
         Ok(())
     }
 }

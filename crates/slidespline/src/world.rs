@@ -78,6 +78,10 @@ impl World {
     pub fn kkt_analyses(&self) -> usize {
         self.ws.kkt_analyses()
     }
+    /// The Newton step norms (m) of the last implicit step with `newton_iterations > 1`.
+    pub fn newton_history(&self) -> &[f64] {
+        self.ws.newton_history()
+    }
 
     // ---- bodies ---------------------------------------------------------------------------
 

@@ -149,6 +149,14 @@ impl Body {
             Body::Surface(s) => s.forces(gravity, f, &mut scratch.flat),
         }
     }
+    /// `out = K x` for the paper's constant stiffness (`α K1 + β K2` of a curve, the membrane
+    /// and thin plate of a surface), the same on x, y and z.
+    pub(crate) fn stiffness_mul3(&self, x: &[[f64; 3]], out: &mut [[f64; 3]], scratch: &mut Scratch) {
+        match self {
+            Body::Curve(c) => c.stiffness.mul3(x, out),
+            Body::Surface(s) => s.stiffness_mul(x, out, &mut scratch.flat),
+        }
+    }
     pub(crate) fn mass_diag(&self, i: usize) -> f64 {
         match self {
             Body::Curve(c) => c.mass.get(i, i),

@@ -232,7 +232,7 @@ impl Surface {
     }
 
     /// `K q` (membrane and thin plate), into `out`.
-    fn stiffness_mul(&self, x: &[[f64; 3]], out: &mut [[f64; 3]], tmp: &mut Vec<f64>) {
+    pub(crate) fn stiffness_mul(&self, x: &[[f64; 3]], out: &mut [[f64; 3]], tmp: &mut Vec<f64>) {
         out.iter_mut().for_each(|o| *o = [0.0; 3]);
         let (al, be) = (self.params.stretch, self.params.bend);
         let [gu, gv] = &self.g;

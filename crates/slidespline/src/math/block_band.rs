@@ -71,6 +71,27 @@ impl BlockBand {
         }
         self.data[self.idx(r, c)]
     }
+    /// `out = H x` for 3-vector entries (`x_i` the three unknowns `3i + a`), from the lower
+    /// triangle (before [`BlockBand::factor`]).
+    pub fn mul3(&self, x: &[[f64; 3]], out: &mut [[f64; 3]]) {
+        let flat = x.as_flattened();
+        let y = out.as_flattened_mut();
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for r in 0..self.n {
+            let fr = self.first(r);
+            let o = r * self.w + 3 * self.p - 3 * (r / 3);
+            let row = &self.data[o + fr..o + r + 1];
+            let mut acc = 0.0;
+            for (c, a) in (fr..=r).zip(row) {
+                acc += a * flat[c];
+                if c < r {
+                    y[c] += a * flat[r];
+                }
+            }
+            y[r] += acc;
+        }
+    }
+
     /// `H += s · (A ⊗ I₃)` block `(i, j)`, `j ≤ i`, for the scalar `a = A_ij` (a mass or
     /// stiffness entry shared by the three axes).
     #[inline]

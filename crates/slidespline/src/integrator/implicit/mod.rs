@@ -65,7 +65,9 @@ use faer::dyn_stack::MemBuffer;
 use super::explicit::BodyState;
 use schur::{add_regularised_d, factor_and_solve, solve_terms};
 
+mod newton;
 mod schur;
+pub use newton::Newton;
 
 /// How `H⁻¹` is applied to one body.
 enum Factor {
@@ -101,6 +103,8 @@ fn at(coupled: bool, k: usize, i: usize, a: usize, col: usize) -> usize {
 /// Reused buffers of the implicit step.
 #[derive(Default)]
 pub struct ImplicitWs {
+    /// The Newton iterations' state (fully implicit option).
+    pub newton: Newton,
     factors: Vec<Factor>,
     /// Per body: `H` assembled by [`forces`] (coupled bodies), factored in place by [`solve`].
     hbands: Vec<Option<BlockBand>>,
