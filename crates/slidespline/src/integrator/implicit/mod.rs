@@ -19,8 +19,10 @@
 //!   `σ̇⁺ = Ls⁺ (−β g/h − L v⁺)` (least squares by `Ls = Q R`),
 //!
 //! so the same transform (`crate::solver::transform`) serves both resolutions. The system is
-//! solved by its Schur complement: one banded Cholesky of `H` per body (`3n × 3n`, half-bandwidth
-//! `3p + 2`, since `K` couples the axes), one banded solve per constraint row touching the body,
+//! solved by its Schur complement: one Cholesky `H = L Lᵀ` per body (`3n × 3n` in `3 × 3`
+//! blocks of block half-bandwidth `p`, since `K` couples the axes: `math::block_band`), the
+//! forward substitution `Y = L⁻¹ [M v + h f, C_bᵀ]` of the body's columns (its share of
+//! `S` is `Yᵀ Y`), one backward substitution for `v⁺`,
 //! a dense Cholesky of `S = C H⁻¹ Cᵀ + D` (SPD: `H` is SPD because `K` is projected PSD).
 //!
 //! **Error map of the drift correction.** With `w = (v⁺, σ̇⁺)` and `J = [L, Ls]`, Taylor's
@@ -42,11 +44,20 @@
 //! projection only adds positive definite terms. Stability at any time step follows for the
 //! linear part; the tests check it on stiff threads with sliding points.
 //!
-//! Not linearised: the discrete springs and probes (explicit forces inside the implicit step),
-//! a surface's elastic and cloth forces (`Body::implicit_matrix`).
+//! **What is linearised** (`K`, every Hessian checked against finite differences next to its
+//! force): the paper's `α K1 + β K2` (constant) on curves and surfaces (a surface with
+//! `α, β > 0` then factors its `n × n` band `H` once per `(h, γ, α, β)`,
+//! `Surface::implicit_band`); a curve's material (projected, `force::material`), discrete
+//! springs (projected: a compressed spring's negative transverse term is clamped,
+//! `force::springs`) and probes (exact, `force::probe`). Left explicit inside the implicit
+//! step: cloth springs, probes on surfaces, and the "wrapped − chord" correction of springs
+//! that straddle a kink ring (issue 15: those springs keep their chord Hessian).
 
+use crate::arena::Arena;
 use crate::body::{Body, BodySet, Scratch};
+use crate::force::probe::Probe;
 use crate::math::band::{Band, BandCholesky};
+use crate::math::block_band::BlockBand;
 use crate::solver::{Rows, Solution, SolverKind};
 use crate::term::{FreeVarId, FreeVars};
 use faer::dyn_stack::MemBuffer;
@@ -54,14 +65,17 @@ use faer::dyn_stack::MemBuffer;
 use super::explicit::BodyState;
 use schur::{add_regularised_d, factor_and_solve, solve_terms};
 
+mod newton;
 mod schur;
+pub use newton::Newton;
 
 /// How `H⁻¹` is applied to one body.
 enum Factor {
     /// Not factored (yet, or it failed).
     None,
-    /// `H` couples the axes (a material's Hessian): `3n × 3n` band, refactored every step.
-    Coupled(BandCholesky),
+    /// `H` couples the axes (a material's Hessian): its Cholesky factor in a `3 × 3` block
+    /// band, refactored every step.
+    Coupled(BlockBand),
     /// `H = ((1 + hγ) M + h² (α K1 + β K2)) ⊗ I₃` (a curve without material): the `n × n`
     /// band, factored once per `(h, γ, α, β)`.
     Separable { key: [f64; 4], llt: BandCholesky },
@@ -89,13 +103,28 @@ fn at(coupled: bool, k: usize, i: usize, a: usize, col: usize) -> usize {
 /// Reused buffers of the implicit step.
 #[derive(Default)]
 pub struct ImplicitWs {
+    /// The Newton iterations' state (fully implicit option).
+    pub newton: Newton,
     factors: Vec<Factor>,
-    bands: Vec<Band>,
+    /// Per body: `H` assembled by [`forces`] (coupled bodies), factored in place by [`solve`].
+    hbands: Vec<Option<BlockBand>>,
     /// Per body, row-major `3n × k`: column 0 `M v + h f`, then one column per row touching it.
     cols: Vec<Vec<f64>>,
     width: Vec<usize>,
     /// Per body: the column of each row of (*) in `cols` (`usize::MAX`: the row does not touch it).
     col_of: Vec<Vec<usize>>,
+    /// Per body: the row of (*) of each column (`usize::MAX` for column 0).
+    row_of: Vec<Vec<usize>>,
+    count: Vec<usize>,
+    /// Per body: the first non-zero unknown of each column, increasing.
+    starts: Vec<Vec<usize>>,
+    perm: Vec<usize>,
+    tmp_rows: Vec<(usize, usize)>,
+    /// Per body: whether `H` couples the axes (set by [`forces`]).
+    coupled: Vec<bool>,
+    gram: Vec<f64>,
+    y: Vec<f64>,
+    lam: Vec<f64>,
     mv: Vec<[f64; 3]>,
     /// Per term: its column in its body's buffer ([`solve_terms`]).
     term_col: Vec<usize>,
@@ -103,6 +132,55 @@ pub struct ImplicitWs {
     s: Vec<f64>,
     rhs: Vec<f64>,
     mem: Option<MemBuffer>,
+}
+
+/// Stage 1 of the implicit step: `B` of every body and probe as [`crate::force::accumulate`]
+/// and, in the same pass, `H = (1 + hγ) M ⊗ I₃ + h² K` of every coupled body (its lower
+/// triangle; factored by [`solve`]). A curve is coupled when a material, springs or an enabled
+/// probe act on it: a probe `½ k |P(s) − target|²` adds `h² k w wᵀ ⊗ I₃` (`w_i = b_i(s)`, its
+/// exact, constant Hessian). Probes on surfaces stay explicit.
+pub fn forces(
+    bodies: &BodySet,
+    probes: &Arena<Probe>,
+    free: &FreeVars,
+    gravity: [f64; 3],
+    h: f64,
+    forces: &mut Vec<Vec<[f64; 3]>>,
+    ws: &mut ImplicitWs,
+) {
+    let nb = bodies.len();
+    forces.resize_with(nb, Vec::new);
+    ws.hbands.resize_with(nb, || None);
+    ws.factors.resize_with(nb, || Factor::None);
+    ws.coupled.clear();
+    ws.coupled.extend(bodies.as_slice().iter().map(|b| matches!(b, Body::Curve(c) if c.couples_axes())));
+    for p in probes.values() {
+        if p.enabled && p.stiffness > 0.0 && matches!(bodies[p.body], Body::Curve(_)) {
+            ws.coupled[p.body.index()] = true;
+        }
+    }
+    for (b, (body, f)) in bodies.as_slice().iter().zip(forces.iter_mut()).enumerate() {
+        f.resize(body.len(), [0.0; 3]);
+        // Take back the storage of last step's factor.
+        if ws.factors[b].coupled() {
+            if let Factor::Coupled(band) = std::mem::replace(&mut ws.factors[b], Factor::None) {
+                ws.hbands[b] = Some(band);
+            }
+        }
+        if ws.coupled[b] {
+            let band = ws.hbands[b].get_or_insert_with(BlockBand::default);
+            body.forces_and_implicit_matrix(gravity, f, &mut ws.scratch, h, band);
+        } else {
+            body.forces(gravity, f, &mut ws.scratch);
+        }
+    }
+    for p in probes.values() {
+        p.add_force(bodies, free, forces);
+        let b = p.body.index();
+        if let (true, Some(band)) = (ws.coupled[b], ws.hbands[b].as_mut()) {
+            p.add_hessian(bodies, free, h * h, band);
+        }
+    }
 }
 
 /// Replace the explicit step's right-hand side `E` (eq. 10) by the implicit step's `e`
@@ -126,6 +204,11 @@ pub fn prepare(rows: &mut Rows, free: &FreeVars, solver: SolverKind, h: f64, bet
 
 /// Solve the saddle-point system for `v⁺` (into `sol.acc`, as velocities) and `Λ` (into
 /// `sol.lambda`). A matrix that is not positive definite leaves NaN (the step is then refused).
+///
+/// A coupled body (`H = L Lᵀ` in a block band) needs only the forward substitution of its
+/// columns `[M v + h f, C_bᵀ]`: with `Y = L⁻¹ C_bᵀ` and `y₀ = L⁻¹ (M v + h f)`, its share of
+/// `S = C H⁻¹ Cᵀ` is `Yᵀ Y` and of `C H⁻¹ (M v + h f)` is `Yᵀ y₀`; then one backward
+/// substitution gives `v⁺ = L⁻ᵀ (y₀ + Y Λ)`.
 pub fn solve(
     bodies: &BodySet,
     forces: &[Vec<[f64; 3]>],
@@ -137,24 +220,64 @@ pub fn solve(
     let bodies = bodies.as_slice();
     let nb = bodies.len();
     let c = rows.nrows;
-    ws.bands.resize_with(nb, || Band::zeros(0, 0));
     ws.cols.resize_with(nb, Vec::new);
     ws.col_of.resize_with(nb, Vec::new);
+    ws.row_of.resize_with(nb, Vec::new);
+    ws.hbands.resize_with(nb, || None);
     ws.width.clear();
     // 1. Which rows touch which body: one column each.
-    for co in ws.col_of.iter_mut() {
+    for (co, ro) in ws.col_of.iter_mut().zip(ws.row_of.iter_mut()) {
         co.clear();
         co.resize(c, usize::MAX);
+        ro.clear();
+        ro.push(usize::MAX);
     }
-    let mut count = vec![1usize; nb];
+    ws.count.clear();
+    ws.count.resize(nb, 1);
     for g in &rows.groups {
         for &t in &g.terms {
             let b = rows.terms[t].body.index();
             for r in 0..g.nrows {
                 if ws.col_of[b][g.row0 + r] == usize::MAX {
-                    ws.col_of[b][g.row0 + r] = count[b];
-                    count[b] += 1;
+                    ws.col_of[b][g.row0 + r] = ws.count[b];
+                    ws.row_of[b].push(g.row0 + r);
+                    ws.count[b] += 1;
                 }
+            }
+        }
+    }
+    // Columns in order of their first non-zero unknown (`3 ×` the first control point their
+    // terms touch): a coupled body's forward substitution and `Yᵀ Y` then skip the zero
+    // leading rows of each column (the active columns at unknown `i` are a prefix).
+    ws.starts.resize_with(nb, Vec::new);
+    for (b, st) in ws.starts.iter_mut().enumerate() {
+        st.clear();
+        st.resize(ws.count[b], usize::MAX);
+        st[0] = 0;
+    }
+    for g in &rows.groups {
+        for &t in &g.terms {
+            let td = &rows.terms[t];
+            let b = td.body.index();
+            let lo = 3 * td.idx[..td.len].iter().copied().min().unwrap_or(0);
+            for r in 0..g.nrows {
+                let col = ws.col_of[b][g.row0 + r];
+                ws.starts[b][col] = ws.starts[b][col].min(lo);
+            }
+        }
+    }
+    for b in 0..nb {
+        let (st, ro, co) = (&mut ws.starts[b], &mut ws.row_of[b], &mut ws.col_of[b]);
+        ws.perm.clear();
+        ws.perm.extend(0..st.len());
+        ws.perm[1..].sort_by_key(|&j| st[j]);
+        ws.tmp_rows.clear();
+        ws.tmp_rows.extend(ws.perm.iter().map(|&j| (ro[j], st[j])));
+        for (new, &(row, start)) in ws.tmp_rows.iter().enumerate() {
+            ro[new] = row;
+            st[new] = start;
+            if row != usize::MAX {
+                co[row] = new;
             }
         }
     }
@@ -164,7 +287,7 @@ pub fn solve(
     for (b, body) in bodies.iter().enumerate() {
         let f = &mut ws.factors[b];
         match body {
-            Body::Curve(cv) if cv.material.is_none() => {
+            Body::Curve(cv) if !ws.coupled.get(b).copied().unwrap_or(false) => {
                 let p = cv.params;
                 let key = [h, p.damping, p.stretch, p.bend];
                 if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
@@ -173,8 +296,30 @@ pub fn solve(
                 }
             }
             Body::Curve(_) => {
-                body.implicit_matrix(h, &mut ws.bands[b]);
-                *f = BandCholesky::new(&ws.bands[b]).map_or(Factor::None, Factor::Coupled);
+                *f = match ws.hbands[b].take() {
+                    Some(mut band) if band.n() == 3 * body.len() => {
+                        if band.factor() {
+                            Factor::Coupled(band)
+                        } else {
+                            ws.hbands[b] = Some(band);
+                            Factor::None
+                        }
+                    }
+                    // Not assembled by `forces` (the world's integrator changed mid-step).
+                    other => {
+                        ws.hbands[b] = other;
+                        Factor::None
+                    }
+                };
+            }
+            Body::Surface(sf) if sf.params.stretch > 0.0 || sf.params.bend > 0.0 => {
+                // K constant (membrane, thin plate): H factored once per (h, γ, α, β).
+                let p = sf.params;
+                let key = [h, p.damping, p.stretch, p.bend];
+                if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
+                    let hb = sf.implicit_band(h);
+                    *f = BandCholesky::new(&hb).map_or(Factor::None, |llt| Factor::Separable { key, llt });
+                }
             }
             Body::Surface(sf) => *f = Factor::Surface(1.0 + h * sf.params.damping),
         }
@@ -185,7 +330,7 @@ pub fn solve(
         return;
     }
     for (b, body) in bodies.iter().enumerate() {
-        let (n, k) = (body.len(), count[b]);
+        let (n, k) = (body.len(), ws.count[b]);
         ws.width.push(k);
         let f = &ws.factors[b];
         if matches!(f, Factor::None) {
@@ -221,7 +366,7 @@ pub fn solve(
             }
         }
         match f {
-            Factor::Coupled(llt) => llt.solve_rows_in_place(buf, k),
+            Factor::Coupled(llt) => llt.forward_rows_from(buf, k, &ws.starts[b]),
             Factor::Separable { llt, .. } => llt.solve_rows_in_place(buf, 3 * k),
             Factor::Surface(cm) => {
                 body.mass_solve_rows(buf, 3 * k);
@@ -240,7 +385,8 @@ pub fn solve(
         }
         return;
     }
-    // 4. S = C H⁻¹ Cᵀ + D and e − C H⁻¹ (M v + h f), term by term.
+    // 4. S = C H⁻¹ Cᵀ + D and e − C H⁻¹ (M v + h f): term by term on the separable bodies,
+    //    Yᵀ Y on the coupled ones.
     if c > 0 {
         ws.s.clear();
         ws.s.resize(c * c, 0.0);
@@ -254,8 +400,10 @@ pub fn solve(
                 for (kt, &t) in g.terms.iter().enumerate() {
                     let td = &rows.terms[t];
                     let b = td.body.index();
+                    if ws.factors[b].coupled() {
+                        continue;
+                    }
                     let (k, buf, cof) = (ws.width[b], &ws.cols[b], &ws.col_of[b]);
-                    let cp = ws.factors[b].coupled();
                     let coef = &g.c[r * w3 + 3 * kt..r * w3 + 3 * kt + 3];
                     // Row r of C on this term, applied to every column of the body.
                     for i in 0..td.len {
@@ -264,13 +412,45 @@ pub fn solve(
                             if cw == 0.0 {
                                 continue;
                             }
-                            ws.rhs[row] -= cw * buf[at(cp, k, td.idx[i], a, 0)];
+                            ws.rhs[row] -= cw * buf[at(false, k, td.idx[i], a, 0)];
                             for (r2, &col) in cof.iter().enumerate() {
                                 if col != usize::MAX {
-                                    ws.s[r2 * c + row] += cw * buf[at(cp, k, td.idx[i], a, col)];
+                                    ws.s[r2 * c + row] += cw * buf[at(false, k, td.idx[i], a, col)];
                                 }
                             }
                         }
+                    }
+                }
+            }
+        }
+        for b in 0..nb {
+            if !ws.factors[b].coupled() || ws.count[b] == 1 {
+                continue;
+            }
+            let k = ws.count[b];
+            ws.gram.clear();
+            ws.gram.resize(k * k, 0.0);
+            let st = &ws.starts[b];
+            let mut m = 0;
+            for (i, yr) in ws.cols[b].chunks_exact(k).enumerate() {
+                while m < k && st[m] <= i {
+                    m += 1;
+                }
+                for c1 in 0..m {
+                    let v = yr[c1];
+                    for (gv, y2) in ws.gram[c1 * k + c1..c1 * k + m].iter_mut().zip(&yr[c1..m]) {
+                        *gv += v * y2;
+                    }
+                }
+            }
+            let ro = &ws.row_of[b];
+            for c1 in 1..k {
+                ws.rhs[ro[c1]] -= ws.gram[c1];
+                for c2 in c1..k {
+                    let v = ws.gram[c1 * k + c2];
+                    ws.s[ro[c1] * c + ro[c2]] += v;
+                    if c2 != c1 {
+                        ws.s[ro[c2] * c + ro[c1]] += v;
                     }
                 }
             }
@@ -279,19 +459,28 @@ pub fn solve(
         factor_and_solve(c, ws);
         sol.lambda.copy_from_slice(&ws.rhs);
     }
-    // 6. v⁺ = H⁻¹ (M v + h f) + Σ_r (H⁻¹ C_rᵀ) Λ_r.
+    // 6. v⁺ = H⁻¹ (M v + h f) + Σ_r (H⁻¹ C_rᵀ) Λ_r (coupled: L⁻ᵀ (y₀ + Σ_r Y_r Λ_r)).
     for (b, body) in bodies.iter().enumerate() {
         let (k, buf, cof) = (ws.width[b], &ws.cols[b], &ws.col_of[b]);
-        let cp = ws.factors[b].coupled();
         let out = &mut sol.acc[b];
         out.clear();
+        if let Factor::Coupled(llt) = &ws.factors[b] {
+            ws.lam.clear();
+            ws.lam.extend(ws.row_of[b][1..].iter().map(|&r| sol.lambda[r]));
+            let lam = &ws.lam;
+            ws.y.clear();
+            ws.y.extend(buf.chunks_exact(k).map(|yr| yr[0] + yr[1..].iter().zip(lam).map(|(a, l)| a * l).sum::<f64>()));
+            llt.backward(&mut ws.y);
+            out.extend(ws.y.chunks_exact(3).map(|v| [v[0], v[1], v[2]]));
+            continue;
+        }
         for i in 0..body.len() {
             let mut v = [0.0; 3];
             for (a, va) in v.iter_mut().enumerate() {
-                *va = buf[at(cp, k, i, a, 0)];
+                *va = buf[at(false, k, i, a, 0)];
                 for (r, &col) in cof.iter().enumerate() {
                     if col != usize::MAX {
-                        *va += buf[at(cp, k, i, a, col)] * sol.lambda[r];
+                        *va += buf[at(false, k, i, a, col)] * sol.lambda[r];
                     }
                 }
             }
