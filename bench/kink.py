@@ -20,7 +20,8 @@ Usage::
 
 ``rest`` prints the ring position and the sag at rest against the force balance, ``estar`` the
 energy ``E*(s)`` with the ring pinned at ``s`` (a ``FixedPoint``) across three knot spans around
-the balance, ``cost`` the time per step with and without the kink treatment.
+the balance, ``cost`` the CPU time per step with and without the kink treatment (steps 2000 to
+12000 of the ring sliding from 0.5 towards the balance, best of five blocks of 2000).
 """
 
 from __future__ import annotations
@@ -184,9 +185,11 @@ def cmd_cost(args):
             w.step(2000)
             best = np.inf
             for _ in range(5):
-                t0 = time.perf_counter()
+                # CPU time of this thread: on a shared machine the wall clock counts the
+                # time the scheduler gave to others (measured: 0.25 CPU utilised at load 8).
+                t0 = time.thread_time()
                 w.step(2000)
-                best = min(best, (time.perf_counter() - t0) / 2000)
+                best = min(best, (time.thread_time() - t0) / 2000)
             row.append(best)
         print(
             f"n = {n}: {1e6 * row[0]:.2f} µs/step without kink,"

@@ -179,6 +179,71 @@ impl Basis {
         Ok(Basis { kind: CurveKind::BSpline, degree: p, n, knots: Some(u), breaks, first, coef })
     }
 
+    /// Move interior knots in place (issue 15, a kink that follows a ring): the rescaled knots
+    /// `u[lo..lo + values.len()]` become `values`, the rest of the vector is kept. Only the
+    /// spans on the knot intervals `[lo − p − 1, lo + len + p)` see these knots (the functions
+    /// `N_i` with a moved knot among `u_i … u_{i+p+1}` are `i ∈ [lo − p − 1, lo + len − 1]`):
+    /// their polynomials are recomputed, `O(p² · len)`, the others are untouched. Returns the
+    /// range of spans recomputed, or `None` (nothing changed) if the knots would leave the
+    /// interior, stop being non-decreasing, exceed multiplicity `p` or change the number of
+    /// spans (then the whole basis must be rebuilt).
+    pub(crate) fn move_knots(&mut self, lo: usize, values: &[f64]) -> Option<std::ops::Range<usize>> {
+        let (p, n) = (self.degree, self.n);
+        let hi = lo + values.len();
+        let u = self.knots.as_mut()?;
+        if values.is_empty() || values.len() > MAX_SUPPORT || lo < p + 1 || hi > n {
+            return None;
+        }
+        let (before, after) = (u[lo - 1], u[hi]);
+        if values.windows(2).any(|w| w[1] < w[0]) || values[0] < before || values[values.len() - 1] > after {
+            return None;
+        }
+        // Non-empty intervals among [lo − 1, hi] before and after; multiplicities ≤ p.
+        let window = lo.saturating_sub(p + 1).max(p)..(hi + p + 1).min(n + 1);
+        let count = |u: &[f64]| (lo - 1..hi).filter(|&i| u[i + 1] > u[i]).count();
+        let old_count = count(u);
+        let mut old = [0.0; MAX_SUPPORT];
+        old[..hi - lo].copy_from_slice(&u[lo..hi]);
+        u[lo..hi].copy_from_slice(values);
+        let mut run = 1;
+        let mut bad = count(u) != old_count;
+        for k in window.start + 1..window.end {
+            run = if u[k] == u[k - 1] { run + 1 } else { 1 };
+            bad |= run > p && u[k] > 0.0 && u[k] < 1.0;
+        }
+        if bad {
+            u[lo..hi].copy_from_slice(&old[..hi - lo]);
+            return None;
+        }
+        // Knot intervals whose span polynomials change, and the span of the first of them
+        // (the intervals before `lo` are unchanged, so is the span numbering before them).
+        let (a, b) = ((lo - p - 1).max(p), (hi + p).min(n));
+        let mut span = self.breaks.partition_point(|&x| x < u[a]);
+        let first_span = span;
+        let p1 = p + 1;
+        for i in a..b {
+            if u[i + 1] <= u[i] {
+                continue;
+            }
+            let ders = quadrature::ders_basis_funs_fixed(i, u[i], p, u);
+            let base = span * p1 * p1;
+            for j in 0..p1 {
+                let mut fact = 1.0;
+                for (m, row) in ders.iter().take(p1).enumerate() {
+                    if m > 0 {
+                        fact *= m as f64;
+                    }
+                    self.coef[base + j * p1 + m] = row[j] / fact;
+                }
+            }
+            self.first[span] = i - p;
+            self.breaks[span] = u[i];
+            self.breaks[span + 1] = if i + 1 == n { 1.0 } else { u[i + 1] };
+            span += 1;
+        }
+        Some(first_span..span)
+    }
+
     /// Unclamped uniform cubic B-spline basis on `n ≥ 4` control points.
     pub fn uniform_bspline(n: usize) -> Result<Self> {
         const C: [[f64; 4]; 4] = [
@@ -352,6 +417,7 @@ fn check_degree(degree: usize) -> Result<()> {
 mod quadrature;
 use quadrature::ders_basis_funs;
 pub use quadrature::gauss_legendre;
+pub(crate) use quadrature::gauss_legendre_cached;
 
 #[cfg(test)]
 mod tests;

@@ -8,6 +8,7 @@ pub mod surface;
 use crate::basis::MAX_DERIV;
 use crate::error::{Error, Result};
 use crate::term::{param_value, BodyId, FreeVarId, FreeVars, Param, Term};
+pub(crate) use curve::KINK_SNAP;
 pub use curve::{Curve, CurveParams, MassSpec};
 pub use surface::{ClothParams, Surface, SurfaceParams};
 
@@ -230,9 +231,8 @@ impl Body {
                     // At a kink knot (issue 15) the one-sided derivatives differ: the free
                     // parameter moves along their mean, so that a frictionless ring is at rest
                     // when the tensions on its two sides are equal, R·(t⁻ + t⁺) = 0.
-                    let span = c.basis.span_of(s);
-                    if span > 0 && c.is_kink(s) {
-                        let l = c.basis.eval_in_span(span - 1, s, (k + 2).min(MAX_DERIV));
+                    if let Some(other) = c.kink_other_span(s) {
+                        let l = c.basis.eval_in_span(other, s, (k + 2).min(MAX_DERIV));
                         let mean =
                             |a: [f64; 3], b: [f64; 3]| [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])];
                         out.dv[0] = mean(out.dv[0], l.combine(k + 1, &c.q));

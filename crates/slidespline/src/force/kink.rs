@@ -156,7 +156,9 @@ pub fn follow(bodies: &mut BodySet, wraps: &mut [Wrap]) {
         let Body::Curve(curve) = body else { continue };
         // The knot is moved every step the ring moved (a lag would hold the ring: with its
         // knot left behind the curve has to turn between the two, which costs energy).
-        if curve.kinks == kinks {
+        if curve.kinks.len() == kinks.len()
+            && curve.kinks.iter().zip(&kinks).all(|(a, b)| (a - b).abs() <= crate::body::KINK_SNAP)
+        {
             continue;
         }
         if curve.set_kinks(&kinks, Some(&points), true) {

@@ -75,6 +75,19 @@ impl Springs {
         }
     }
 
+    /// [`Springs::reweight`] for the samples with `lo ≤ s_k < hi` only (the spans a moved knot
+    /// changed, issue 15): `O(log K + samples in [lo, hi))`.
+    pub(crate) fn reweight_range(&mut self, basis: &Basis, lo: f64, hi: f64) {
+        let p1 = self.support;
+        let a = self.params_s.partition_point(|&s| s < lo);
+        let b = self.params_s.partition_point(|&s| s < hi);
+        for k in a..b {
+            let e = basis.eval(self.params_s[k], 0);
+            self.first[k] = e.first;
+            self.weights[k * p1..(k + 1) * p1].copy_from_slice(&e.d[0][..p1]);
+        }
+    }
+
     /// Parameters `s_k` of the samples, increasing.
     pub fn sample_params(&self) -> &[f64] {
         &self.params_s

@@ -4,7 +4,8 @@ use crate::basis::Basis;
 use crate::error::{self, Error, Result};
 use crate::force::material::{Material, MaterialParams};
 use crate::force::springs::{SpringParams, Springs};
-use crate::math::band::{Band, BandCholesky};
+use crate::math::band::Band;
+use factor::MassFactor;
 
 /// Physical parameters of a curve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,8 +46,8 @@ pub struct Curve {
     k2: Band,
     /// `α K1 + β K2`.
     pub(crate) stiffness: Band,
-    /// `M = L Lᵀ`, factored once.
-    pub(crate) mass_llt: BandCholesky,
+    /// `M` factored: once without kinks, updated in `O(c p³)` when kinks move ([`factor`]).
+    pub(crate) mass_llt: MassFactor,
     /// `∫ b_i ds`, `(n,)`: gravity acts as `m g ∫ b_i ds`.
     pub(crate) integrals: Vec<f64>,
     pub(crate) springs: Option<Springs>,
@@ -60,6 +61,8 @@ pub struct Curve {
     k_stale: bool,
     /// First replaced interior knot of each kink (for the hysteresis of [`Curve::kinked_knots`]).
     windows: Vec<usize>,
+    /// Index in the knot vector of the first of the `p` copies of each kink.
+    kink_at: Vec<usize>,
 }
 
 /// How the mass of a material curve is given.
@@ -93,13 +96,14 @@ impl Curve {
         let k1 = basis.gram(1, 1);
         let k2 = basis.gram(2, 2);
         let stiffness = Band::combine(params.stretch, &k1, params.bend, &k2);
-        let mass_llt = BandCholesky::new(&mass).ok_or_else(|| Error::arg("points", "the mass matrix is singular"))?;
+        let mass_llt = MassFactor::band(&mass).ok_or_else(|| Error::arg("points", "the mass matrix is singular"))?;
         let springs = springs.map(|sp| Springs::new(&basis, &q, sp));
         let n = q.len();
         Ok(Curve {
             base_knots: basis.knots().map(|k| k.to_vec()),
             kinks: Vec::new(),
             windows: Vec::new(),
+            kink_at: Vec::new(),
             k_stale: false,
             integrals: basis.integrals(),
             basis,
@@ -138,7 +142,7 @@ impl Curve {
         };
         let mat = Material::new(&c.basis, &c.q, MaterialParams { density, ..material })?;
         let (mband, int) = mat.mass(c.len());
-        c.mass_llt = BandCholesky::new(&mband).ok_or_else(|| Error::arg("points", "the mass matrix is singular"))?;
+        c.mass_llt = MassFactor::band(&mband).ok_or_else(|| Error::arg("points", "the mass matrix is singular"))?;
         c.mass = mband;
         // Gravity acts as `m g ∫ b_i`: with m the total mass, `∫ b_i` becomes `∫ b_i ℓ₀ ds / L₀`.
         c.integrals = int.iter().map(|v| v / length).collect();
@@ -364,4 +368,6 @@ impl Curve {
     }
 }
 
+mod factor;
 mod kink;
+pub(crate) use kink::KINK_SNAP;
