@@ -242,3 +242,25 @@ def test_kink_argument_errors():
     assert len(w.constraints) == n0
     ring = w.add(ss.SlidingPoint(c, target=RING, s=0.5, kink=True))
     assert ring.kink is True
+
+
+def test_kink_key_in_scene_files(tmp_path):
+    """``kink = true`` on a SlidingPoint and a FixedPoint survives save and load; a non-bool
+    ``kink`` is refused naming the key. (The saved control points belong to the kinked basis
+    and are read on the curve's base knots: the reloaded shape is off by 18 mm here until the
+    file also records the kink knots: not done, see bench/RESULTS.md.)"""
+    w, c, ring = thread(21)
+    w.add(ss.FixedPoint(c, s=0.8, target=c.evaluate(0.8), kink=True))
+    w.step(200)
+    path = ss.save_scene(w, tmp_path / "kink.toml")
+    text = path.read_text()
+    assert text.count("kink = true") == 2, text
+    w2 = ss.load_scene(path).world
+    kinks = [h.kink for h in w2.constraints if isinstance(h, (ss.SlidingPoint, ss.FixedPoint))]
+    assert kinks == [False, True, True], kinks
+    again = ss.save_scene(w2, tmp_path / "again.toml").read_text()
+    assert again.count("kink = true") == 2, again
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("kink = true", 'kink = "yes"', 1))
+    with pytest.raises(ValueError, match=r"kink"):
+        ss.load_scene(bad)

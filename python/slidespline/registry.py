@@ -129,6 +129,7 @@ _CURVE = Field("body", "curve", "a curve body name", required=True)
 _TARGET = Field("target", "vector", "[x, y, z]")
 _AXES = Field("axes", "axes", "one of " + ", ".join(AXES_CHOICES))
 _ON_EXIT = Field("on_exit", "on_exit", "'release' or 'clamp'")
+_KINK = Field("kink", "bool", "true: the curve may kink here, a ring, eyelet or hole (issue 15)")
 _S = Field("s", "where", "a curve parameter in [0, 1]")
 _UV = Field("uv", "where", "surface parameters [u, v] in [0, 1]")
 _OWNERS = ("SlidingPoint", "RunningKnot")
@@ -146,16 +147,17 @@ def _fixed_point_marker(h) -> dict:
 _kind(
     name="FixedPoint",
     handle=c_.FixedPoint,
-    fields=(_BODY, _S, _UV, _TARGET, _AXES),
+    fields=(_BODY, _S, _UV, _TARGET, _AXES, _KINK),
     where="required",
     build=lambda c, bodies, refs: c_.FixedPoint(
-        bodies[c["body"]], **_where_args(c), **_opt(c, "target", "axes")
+        bodies[c["body"]], **_where_args(c), **_opt(c, "target", "axes", "kink")
     ),
     save=lambda h, name_of: {
         "body": name_of(h.curve),
         **_where_of(h),
         "target": _floats(h.target),
         "axes": h.axes,
+        **({"kink": True} if h.kink else {}),
     },
     path_property="target",
     marker=_fixed_point_marker,
@@ -200,16 +202,18 @@ _kind(
         Field("s", "where", "a curve parameter in [0, 1]"),
         Field("uv", "where", "initial surface parameters [u, v] in [0, 1]"),
         _ON_EXIT,
+        _KINK,
     ),
     where="optional",
     build=lambda c, bodies, refs: c_.SlidingPoint(
-        bodies[c["body"]], **_where_args(c), **_opt(c, "target", "on_exit")
+        bodies[c["body"]], **_where_args(c), **_opt(c, "target", "on_exit", "kink")
     ),
     save=lambda h, name_of: {
         "body": name_of(h.curve),
         "target": _floats(h.target),
         **_where_of(h),
         "on_exit": h.on_exit,
+        **({"kink": True} if h.kink else {}),
     },
     free=lambda h: ["u", "v"] if _is_surface(h.curve) else ["s"],
     path_property="target",

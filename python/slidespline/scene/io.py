@@ -234,6 +234,7 @@ _CONSTRAINT_ORDER = (
     "axes",
     "direction_only",
     "on_exit",
+    "kink",
     "stiffness",
     "active",
 )
