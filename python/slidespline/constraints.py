@@ -265,10 +265,12 @@ class SlidingPoint(_Targeted, _Sliding):
 
     ``kink=True`` (B-spline curves): the point is a frictionless ring, eyelet or hole, where the
     thread bends sharply. The curve then carries a knot of multiplicity ``degree`` that follows
-    ``s(t)`` (C⁰ there, each step's state carried over by an L² projection that keeps mass and
-    momentum), and the discrete springs that straddle it are measured through it (issue 15,
-    ``body/curve.rs`` ``set_kinks``, ``force/kink.rs``). Off by default: the paper's model, which
-    the reference tests check, is the smooth one.
+    ``s(t)`` (C⁰ there; each move updates only the ``2 degree + 1`` basis functions holding the
+    knot, their state carried over by a local L² projection that keeps the mass, the momentum
+    and the ring's point, the kinetic energy up to the square of the projection's error), and
+    the discrete springs that straddle it are measured through it (issue 15,
+    ``body/curve/kink.rs``, ``body/curve/factor.rs``, ``force/kink.rs``). Off by default: the
+    paper's model, which the reference tests check, is the smooth one.
     """
 
     def __init__(
