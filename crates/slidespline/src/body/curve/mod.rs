@@ -4,7 +4,7 @@ use crate::basis::Basis;
 use crate::error::{self, Error, Result};
 use crate::force::material::{Material, MaterialParams};
 use crate::force::springs::{SpringParams, Springs};
-use crate::math::band::{Band, BandCholesky};
+use crate::math::band::Band;
 use crate::math::block_band::BlockBand;
 use factor::MassFactor;
 
