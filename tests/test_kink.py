@@ -12,7 +12,7 @@ part w (1 − ℓ) (Irvine, *Cable Structures*, eq. 2.23):
     sag = (T_end − H) / w + w ℓ² / (8 EA).
 
 Runtime (measured, 2 shared cores, suite running): the force-balance test 54 s, the lace 8.5 s,
-E*(s) 5.4 s.
+E*(s) 5.4 s, the pull 16 s.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from tolerance import (
     KINK_ESTAR_DIP,
     KINK_FORCE_BALANCE,
     KINK_FORCE_BALANCE_41,
+    KINK_LACE_PULL,
     KINK_LACE_SAME_REST,
     ROUNDOFF,
     assert_close,
@@ -229,6 +230,26 @@ def test_lace_through_six_eyelets_has_one_rest():
     assert_close(sa * LENGTH, sb * LENGTH, KINK_LACE_SAME_REST, "eyelet parameters (m)")
     s = np.linspace(0.0, 1.0, 401)
     assert_close(ca.evaluate(s), cb.evaluate(s), KINK_LACE_SAME_REST, "lace shape at rest (m)")
+
+
+def test_lace_slides_under_a_small_pull():
+    """Frictionless eyelets give way to any pull: the lace at rest (start +0.5 m/s above), its
+    fixed end then drawn back by d = 2 mm along −x. The force balance: the straight run from
+    the end to the first eyelet grows by d, so every eyelet's material coordinate grows by d
+    (the hanging part shortens by d; its tension drops by w d = 1e-3 N of 0.3 N, which changes
+    the stretch and the sags between eyelets by a few µm, see KINK_LACE_PULL). Measured: shifts
+    2.010 to 2.023 mm; the smooth basis (kink=False) gives 1.78 to 1.96 mm, its rings held by
+    the artificial friction of issue 15."""
+    w, c, rings, _ = lace(+0.5)
+    end = next(h for h in w.constraints if isinstance(h, ss.FixedPoint))
+    before = np.array([r.s for r in rings])
+    d = 2e-3
+    end.target = (-d, 0.0, 0.0)
+    settle(w, max_time=8.0, ke_stop=1e-11)
+    assert_less(w.energies()["kinetic"], KINK_AT_REST_KE, "lace at rest after the pull")
+    shift = (np.array([r.s for r in rings]) - before) * LENGTH
+    print("eyelets' shifts (mm):", 1e3 * shift)
+    assert_close(shift, np.full(len(rings), d), KINK_LACE_PULL * d, "eyelet shifts (m)")
 
 
 def test_kink_argument_errors():

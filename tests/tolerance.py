@@ -300,15 +300,23 @@ DRIFT_MAP_REL = 1e-6
 #: the ring = weight of the hanging part): the issue's target, 1 mm.
 KINK_FORCE_BALANCE = 1e-3
 #: The same at 41 control points, where the issue's 1 mm is NOT met for the sag: measured
-#: 0.96 mm (ring) and 1.14 mm (sag), the discretisation error of the two coarser spans (2 h)
-#: that the kink's knot leaves on each side of the ring (it replaces the 3 nearest knots).
-#: Stated here instead of lowering KINK_FORCE_BALANCE.
+#: 0.96 mm (ring) and 1.14 mm (sag). The error is a fraction of one spring's length that
+#: depends on where the ring sits among the spring samples (measured with 3 / 4 samples per
+#: span: -1.27 / +0.04 mm at 41 points; bench/RESULTS.md, issue 15): the spring straddling
+#: the ring does not split its material between the two sides. Stated here instead of
+#: lowering KINK_FORCE_BALANCE.
 KINK_FORCE_BALANCE_41 = 1.5e-3
 #: Deepest trap of E*(s) (a local minimum other than the global one; J): the issue's target.
 KINK_ESTAR_DIP = 1e-6
 #: Two starts of the 6-eyelet lace vs each other at rest (ring parameters × length, control
 #: points): the issue's target, 1 mm.
 KINK_LACE_SAME_REST = 1e-3
+#: Eyelet shifts of the lace pulled back by d vs the force balance (every eyelet moves by d),
+#: relative to d: the tension drop w d changes the lace's stretch (w d / EA ~ 2e-5) and the
+#: sags between eyelets (sag ~ w a² / 8T = 2 mm over a = 0.1 m, changed by w d / T ~ 0.3 %)
+#: by well under 1 % of d (measured 0.5-1.2 %); 5 % leaves room for the rest criterion;
+#: the smooth basis misses by up to 11 % (its rings stick, issue 15).
+KINK_LACE_PULL = 5e-2
 #: Kinetic energy (J) below which the kinked thread counts as at rest for the force-balance
 #: comparison (its potential energy is ~0.13 J; a residual sway of 1e-9 J moves the ring by
 #: far less than a micrometre, measured: the ring's s varies in the 7th digit).
