@@ -14,6 +14,7 @@ pub mod arena;
 pub mod basis;
 pub mod body;
 pub mod constraint;
+pub mod contact;
 pub mod error;
 pub mod force;
 pub mod integrator;

@@ -9,12 +9,13 @@
 //! 5. integrate: semi-implicit Euler ([`crate::integrator::explicit`]), kept only if finite;
 //! 6. domain exit: free variables leaving `[0, 1]` release or clamp ([`crate::integrator::exit`]).
 //!
-//! Contact will add a stage between 2 and 4 (its unilateral rows join the same system);
-//! the implicit integrator replaces 3–5 by one saddle-point solve of its own (DESIGN §5).
+//! Contact ([`crate::contact`]) wraps stages 3–4 of either integrator: its unilateral rows
+//! join the same system, solved again until the active set settles; the implicit integrator replaces 3–5 by one saddle-point solve of its own (DESIGN §5).
 
 use crate::arena::Arena;
 use crate::body::{BodySet, Scratch};
 use crate::constraint::ConstraintSet;
+use crate::contact::ContactSet;
 use crate::force::{self, probe::Probe};
 use crate::integrator::{self, explicit, implicit, Integrator};
 use crate::settings::Settings;
@@ -51,6 +52,7 @@ pub fn step(
     bodies: &mut BodySet,
     set: &mut ConstraintSet,
     probes: &Arena<Probe>,
+    contacts: &mut ContactSet,
     settings: &Settings,
     ws: &mut Workspace,
 ) -> Option<Vec<ConstraintId>> {
@@ -71,12 +73,16 @@ pub fn step(
     set.update_moving_frames(bodies);
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
     if settings.integrator == Integrator::Implicit {
-        return implicit_stages(bodies, set, settings, ws);
+        return implicit_stages(bodies, set, contacts, settings, ws);
     }
     // 3. Transform for the free variables' resolution (eq. 12/13).
-    transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
     // 4. Solve (*) for A and λ, then σ̈, conflicts and released pins.
-    solver::solve(bodies, &ws.forces, &ws.rows, settings.linear, &mut ws.sol, &mut ws.solver);
+    // Contact (`crate::contact`): 3–4 repeated with the active contact rows until they settle.
+    let solver_ws = &mut ws.solver;
+    contacts.solve_with(bodies, set, settings, &mut ws.rows, &mut ws.forces, &mut ws.sol, |rows, forces, sol| {
+        transform::apply(rows, settings.solver, settings.epsilon());
+        solver::solve(bodies, forces, rows, settings.linear, sol, solver_ws);
+    });
     let inv_tau2 = 1.0 / (settings.tau() * settings.tau());
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), inv_tau2);
     // 5. Integrate into spare buffers; commit only if finite.
@@ -97,13 +103,18 @@ pub fn step(
 fn implicit_stages(
     bodies: &mut BodySet,
     set: &mut ConstraintSet,
+    contacts: &mut ContactSet,
     settings: &Settings,
     ws: &mut Workspace,
 ) -> Option<Vec<ConstraintId>> {
     let (h, beta) = (settings.timestep(), settings.drift());
     implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
-    transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
-    implicit::solve(bodies, &ws.forces, &mut ws.rows, h, &mut ws.sol, &mut ws.implicit);
+    // Contact (`crate::contact`): repeated with the active contact rows until they settle.
+    let implicit_ws = &mut ws.implicit;
+    contacts.solve_with(bodies, set, settings, &mut ws.rows, &mut ws.forces, &mut ws.sol, |rows, forces, sol| {
+        transform::apply(rows, settings.solver, settings.epsilon());
+        implicit::solve(bodies, forces, rows, h, sol, implicit_ws);
+    });
     // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
     if !implicit::advance(bodies, set.free(), &ws.sol, settings.solver, h, &mut ws.spare, &mut ws.free_out) {

@@ -6,6 +6,7 @@ use crate::arena::Arena;
 use crate::basis::Basis;
 use crate::body::{Body, BodySet, Curve, CurveParams, MassSpec, Surface, SurfaceParams};
 use crate::constraint::{Constraint, ConstraintSet, ConstraintSpec, FreeState, Kind};
+use crate::contact::ContactSet;
 use crate::error::{self, Error, Result};
 use crate::force::material::MaterialParams;
 use crate::force::{self, probe::Probe, springs::SpringParams};
@@ -39,6 +40,7 @@ pub struct World {
     probes: Arena<Probe>,
     conflicts: Vec<ConstraintId>,
     ws: Workspace,
+    contacts: ContactSet,
 }
 
 impl World {
@@ -52,6 +54,7 @@ impl World {
             probes: Arena::default(),
             conflicts: Vec::new(),
             ws: Workspace::default(),
+            contacts: ContactSet::default(),
         })
     }
 
@@ -218,6 +221,17 @@ impl World {
         self.constraints.max_residual(&self.bodies)
     }
 
+    // ---- obstacles and contact (`crate::contact`) -----------------------------------------
+
+    /// The obstacles, the last step's contacts and the constraints' forces.
+    pub fn contacts(&self) -> &ContactSet {
+        &self.contacts
+    }
+    /// The obstacles, to add, move or remove (each method validates).
+    pub fn contacts_mut(&mut self) -> &mut ContactSet {
+        &mut self.contacts
+    }
+
     // ---- probes ---------------------------------------------------------------------------
 
     /// Add a probe pulling `P_body(at)` toward `target` (default: where it is now); `at` is
@@ -322,8 +336,14 @@ impl World {
 
     fn step_n(&mut self, n: usize) -> Result<()> {
         for k in 0..n {
-            let out =
-                pipeline::step(&mut self.bodies, &mut self.constraints, &self.probes, &self.settings, &mut self.ws);
+            let out = pipeline::step(
+                &mut self.bodies,
+                &mut self.constraints,
+                &self.probes,
+                &mut self.contacts,
+                &self.settings,
+                &mut self.ws,
+            );
             let Some(conflicts) = out else {
                 return Err(Error::NonFinite(format!(
                     "step {} of {n} (t = {}) produced a non-finite state; the world was rolled back to before it \
