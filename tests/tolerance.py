@@ -313,3 +313,28 @@ KINK_LACE_SAME_REST = 1e-3
 #: comparison (its potential energy is ~0.13 J; a residual sway of 1e-9 J moves the ring by
 #: far less than a micrometre, measured: the ring's s varies in the 7th digit).
 KINK_AT_REST_KE = 1e-9
+
+# --- issue 10: contact and friction (tests/test_contact.py) ---------------------------------
+
+#: Penetration at rest, as a fraction of the curve's radius: the issue's target (1 %).
+CONTACT_PENETRATION_REL = 1e-2
+#: Contact forces against the weight they carry, relative: the issue's target (0.5 %).
+CONTACT_FORCE_SUM_REL = 5e-3
+#: Incline threshold: the issue's target, ±1° around atan μ (stick below, slide above).
+INCLINE_ANGLE_DEG = 1.0
+#: A rope that sticks moves less than this (m) in 0.5 s: the contacts' compliance and the
+#: implicit step's linearisation let a stuck rope creep at ~1e-6 m/s (measured); a sliding
+#: one moves ½ a t² ≥ 2 cm in that time at 1° above the threshold.
+STICK_CREEP = 1e-4
+#: Sliding acceleration on the incline against g (sin α − μ cos α): the slip force uses the
+#: normal force of the previous active-set iteration (settled to 1e-4) and the rope's own
+#: elastic waves; measured agreement 0.3 %, so 2 % separates a right Coulomb law from a
+#: wrong one (μ off by 0.01 changes a by 20 % at 1° above the threshold).
+SLIDE_ACCELERATION_REL = 2e-2
+#: `.force` of a constraint against the static load it carries (weight of a hanging rope):
+#: the rope is at rest to 1e-6 (damped), measured agreement 1e-7.
+CONSTRAINT_FORCE_REL = 1e-4
+#: A slipping contact's friction force is μ times the normal force of the previous
+#: active-set iteration, which settles to 1e-4 (contact/solve.rs SLIP_REL): |f_t| ≤ μ f_n
+#: holds to that relative amount.
+FRICTION_CONE_REL = 1e-4

@@ -21,6 +21,7 @@ from .constraints import (
     SutureNormal,
     TangentSliding,
 )
+from .obstacles import Box, Capsule, Contact, Cylinder, Obstacle, Plane, Sphere, Torus
 from .probe import Probe
 from .scene import Scene, SceneError, list_scenes, load_scene, save_scene
 from .shapes import (
@@ -40,6 +41,14 @@ from .world import ConflictWarning, World
 __version__ = "0.1.0"
 
 __all__ = [
+    "Box",
+    "Capsule",
+    "Contact",
+    "Cylinder",
+    "Obstacle",
+    "Plane",
+    "Sphere",
+    "Torus",
     "uniform_bspline_surface",
     "catmull_rom_surface",
     "bspline_surface",

@@ -85,6 +85,14 @@ class Constraint(ABC):
         """Whether this constraint was in conflict at the last step."""
         return bool(self._info().get("conflict", False))
 
+    @property
+    def force(self) -> np.ndarray:
+        """The force (N, 3-vector) this constraint applied to its (first) curve or surface in
+        the last step: ``Σ_r λ_r d_r`` over its rows; zero when inactive or not stepped yet."""
+        if self._world is None:
+            return np.zeros(3)
+        return np.array(self._world._core.constraint_force(self._id))
+
     def _require_world(self, what: str) -> None:
         if self._world is None:
             raise ValueError(f"{what}: add the {self.kind} to a world first")

@@ -11,6 +11,7 @@ from . import _core
 from ._convert import ArrayLike, _index, _number, _opt_number, _spring_fields, _vec3
 from .bodies import Curve, Surface
 from .constraints import Constraint
+from .obstacles import Obstacle
 from .probe import Probe
 from .shapes import Cloth, CurveShape, Springs, SurfaceShape
 
@@ -57,6 +58,7 @@ class World:
         self._surfaces: list[Surface] = []
         self._constraints: dict[int, Constraint] = {}
         self._probes: dict[int, Probe] = {}
+        self._obstacles: dict[int, Obstacle] = {}
         self._warned_conflict = False
         self._tau_given = tau is not None  # False: tau follows 2 * timestep
 
@@ -277,20 +279,56 @@ class World:
         return list(self._surfaces)
 
     # constraints and probes
-    def add(self, item: Constraint | Probe) -> Any:
-        """Add a constraint or a probe; returns the same handle, now bound to this world."""
-        if not isinstance(item, (Constraint, Probe)):
-            raise TypeError(f"expected a constraint or a probe, got {type(item).__name__}")
+    def add(self, item: Constraint | Probe | Obstacle) -> Any:
+        """Add a constraint, a probe or an obstacle; returns the same handle, now bound to
+        this world."""
+        if not isinstance(item, (Constraint, Probe, Obstacle)):
+            raise TypeError(
+                f"expected a constraint, a probe or an obstacle, got {type(item).__name__}"
+            )
         if item._world is not None:
             raise ValueError(f"this {type(item).__name__} is already in a world")
+        if isinstance(item, Obstacle):
+            ident = item._attach(self._core)
+            item._world, item._id = self, ident
+            self._obstacles[ident] = item
+            return item
         item._check_world(self)
         ident = item._attach(self._core)
         item._world, item._id = self, ident
         (self._probes if isinstance(item, Probe) else self._constraints)[ident] = item
         return item
 
-    def remove(self, item: Constraint | Probe) -> None:
-        """Take a constraint or probe out of the world."""
+    @property
+    def obstacles(self) -> list[Obstacle]:
+        """The obstacles in the world."""
+        return list(self._obstacles.values())
+
+    @property
+    def contact_subdivisions(self) -> int:
+        """Pieces per knot span that get a contact point each (docs/contact.md)."""
+        return self._core.contact_subdivisions
+
+    @contact_subdivisions.setter
+    def contact_subdivisions(self, value: int) -> None:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise TypeError(f"contact_subdivisions: expected an int, got {type(value).__name__}")
+        if value < 1:
+            raise ValueError(f"contact_subdivisions: must be in 1..=64, got {value}")
+        self._core.contact_subdivisions = value
+
+    def _curve_handles(self) -> dict[int, Curve]:
+        return {c._id: c for c in self._curves}
+
+    def remove(self, item: Constraint | Probe | Obstacle) -> None:
+        """Take a constraint, probe or obstacle out of the world."""
+        if isinstance(item, Obstacle):
+            if item._world is not self:
+                raise ValueError("remove: this obstacle is not in this world")
+            self._core.remove_obstacle(item._id)
+            del self._obstacles[item._id]
+            item._world, item._id = None, None
+            return
         if not isinstance(item, (Constraint, Probe)) or item._world is not self:
             raise ValueError("remove: this constraint or probe is not in this world")
         frozen = item._info()  # its last state, kept on the unbound handle

@@ -8,6 +8,7 @@
 mod bodies;
 mod constraints;
 mod convert;
+mod obstacles;
 mod world;
 
 use pyo3::prelude::*;

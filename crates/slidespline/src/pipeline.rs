@@ -79,10 +79,16 @@ pub fn step(
     // 4. Solve (*) for A and λ, then σ̈, conflicts and released pins.
     // Contact (`crate::contact`): 3–4 repeated with the active contact rows until they settle.
     let solver_ws = &mut ws.solver;
-    contacts.solve_with(bodies, set, settings, &mut ws.rows, &mut ws.forces, &mut ws.sol, |rows, forces, sol| {
-        transform::apply(rows, settings.solver, settings.epsilon());
-        solver::solve(bodies, forces, rows, settings.linear, sol, solver_ws);
-    });
+    contacts.solve_with(
+        bodies,
+        set,
+        settings,
+        &mut ws.rows,
+        &mut ws.forces,
+        &mut ws.sol,
+        |rows| transform::apply(rows, settings.solver, settings.epsilon()),
+        |rows, forces, sol| solver::solve(bodies, forces, rows, settings.linear, sol, solver_ws),
+    );
     let inv_tau2 = 1.0 / (settings.tau() * settings.tau());
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), inv_tau2);
     // 5. Integrate into spare buffers; commit only if finite.
@@ -111,10 +117,16 @@ fn implicit_stages(
     implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
     // Contact (`crate::contact`): repeated with the active contact rows until they settle.
     let implicit_ws = &mut ws.implicit;
-    contacts.solve_with(bodies, set, settings, &mut ws.rows, &mut ws.forces, &mut ws.sol, |rows, forces, sol| {
-        transform::apply(rows, settings.solver, settings.epsilon());
-        implicit::solve(bodies, forces, rows, h, sol, implicit_ws);
-    });
+    contacts.solve_with(
+        bodies,
+        set,
+        settings,
+        &mut ws.rows,
+        &mut ws.forces,
+        &mut ws.sol,
+        |rows| transform::apply(rows, settings.solver, settings.epsilon()),
+        |rows, forces, sol| implicit::solve(bodies, forces, rows, h, sol, implicit_ws),
+    );
     // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
     if !implicit::advance(bodies, set.free(), &ws.sol, settings.solver, h, &mut ws.spare, &mut ws.free_out) {

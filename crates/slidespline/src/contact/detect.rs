@@ -75,7 +75,14 @@ impl ContactSet {
         std::mem::swap(&mut self.memory, &mut self.memory_next);
         self.memory.clear();
         for c in &self.contacts {
-            let m = Memory { s: c.s, mode: c.mode, slip_dir: c.slip_dir, slip_normal: c.slip_normal };
+            // A slipping contact's friction opposes its last slip velocity.
+            let speed = norm(c.slip_velocity);
+            let slip_dir = if c.mode == Mode::Slip && speed > 0.0 {
+                [-c.slip_velocity[0] / speed, -c.slip_velocity[1] / speed, -c.slip_velocity[2] / speed]
+            } else {
+                c.slip_dir
+            };
+            let m = Memory { s: c.s, mode: c.mode, slip_dir, slip_normal: c.slip_normal };
             self.memory.insert((c.body.index(), c.obstacle.to_raw(), c.piece), m);
         }
         self.memory_next.clear();
@@ -119,6 +126,16 @@ impl ContactSet {
                         if gap >= margin {
                             continue;
                         }
+                        // Two pieces whose closest points meet at their common end give one
+                        // contact, not two equal rows.
+                        if k > 0 || span > 0 {
+                            if let Some(last) = self.contacts.last() {
+                                let same = last.body.index() == bi && last.obstacle.0 == oid && last.piece + 1 == piece;
+                                if same && (last.s - s).abs() <= 1e-9 * (b - a) {
+                                    continue;
+                                }
+                            }
+                        }
                         let mut data =
                             TermData { body: BodyId::new(bi), len: ev.len, idx: [0; MAX_TERM], w: [0.0; MAX_TERM] };
                         for j in 0..ev.len {
@@ -153,6 +170,10 @@ impl ContactSet {
                             vel: ev.combine(0, &curve.qd),
                             friction: ob.friction,
                             group: usize::MAX,
+                            flips: 0,
+                            released: false,
+                            slip_velocity: [0.0; 3],
+                            radius: r,
                         });
                     }
                 }

@@ -5,24 +5,34 @@
 //! `gap(q, s) = φ(P(s)) − r ≥ 0`, with `P(s) = Σ_i b_i(s) q_i`.
 //!
 //! **Contact points (placement rule).** Each knot span of the curve is cut into
-//! `subdivisions` equal pieces (default [`DEFAULT_SUBDIVISIONS`]); each piece `[a, b]` has at
-//! most one contact point, the closest point of the piece to the obstacle,
+//! `subdivisions` equal pieces (default [`DEFAULT_SUBDIVISIONS`] = 4); each piece `[a, b]`
+//! has at most one contact point per obstacle, the closest point of the piece to the obstacle,
 //! `s* = argmin_{s ∈ [a, b]} φ(P(s))` (Newton on `∂gap/∂s = ∇φ·P'(s) = 0` from the last
 //! step's `s*`, or from the best of three samples, with backtracking; clamped to the piece).
-//! It is a candidate when `gap(s*) < r + 2 h max_i |q̇_i|` (the piece's control points: the
+//! `s*` is the deepest point of its piece, so `gap(s*) ≥ 0` keeps the whole piece out of the
+//! obstacle. One piece per span would do for that, but where the gap is nearly flat along
+//! the curve (a rope lying on a table) the deepest point of a whole span jumps from end to end
+//! as the rope sags between supports (measured: the normal forces of a resting rope then
+//! fluctuated by ±30 % from step to step); four pieces per span follow the sag. Two pieces
+//! whose closest points meet at their common end give one contact.
+//! It is a candidate when `gap(s*) < r + 2 h max_i |q̇_i|` (the span's control points: the
 //! curve cannot travel further in one step, so nothing tunnels), after a broad phase on the
 //! span's control points (`φ` is 1-Lipschitz: the span is far when `φ(c) − R_c − r` exceeds
 //! the margin, `c`, `R_c` the centre and radius of a ball around its control points). `s*`
-//! moves continuously with the curve: a unilateral sliding constraint whose parameter is
-//! re-found every step instead of being integrated — at an interior closest point
-//! `∂gap/∂s = 0`, so the row has no `Ls` column and the parameter is held fixed during the
-//! step (at a piece end `∂gap/∂s ≠ 0`; there the point is an ordinary material point).
-//! A rope along a plane or around a drum thus gets `subdivisions` points per span in contact.
+//! moves continuously with the curve where the minimum is unique: a unilateral sliding
+//! constraint whose parameter is re-found every step instead of being integrated — at an
+//! interior closest point `∂gap/∂s = 0`, so the row has no `Ls` column and the parameter is
+//! held fixed during the step (at a piece end `∂gap/∂s ≠ 0`; there the point is an ordinary
+//! material point). A rope along a plane or around a drum thus gets up to `subdivisions`
+//! points per span in contact. They outnumber the span's own degrees of freedom (a cubic span
+//! has about one control point of its own), so the contact rows get a small compliance
+//! (`1e-4 (L M⁻¹ Lᵀ)_rr` on their diagonal instead of the constraints' `1e-8`): without it
+//! the active set cycled through splits of `λ` into opposite values of 10⁵ N on a drum.
 //!
 //! **Rows.** Each active contact is a group of its own with one term (the curve point at
 //! `s*`, weights `b_i(s*)`) and the normal row `n = ∇φ(P(s*))`, velocity level for both
 //! integrators, with the next gap `gap + h n·v⁺` asked to be `≥ (1 − β) min(gap, 0)`
-//! (`β = h/τ` explicit, the drift `β` implicit; a positive gap may close in one step:
+//! (`β = min(0.2, h/τ)` explicit, `min(0.2, drift)` implicit; a positive gap may close in one step:
 //! speculative contact, so the approach is not braked before touching):
 //!
 //! ```text
@@ -149,6 +159,14 @@ pub struct Contact {
     pub(crate) vel: [f64; 3],
     pub(crate) friction: f64,
     pub(crate) group: usize,
+    /// Stick/slip switches in this step's iteration (anti-cycling: see `solve.rs`).
+    pub(crate) flips: u8,
+    /// Released in this step's iteration (then not activated again in it).
+    pub(crate) released: bool,
+    /// Tangential velocity after the step of a slipping contact.
+    pub(crate) slip_velocity: [f64; 3],
+    /// The curve's radius.
+    pub(crate) radius: f64,
 }
 
 /// What a contact remembers from the last step (warm start).
@@ -231,6 +249,10 @@ impl ContactSet {
     /// The live contacts (pushing) of the last step, of one obstacle or of all.
     pub fn contacts(&self, of: Option<ObstacleId>) -> Vec<&Contact> {
         self.contacts.iter().filter(|c| c.mode != Mode::Off && of.is_none_or(|o| c.obstacle == o)).collect()
+    }
+    /// Every candidate of the last step (live or `Off`), of one obstacle or of all.
+    pub fn candidates(&self, of: Option<ObstacleId>) -> Vec<&Contact> {
+        self.contacts.iter().filter(|c| of.is_none_or(|o| c.obstacle == o)).collect()
     }
     /// Pieces per span.
     pub fn subdivisions(&self) -> usize {

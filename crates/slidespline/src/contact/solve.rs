@@ -9,13 +9,29 @@ use crate::constraint::ConstraintSet;
 use crate::settings::Settings;
 use crate::solver::{Group, Rows, Solution};
 
-/// A next gap below its target by more than this (m) activates a candidate: round-off of
-/// positions of order 1 m.
-const GAP_TOL: f64 = 1e-12;
+/// A next gap below its target by more than this fraction of the curve's radius, plus
+/// [`GAP_TOL`], activates a candidate (the allowed slop; the rest-penetration target is 1 %).
+const SLOP_REL: f64 = 1e-4;
+/// ... plus this (m): round-off of the solve on positions of order 1 m.
+const GAP_TOL: f64 = 1e-10;
+/// Largest fraction of a penetration removed per step. A full correction (`β = 1`) turns the
+/// penetration into an outward velocity `gap/h` that outlives the step: the curve bounces off
+/// (measured: a rope on a drum kept vibrating at 0.1–0.9 m/s); 0.2 is the usual "ERP".
+const CONTACT_DRIFT: f64 = 0.2;
+/// Regularisation of the contact rows relative to their `(L M⁻¹ Lᵀ)_rr` (the constraints'
+/// is 1e-8): a compliance that makes the contact block strictly positive definite, so that
+/// overlapping contact rows share `λ` instead of splitting it into large opposite values. At
+/// rest it leaves a penetration `h² · CONTACT_COMPLIANCE · (L M⁻¹ Lᵀ)_rr · λ / β`
+/// (explicit; `h · … · Λ/β` implicit), 1e-6 m for a 2 mm rope of 0.05 kg/m at 1 kHz.
+const CONTACT_COMPLIANCE: f64 = 1e-4;
+/// Most slip-to-stick switches of one contact in one step (anti-cycling: after them it may
+/// still go from stick to slip, never back, so the force stays in the cone). A released
+/// contact is not activated again in the same step.
+const MAX_FLIPS: u8 = 3;
 /// A tangential speed (m/s) below this has no direction: a slipping contact keeps its
 /// friction direction, and does not stick again on it.
 const SLIP_SPEED_TOL: f64 = 1e-9;
-/// A slipping contact is settled when its friction force changes by less than this fraction
+/// A slipping contact is settled when its normal force changes by less than this fraction
 /// of itself between two solves.
 const SLIP_REL: f64 = 1e-4;
 /// `|f_t| ≤ μ f_n (1 + STICK_REL)` sticks (round-off of the solve).
@@ -37,7 +53,7 @@ impl StepKind {
     pub(crate) fn of(settings: &Settings) -> Self {
         let h = settings.timestep();
         let implicit = settings.integrator == crate::integrator::Integrator::Implicit;
-        let beta = if implicit { settings.drift() } else { (h / settings.tau()).min(1.0) };
+        let beta = CONTACT_DRIFT.min(if implicit { settings.drift() } else { h / settings.tau() });
         StepKind { implicit, h, beta }
     }
 }
@@ -58,7 +74,7 @@ impl ContactSet {
     /// and their slip forces added to `forces`, until the active set settles. Without
     /// obstacles this is one call of `solve`. Afterwards the constraints' forces are read.
     #[allow(clippy::too_many_arguments)]
-    pub fn solve_with<F>(
+    pub fn solve_with<T, F>(
         &mut self,
         bodies: &BodySet,
         set: &ConstraintSet,
@@ -66,13 +82,16 @@ impl ContactSet {
         rows: &mut Rows,
         forces: &mut [Vec<[f64; 3]>],
         sol: &mut Solution,
+        mut transform: T,
         mut solve: F,
     ) where
+        T: FnMut(&mut Rows),
         F: FnMut(&mut Rows, &[Vec<[f64; 3]>], &mut Solution),
     {
         let kind = StepKind::of(settings);
         self.iterations = 1;
         if !self.detect(bodies, kind.h) {
+            transform(rows);
             solve(rows, forces, sol);
             self.read_constraint_forces(set, rows, sol, kind);
             return;
@@ -91,8 +110,17 @@ impl ContactSet {
                 f.clone_from(b);
             }
             self.append(bodies, rows, forces, kind);
+            transform(rows);
+            // The contact rows' compliance (module docs), on the diagonal of their D.
+            for g in &mut rows.groups[base_groups..] {
+                let nr = g.nrows;
+                for r in 0..nr {
+                    g.d[r * nr + r] += CONTACT_COMPLIANCE * g.s_rows[r];
+                }
+            }
             solve(rows, forces, sol);
-            if self.update(rows, sol, kind) || it == MAX_ITERATIONS {
+            let done = self.update(rows, sol, kind);
+            if done || it == MAX_ITERATIONS {
                 break;
             }
         }
@@ -172,7 +200,7 @@ impl ContactSet {
             let vn = dot(v, c.normal);
             if c.mode == Mode::Off {
                 let target = (1.0 - kind.beta) * c.gap.min(0.0);
-                if c.gap + kind.h * vn < target - GAP_TOL {
+                if !c.released && c.gap + kind.h * vn < target - SLOP_REL * c.radius - GAP_TOL {
                     c.mode = if c.friction > 0.0 { Mode::Stick } else { Mode::Normal };
                     settled = false;
                 }
@@ -184,6 +212,7 @@ impl ContactSet {
             let fnorm = lam_raw[0] * scale;
             if fnorm < 0.0 {
                 c.mode = Mode::Off;
+                c.released = true;
                 c.normal_force = 0.0;
                 c.friction_force = [0.0; 3];
                 settled = false;
@@ -206,27 +235,22 @@ impl ContactSet {
                     }
                 }
                 Mode::Slip => {
+                    // The friction force applied in this solve: μ f_n along the step's
+                    // direction (fixed within the step; the next step starts from the
+                    // direction opposite to this step's slip velocity).
+                    c.friction_force = axpy(c.friction * c.slip_normal, c.slip_dir, [0.0; 3]);
                     let vt = axpy(-vn, c.normal, v);
-                    let speed = norm(vt);
-                    if dot(vt, c.slip_dir) > SLIP_SPEED_TOL {
-                        // The friction force reversed the slip within the step: it sticks.
+                    c.slip_velocity = vt;
+                    if c.flips < MAX_FLIPS && dot(vt, c.slip_dir) > SLIP_SPEED_TOL {
+                        // The friction force would reverse the slip within the step: it sticks.
                         c.mode = Mode::Stick;
+                        c.flips += 1;
                         settled = false;
                         continue;
                     }
-                    let dir = if speed > SLIP_SPEED_TOL {
-                        [-vt[0] / speed, -vt[1] / speed, -vt[2] / speed]
-                    } else {
-                        c.slip_dir
-                    };
-                    let old = axpy(c.slip_normal, c.slip_dir, [0.0; 3]);
-                    let new = axpy(fnorm, dir, [0.0; 3]);
-                    let change = norm([new[0] - old[0], new[1] - old[1], new[2] - old[2]]);
-                    if change > SLIP_REL * fnorm.max(c.slip_normal) {
+                    if (fnorm - c.slip_normal).abs() > SLIP_REL * fnorm.max(c.slip_normal) {
                         settled = false;
                     }
-                    c.friction_force = axpy(c.friction * c.slip_normal, c.slip_dir, [0.0; 3]);
-                    c.slip_dir = dir;
                     c.slip_normal = fnorm;
                 }
                 Mode::Normal | Mode::Off => c.friction_force = [0.0; 3],
