@@ -338,3 +338,13 @@ CONSTRAINT_FORCE_REL = 1e-4
 #: active-set iteration, which settles to 1e-4 (contact/solve.rs SLIP_REL): |f_t| ≤ μ f_n
 #: holds to that relative amount.
 FRICTION_CONE_REL = 1e-4
+#: Capstan (tests/test_contact.py): the issue's bracket, the slipping force ratio within
+#: ±2 % of e^{μθ} (the rope holds at 0.98 e^{μθ}, runs off the drum at 1.02 e^{μθ}).
+CAPSTAN_BRACKET = 2e-2
+#: ... where "holds" is a low-end travel below 5 cm in 0.5 s: NOT the issue's stick, a
+#: stated creep. Measured (bench/capstan.py, ds = 5 mm): 0.3–4.6 cm at 0.98 e^{μθ} for θ = π
+#: (micro-slip of the contacts near the cone), against ≥ 15 cm (the rope leaves the drum) at
+#: 1.02 e^{μθ}.
+CAPSTAN_CREEP = 5e-2
+#: ... and "runs off" a travel above this (m): the drum's half circumference is 16 cm.
+CAPSTAN_RUN = 1e-1

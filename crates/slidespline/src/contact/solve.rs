@@ -267,7 +267,16 @@ impl ContactSet {
             if g.constraints.is_empty() {
                 continue;
             }
-            let lam_raw = g.raw_lambda(&sol.lambda[g.row0..g.row0 + g.nrows]);
+            let lam = &sol.lambda[g.row0..g.row0 + g.nrows];
+            // `λ` on the raw rows: itself (epsilon) or `N μ` (exact; allocates).
+            let exact;
+            let lam_raw: &[f64] = match g.recover {
+                crate::solver::Recover::Epsilon { .. } => lam,
+                crate::solver::Recover::Exact { .. } => {
+                    exact = g.raw_lambda(lam);
+                    &exact
+                }
+            };
             let mut r0 = 0;
             for &id in &g.constraints {
                 let Ok(c) = set.get(id) else { continue };
