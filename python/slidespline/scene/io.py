@@ -145,6 +145,11 @@ def save_scene(scene_or_world, path) -> Path:
     """
     import tomli_w
 
+    world = scene_or_world.world if isinstance(scene_or_world, Scene) else scene_or_world
+    if getattr(world, "obstacles", None):
+        # Obstacles (issue 10) are not in the scene-file format yet: refuse rather than write
+        # a different world.
+        raise ValueError("save_scene: obstacles are not in the scene-file format yet")
     if isinstance(scene_or_world, Scene):
         spec = scene_or_world.current_spec()
     else:
