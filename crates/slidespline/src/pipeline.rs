@@ -9,12 +9,13 @@
 //! 5. integrate: semi-implicit Euler ([`crate::integrator::explicit`]), kept only if finite;
 //! 6. domain exit: free variables leaving `[0, 1]` release or clamp ([`crate::integrator::exit`]).
 //!
-//! Contact will add a stage between 2 and 4 (its unilateral rows join the same system);
-//! the implicit integrator replaces 3–5 by one saddle-point solve of its own (DESIGN §5).
+//! Contact ([`crate::contact`]) wraps stages 3–4 of either integrator: its unilateral rows
+//! join the same system, solved again until the active set settles; the implicit integrator replaces 3–5 by one saddle-point solve of its own (DESIGN §5).
 
 use crate::arena::Arena;
 use crate::body::{BodySet, Scratch};
 use crate::constraint::ConstraintSet;
+use crate::contact::ContactSet;
 use crate::force::{self, probe::Probe};
 use crate::integrator::{self, explicit, implicit, Integrator};
 use crate::settings::Settings;
@@ -55,6 +56,7 @@ pub fn step(
     bodies: &mut BodySet,
     set: &mut ConstraintSet,
     probes: &Arena<Probe>,
+    contacts: &mut ContactSet,
     settings: &Settings,
     ws: &mut Workspace,
 ) -> Option<Vec<ConstraintId>> {
@@ -80,12 +82,22 @@ pub fn step(
     set.update_moving_frames(bodies);
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
     if settings.integrator == Integrator::Implicit {
-        return implicit_stages(bodies, set, probes, settings, ws);
+        return implicit_stages(bodies, set, probes, contacts, settings, ws);
     }
     // 3. Transform for the free variables' resolution (eq. 12/13).
-    transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
     // 4. Solve (*) for A and λ, then σ̈, conflicts and released pins.
-    solver::solve(bodies, &ws.forces, &ws.rows, settings.linear, &mut ws.sol, &mut ws.solver);
+    // Contact (`crate::contact`): 3–4 repeated with the active contact rows until they settle.
+    let solver_ws = &mut ws.solver;
+    contacts.solve_with(
+        bodies,
+        set,
+        settings,
+        &mut ws.rows,
+        &mut ws.forces,
+        &mut ws.sol,
+        |rows| transform::apply(rows, settings.solver, settings.epsilon()),
+        |rows, forces, sol| solver::solve(bodies, forces, rows, settings.linear, sol, solver_ws),
+    );
     let inv_tau2 = 1.0 / (settings.tau() * settings.tau());
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), inv_tau2);
     // 5. Integrate into spare buffers; commit only if finite.
@@ -107,6 +119,7 @@ fn implicit_stages(
     bodies: &mut BodySet,
     set: &mut ConstraintSet,
     probes: &Arena<Probe>,
+    contacts: &mut ContactSet,
     settings: &Settings,
     ws: &mut Workspace,
 ) -> Option<Vec<ConstraintId>> {
@@ -115,7 +128,7 @@ fn implicit_stages(
     if iterations == 1 {
         ws.implicit.newton.history.clear();
         implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
-        implicit_solve(bodies, set, settings, ws);
+        implicit_solve(bodies, set, contacts, settings, ws);
     } else {
         // Newton on backward Euler (integrator/implicit/newton.rs): iteration 0 is the
         // linearly implicit step; later ones re-linearise at the iterate q + h v^k.
@@ -134,7 +147,7 @@ fn implicit_stages(
                 rows::assemble(bodies, set, &ws.forces, 1.0 / settings.tau(), &mut ws.rows, &mut ws.asm);
             }
             ws.implicit.newton.prepare(&mut ws.rows, set.free(), settings.solver, h, beta, k == 0);
-            implicit_solve(bodies, set, settings, ws);
+            implicit_solve(bodies, set, contacts, settings, ws);
             let norm = ws.implicit.newton.record(&ws.sol, set.free(), settings.solver, h);
             if !norm.is_finite() || norm < settings.newton_tolerance() {
                 break;
@@ -152,10 +165,26 @@ fn implicit_stages(
 
 /// The transform (eq. 12/13), the saddle-point solve with `H` and the recovery of `σ̇⁺` of one
 /// (linearised) implicit system whose rows' right-hand side is set.
-fn implicit_solve(bodies: &BodySet, set: &mut ConstraintSet, settings: &Settings, ws: &mut Workspace) {
+fn implicit_solve(
+    bodies: &BodySet,
+    set: &mut ConstraintSet,
+    contacts: &mut ContactSet,
+    settings: &Settings,
+    ws: &mut Workspace,
+) {
     let (h, beta) = (settings.timestep(), settings.drift());
-    transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
-    implicit::solve(bodies, &ws.forces, &mut ws.rows, h, &mut ws.sol, &mut ws.implicit);
+    // Contact (`crate::contact`): repeated with the active contact rows until they settle.
+    let implicit_ws = &mut ws.implicit;
+    contacts.solve_with(
+        bodies,
+        set,
+        settings,
+        &mut ws.rows,
+        &mut ws.forces,
+        &mut ws.sol,
+        |rows| transform::apply(rows, settings.solver, settings.epsilon()),
+        |rows, forces, sol| implicit::solve(bodies, forces, rows, h, sol, implicit_ws),
+    );
     // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
 }
