@@ -11,6 +11,8 @@ Prints a Markdown table (paste it into bench/RESULTS.md): per-step medians for
   its largest stable step (bisected in the same run), as cost per simulated second;
 * a soak (issue 9 §3): ``step(100)`` on the shoelace before and after 10⁵ cycles of adding and
   removing a sliding point and a probe (removed slots are reused, so the step must not slow down);
+* a 10⁶-step soak of the shipped shoelace (issue 9 §2; frictionless eyelets, the divergence
+  guard on): time per step and resident memory per block of 10⁵ steps must stay flat;
 
 with the exponents fitted on log–log axes. Each case warms up, snapshots the state,
 then times ``repeats`` runs of ``steps`` steps (restoring the snapshot before each).
@@ -179,6 +181,33 @@ def soak(cycles: int, repeats: int) -> tuple[float, float, int]:
     return before, step100(), len(world.constraints)
 
 
+def rss_mb() -> float:
+    """Resident memory of this process (MB), from /proc/self/statm (Linux), else NaN."""
+    try:
+        with open("/proc/self/statm") as f:
+            pages = int(f.read().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError):
+        return float("nan")
+
+
+def soak_shoelace(steps: int, blocks: int) -> list[tuple[int, float, float, float, float]]:
+    """The shipped shoelace (its script: the hand pulls for 6 s, then holds) run for ``steps``
+    steps in ``blocks`` blocks, the divergence guard on. Per block: steps done, simulated
+    time, seconds per step, resident memory (MB), energy (J)."""
+    from slidespline.scene import load_scene
+
+    sc = load_scene("shoelace")
+    per = steps // blocks
+    rows = []
+    for b in range(blocks):
+        t0 = time.perf_counter()
+        sc.advance(steps=per)
+        dt = (time.perf_counter() - t0) / per
+        rows.append(((b + 1) * per, sc.time, dt, rss_mb(), float(sc.world.energy())))
+    return rows
+
+
 def fit_exponent(xs: list[float], ts: list[float]) -> float:
     """Slope of log t against log x (least squares)."""
     return float(np.polyfit(np.log(xs), np.log(ts), 1)[0])
@@ -204,7 +233,14 @@ def machine() -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats and smaller sweeps")
+    ap.add_argument(
+        "--soak-only", action="store_true", help="only the 10⁶-step shoelace soak (issue 9 §2)"
+    )
     args = ap.parse_args()
+    if args.soak_only:
+        print(f"Machine: {machine()}")
+        soak_table(100_000 if args.quick else 1_000_000)
+        return
     reps = 3 if args.quick else 7
 
     print(f"Machine: {machine()}\n")
@@ -308,6 +344,18 @@ def main() -> None:
         f"| sliding point + probe, added and removed | {cycles:,} | {fmt(before)} "
         f"| {fmt(after)} | {live} |"
     )
+
+    soak_table(100_000 if args.quick else 1_000_000)
+
+
+def soak_table(total: int) -> None:
+    print(
+        f"\n| soak (issue 9 §2), shipped shoelace, {total:,} steps | steps | simulated time "
+        "| per step | resident memory | energy |"
+    )
+    print("|---|---|---|---|---|---|")
+    for done, t, dt, mb, e in soak_shoelace(total, 10):
+        print(f"| block | {done:,} | {t:,.1f} s | {fmt(dt)} | {mb:.1f} MB | {e:.4g} J |")
 
 
 if __name__ == "__main__":

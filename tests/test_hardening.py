@@ -201,9 +201,10 @@ def test_cli_integer_beyond_float_is_one_line(tmp_path, capsys):
 
 
 def test_cli_run_that_diverges_exits_2_with_one_line(tmp_path, capsys):
-    """§2, CLI half: a run whose step produces a non-finite state (stiffness 1e9 on 1 µg with
-    h = 10 ms: h * omega ~ 1e7, far beyond the explicit limit 2) ends with status 2 and one
-    line giving the simulated time, not status 0."""
+    """§2, CLI half: a run whose step cannot be stable (stiffness 1e9 on 1 µg with h = 10 ms:
+    h * omega ~ 1e7, far beyond the explicit limit 2) warns when the scene is built, naming
+    ``timestep``, then ends with status 2 and one error line giving the simulated time (the
+    divergence guard's or the non-finite check's), not status 0."""
     text = """
 [world]
 timestep = 0.01
@@ -214,8 +215,14 @@ mass = 1e-6
 stretch = 1e9
 generator = {type = "circle", radius = 1.0, n = 12}
 """
-    msg = one_line_error(capsys, "run", scene(tmp_path, text), "--steps", "100", "-q")
-    assert "simulation failed at t = " in msg and "non-finite" in msg
+    code = cli.main(["run", scene(tmp_path, text), "--steps", "100", "-q"])
+    out, err = capsys.readouterr()
+    assert code == 2, (code, out, err)
+    assert "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    assert lines[0].startswith("slidespline: warning: timestep: 1e-2 s cannot be stable"), err
+    assert len(lines) == 2 and lines[1].startswith("slidespline: error: simulation failed at t = ")
+    assert "diverged" in lines[1] or "non-finite" in lines[1], err
 
 
 def test_cli_engine_error_mid_run_is_one_line(tmp_path, capsys, monkeypatch):

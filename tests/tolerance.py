@@ -313,3 +313,42 @@ KINK_LACE_SAME_REST = 1e-3
 #: comparison (its potential energy is ~0.13 J; a residual sway of 1e-9 J moves the ring by
 #: far less than a micrometre, measured: the ring's s varies in the 7th digit).
 KINK_AT_REST_KE = 1e-9
+
+# --- issue 9 §2: divergence guard (tests/test_divergence.py) --------------------------------
+#: The engine's explicit limit 2/omega_max (power iteration, 60 iterations, central differences
+#: of the forces) vs a dense generalised eigen-solve: measured below 1e-4 relative on ropes of
+#: 8-60 control points; 1 % leaves room for the slow convergence on longer chains and still
+#: tells a factor sqrt(2) apart.
+STABLE_STEP_REL = 1e-2
+#: hint(4 k) / hint(k) = 1/2 for forces linear in k at the same state; the two hints are taken
+#: at the two runs' rolled-back states (different tensions: the springs' geometric stiffness
+#: differs), measured within 1 % of 1/2; 5 % refuses a ratio of 1/sqrt(2) or 1/4.
+HINT_SCALING_REL = 5e-2
+#: Growth of the energy in one step that marks the onset of the shoelace's explosion (from
+#: t = 1 s on, the hand's work changes the energy by ~1e-4 of itself per step; at the onset it
+#: grows by 6 %, 23 %, 280 % in successive steps).
+ONSET_STEP_GROWTH = 1.05
+#: The guard checks every 8 steps (guard::CHECK_EVERY) and flags within a check or two of the
+#: onset of a fast blow-up (measured: 2-10 steps after it on the shoelace, 14-18 steps on the
+#: ropes stepped at 1-1.6 times their limit): 3 checks.
+ONSET_LATE_STEPS = 24
+#: Energy after the rollback vs the unguarded run's energy at the same step (the same
+#: deterministic run up to the rollback point; only the order of the guard's reads differs).
+ROLLBACK_ENERGY_REL = 1e-9
+#: Onset at the stability edge: the energy above its initial value by this fraction of m g L.
+#: The stable undamped ropes of the sweep (step 0.3-0.65 of the rest-state limit: the swing's
+#: tension lowers the true limit) swing by up to 0.107 m g L (measured; the true energy of
+#: semi-implicit Euler oscillates, and the springs stay explicit in the implicit step too);
+#: the diverging ones pass 0.2 m g L and go on to 0.85-1e300 m g L.
+EDGE_ONSET_FRACTION = 0.2
+#: Steps from that onset to the guard's error at the stability edge, for the configurations
+#: below the rest-state limit that diverge slowly (the swing's tension lowers the limit; the
+#: energy doubles every few hundred steps): measured 12, 78, 572 (explicit 0.7, 0.8, 0.9) and
+#: 2 036, 30, 58 (implicit 0.7, 0.8, 0.9) steps after 0.2 m g L, with the guard's tolerances
+#: (0.5 S on the shadow energy, 1.0 S on the true one; S ~ 0.5 m g L here). NOT the few-step
+#: detection of the fast blow-ups (those meet ONSET_LATE_STEPS: measured 14-18 steps at factors
+#: 1.0-1.6); the issue's finding was 300-2 700 steps late or never. Stated, not hidden.
+EDGE_LATE_STEPS = 2_100
+#: Size bound (m) of the rolled-back rope (length 1 m, fixed at one end): the issue's rollback
+#: went to 1e154 m.
+EDGE_ROLLBACK_SIZE = 3.0

@@ -9,12 +9,38 @@ use pyo3::types::PyDict;
 use slidespline::constraint::FreeVar;
 use slidespline::{BodyId, ConstraintId, Error, ProbeId};
 
-/// `NonFinite` → `RuntimeError`, everything else → `ValueError`, with the engine's message.
+pyo3::create_exception!(
+    _core,
+    DivergenceError,
+    PyRuntimeError,
+    "A run diverged (issue 9 §2): the world was rolled back to the last good state; the message \
+     names the quantity, the step and time, and the largest stable explicit step."
+);
+
+/// `NonFinite` → `RuntimeError`, `Diverged` → `DivergenceError` (a `RuntimeError`),
+/// everything else → `ValueError`, with the engine's message.
 pub fn py_err(e: Error) -> PyErr {
     match e {
         Error::NonFinite(m) => PyRuntimeError::new_err(m),
+        Error::Diverged(m) => DivergenceError::new_err(m),
         other => PyValueError::new_err(other.to_string()),
     }
+}
+
+/// The engine's stability warnings (a time step beyond the bodies' explicit limit, set when a
+/// body is added or the step or the integrator changes) as Python `RuntimeWarning`s.
+pub fn emit_warnings(w: &mut slidespline::World) -> PyResult<()> {
+    let msgs = w.take_warnings();
+    if msgs.is_empty() {
+        return Ok(());
+    }
+    Python::attach(|py| {
+        for m in msgs {
+            let c = std::ffi::CString::new(m.replace('\0', " ")).unwrap_or_default();
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(), &c, 2)?;
+        }
+        Ok(())
+    })
 }
 
 /// Parse an enum name (solver, linear solver, on-exit, axes, curve kind).

@@ -17,6 +17,7 @@ use pyo3::prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<world::World>()?;
     m.add_class::<world::Snapshot>()?;
+    m.add("DivergenceError", m.py().get_type::<convert::DivergenceError>())?;
     m.add("DEFAULT_EPSILON", slidespline::settings::DEFAULT_EPSILON)?;
     m.add("DEFAULT_TAU_STEPS", slidespline::settings::DEFAULT_TAU_STEPS)?;
     Ok(())

@@ -3,7 +3,7 @@
 
 use crate::bodies::{self, CurveArgs, SurfaceArgs};
 use crate::constraints::{self as cons, on_exit, side, ProbeEdit};
-use crate::convert::{body, cid, cid_out, parse, pid, pid_out, py_err, to_array};
+use crate::convert::{body, cid, cid_out, emit_warnings, parse, pid, pid_out, py_err, to_array};
 use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -56,7 +56,35 @@ impl World {
     }
     #[setter]
     fn set_timestep(&mut self, h: f64) -> PyResult<()> {
-        self.inner.settings_mut().set_timestep(h).map_err(py_err)
+        self.inner.set_timestep(h).map_err(py_err)?;
+        emit_warnings(&mut self.inner)
+    }
+    /// Whether a time step beyond the bodies' stability limit gives a warning at set time.
+    #[getter]
+    fn timestep_check(&self) -> bool {
+        self.inner.timestep_check()
+    }
+    #[setter]
+    fn set_timestep_check(&mut self, on: bool) {
+        self.inner.set_timestep_check(on)
+    }
+    /// Whether the divergence guard's energy check runs (issue 9 §2).
+    #[getter]
+    fn divergence_check(&self) -> bool {
+        self.inner.divergence_check()
+    }
+    #[setter]
+    fn set_divergence_check(&mut self, on: bool) {
+        self.inner.set_divergence_check(on)
+    }
+    /// The largest stable step of `integrator` (default: the world's) for the bodies now.
+    #[pyo3(signature = (integrator=None))]
+    fn stable_timestep(&mut self, integrator: Option<&str>) -> PyResult<f64> {
+        let i = match integrator {
+            Some(s) => parse(s)?,
+            None => self.inner.settings().integrator,
+        };
+        Ok(self.inner.stable_timestep(i))
     }
     #[getter]
     fn gravity(&self) -> [f64; 3] {
@@ -90,8 +118,8 @@ impl World {
     }
     #[setter]
     fn set_integrator(&mut self, s: &str) -> PyResult<()> {
-        self.inner.settings_mut().integrator = parse(s)?;
-        Ok(())
+        self.inner.set_integrator(parse(s)?).map_err(py_err)?;
+        emit_warnings(&mut self.inner)
     }
     #[getter]
     fn drift(&self) -> f64 {
@@ -178,7 +206,9 @@ impl World {
         springs: Option<(f64, f64, usize)>,
     ) -> PyResult<usize> {
         let params = CurveParams { mass, stretch, bend, damping };
-        bodies::add_curve(&mut self.inner, CurveArgs { kind, points, degree, knots, params, springs })
+        let id = bodies::add_curve(&mut self.inner, CurveArgs { kind, points, degree, knots, params, springs })?;
+        emit_warnings(&mut self.inner)?;
+        Ok(id)
     }
     #[pyo3(signature = (kind, points, degree, knots, density, mass, stretch, bend, damping, springs, stretch_stiffness, bend_stiffness, radius))]
     #[allow(clippy::too_many_arguments)]
@@ -205,12 +235,14 @@ impl World {
         };
         let material = MaterialParams { density: 1.0, stretch_stiffness, bend_stiffness, radius };
         let params = CurveParams { mass: 1.0, stretch, bend, damping };
-        bodies::add_material_curve(
+        let id = bodies::add_material_curve(
             &mut self.inner,
             CurveArgs { kind, points, degree, knots, params, springs },
             spec,
             material,
-        )
+        )?;
+        emit_warnings(&mut self.inner)?;
+        Ok(id)
     }
     fn curve_points<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_array(py, self.inner.curve(body(id)).map_err(py_err)?.control_points())
@@ -267,7 +299,10 @@ impl World {
         cloth: Option<(f64, f64, f64, usize)>,
     ) -> PyResult<usize> {
         let params = SurfaceParams { mass, stretch, bend, damping };
-        bodies::add_surface(&mut self.inner, SurfaceArgs { kinds, grid, nu, nv, degree, knots, params, cloth })
+        let id =
+            bodies::add_surface(&mut self.inner, SurfaceArgs { kinds, grid, nu, nv, degree, knots, params, cloth })?;
+        emit_warnings(&mut self.inner)?;
+        Ok(id)
     }
     fn set_body_state(&mut self, id: usize, which: &str, x: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
         bodies::set_body_state(&mut self.inner, id, which, x)

@@ -17,6 +17,10 @@ pub enum Error {
     UnknownHandle(String),
     /// A step produced a non-finite state; the world was rolled back.
     NonFinite(String),
+    /// The run diverged (energy beyond what the external work allows, issue 9 §2); the world
+    /// was rolled back to the last state that passed the check. The message names the
+    /// quantity, its value, the step and time, and the largest stable step.
+    Diverged(String),
 }
 
 impl Error {
@@ -31,7 +35,7 @@ impl fmt::Display for Error {
         match self {
             Error::InvalidArgument { arg, msg } => write!(f, "{arg}: {msg}"),
             Error::UnknownHandle(msg) => write!(f, "{msg}"),
-            Error::NonFinite(msg) => write!(f, "{msg}"),
+            Error::NonFinite(msg) | Error::Diverged(msg) => write!(f, "{msg}"),
         }
     }
 }

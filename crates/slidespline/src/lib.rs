@@ -16,6 +16,7 @@ pub mod body;
 pub mod constraint;
 pub mod error;
 pub mod force;
+pub mod guard;
 pub mod integrator;
 pub mod math;
 pub mod pipeline;

@@ -7,6 +7,8 @@
 //! 3. transform for `epsilon` (eq. 13) or `exact` (system 12, [`crate::solver::transform`]);
 //! 4. solve (*) for `A`, `λ` ([`crate::solver::schur`] or [`crate::solver::kkt`]), then `σ̈`;
 //! 5. integrate: semi-implicit Euler ([`crate::integrator::explicit`]), kept only if finite;
+//!    the work of the moving targets over the step is kept for the divergence guard
+//!    ([`crate::guard`], which `World::step` runs around this function);
 //! 6. domain exit: free variables leaving `[0, 1]` release or clamp ([`crate::integrator::exit`]).
 //!
 //! Contact will add a stage between 2 and 4 (its unilateral rows join the same system);
@@ -16,6 +18,7 @@ use crate::arena::Arena;
 use crate::body::{BodySet, Scratch};
 use crate::constraint::ConstraintSet;
 use crate::force::{self, probe::Probe};
+use crate::guard;
 use crate::integrator::{self, explicit, implicit, Integrator};
 use crate::settings::Settings;
 use crate::solver::rows::{self, AssembleWs, Rows};
@@ -35,6 +38,17 @@ pub struct Workspace {
     free_out: Vec<(FreeVarId, f64, f64)>,
     implicit: implicit::ImplicitWs,
     wraps: Vec<force::kink::Wrap>,
+    /// `v · B(q)` at the state the last step started from (the divergence guard's shadow
+    /// energy, [`crate::guard`]).
+    pub(crate) vdotb: f64,
+    /// The stabilisation energy at that state ([`crate::guard::stabilisation_energy`]).
+    pub(crate) stab: f64,
+    /// Whether this step starts at a state the guard checks (then `stab` is computed).
+    pub(crate) want_stab: bool,
+    /// Work of the moving targets over the last step ([`crate::guard::target_work`]).
+    pub(crate) work: f64,
+    targets: guard::Targets,
+    steps: u64,
 }
 
 impl Workspace {
@@ -67,6 +81,7 @@ pub fn step(
     // Springs that straddle a ring with `kink` on are measured through it (issue 15).
     set.kink_wraps(&mut ws.wraps);
     force::kink::apply(bodies, &mut ws.wraps, Some(&mut ws.forces));
+    ws.vdotb = guard::power(bodies, &ws.forces);
     // 2. Constraint rows (eq. 8–10); frames that follow a surface are re-read first.
     set.update_moving_frames(bodies);
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
@@ -75,6 +90,9 @@ pub fn step(
     }
     // 3. Transform for the free variables' resolution (eq. 12/13).
     transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
+    if ws.want_stab {
+        ws.stab = guard::stabilisation_energy(&ws.rows, inv_tau * inv_tau);
+    }
     // 4. Solve (*) for A and λ, then σ̈, conflicts and released pins.
     solver::solve(bodies, &ws.forces, &ws.rows, settings.linear, &mut ws.sol, &mut ws.solver);
     let inv_tau2 = 1.0 / (settings.tau() * settings.tau());
@@ -85,6 +103,8 @@ pub fn step(
         return None;
     }
     explicit::commit(bodies, &mut ws.spare);
+    ws.steps += 1;
+    ws.work = guard::target_work(set, &ws.rows, &ws.sol.lambda, 1.0, inv_tau * inv_tau, &mut ws.targets, ws.steps);
     // 6. Domain exit (paper §8).
     integrator::exit(set.free_mut(), &ws.free_out);
     Some(std::mem::take(&mut ws.sol.conflicts))
@@ -103,6 +123,9 @@ fn implicit_stages(
     let (h, beta) = (settings.timestep(), settings.drift());
     implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
     transform::apply(&mut ws.rows, settings.solver, settings.epsilon());
+    if ws.want_stab {
+        ws.stab = guard::stabilisation_energy(&ws.rows, (beta / h).powi(2));
+    }
     implicit::solve(bodies, &ws.forces, &mut ws.rows, h, &mut ws.sol, &mut ws.implicit);
     // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
@@ -110,6 +133,8 @@ fn implicit_stages(
         return None;
     }
     explicit::commit(bodies, &mut ws.spare);
+    ws.steps += 1;
+    ws.work = guard::target_work(set, &ws.rows, &ws.sol.lambda, 1.0 / h, (beta / h).powi(2), &mut ws.targets, ws.steps);
     integrator::exit(set.free_mut(), &ws.free_out);
     Some(std::mem::take(&mut ws.sol.conflicts))
 }

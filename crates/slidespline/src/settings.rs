@@ -43,7 +43,7 @@ impl Settings {
     /// Time step `h` and gravity `g`; `epsilon` solver, default `ε` and `τ`, automatic factorisation.
     pub fn new(h: f64, gravity: [f64; 3]) -> Result<Self> {
         Ok(Settings {
-            h: error::positive("timestep", h)?,
+            h: check_timestep(h)?,
             gravity: error::finite3("gravity", gravity)?,
             solver: SolverKind::Epsilon,
             epsilon: DEFAULT_EPSILON,
@@ -59,7 +59,7 @@ impl Settings {
     }
     /// Change the time step (keeps an explicit `τ` stable or refuses).
     pub fn set_timestep(&mut self, h: f64) -> Result<()> {
-        error::positive("timestep", h)?;
+        check_timestep(h)?;
         if let Some(tau) = self.tau {
             check_tau(tau, h)?;
         }
@@ -133,6 +133,26 @@ impl Settings {
         self.drift = beta;
         Ok(())
     }
+}
+
+/// Largest time step of any world, 1 s (the scene files' range, `scene/limits.py`). No body
+/// of this engine is stable beyond it with the explicit integrator unless its stiffness over
+/// mass is below 4 s⁻² (`h < 2/ω`); per-body bounds are checked when a body is added or the
+/// step or integrator changes (`World::check_timestep`, [`crate::guard::stable_timestep`]).
+pub const MAX_TIMESTEP: f64 = 1.0;
+
+fn check_timestep(h: f64) -> Result<f64> {
+    error::positive("timestep", h)?;
+    if h > MAX_TIMESTEP {
+        return Err(Error::arg(
+            "timestep",
+            format!(
+                "{h:e} s is above the largest accepted step {MAX_TIMESTEP} s (a step cannot be stable beyond it \
+                 for the bodies' stiffness and mass; the explicit limit is 2/omega_max)"
+            ),
+        ));
+    }
+    Ok(h)
 }
 
 fn check_tau(tau: f64, h: f64) -> Result<()> {

@@ -9,6 +9,8 @@ use crate::constraint::{Constraint, ConstraintSet, ConstraintSpec, FreeState, Ki
 use crate::error::{self, Error, Result};
 use crate::force::material::MaterialParams;
 use crate::force::{self, probe::Probe, springs::SpringParams};
+use crate::guard::{self, Guard};
+use crate::integrator::Integrator;
 use crate::pipeline::{self, Workspace};
 use crate::settings::Settings;
 use crate::term::{BodyId, ConstraintId, FreeVar, FreeVars, ProbeId};
@@ -39,6 +41,9 @@ pub struct World {
     probes: Arena<Probe>,
     conflicts: Vec<ConstraintId>,
     ws: Workspace,
+    guard: Guard,
+    timestep_check: bool,
+    warnings: Vec<String>,
 }
 
 impl World {
@@ -52,6 +57,9 @@ impl World {
             probes: Arena::default(),
             conflicts: Vec::new(),
             ws: Workspace::default(),
+            guard: Guard::default(),
+            timestep_check: true,
+            warnings: Vec::new(),
         })
     }
 
@@ -61,9 +69,78 @@ impl World {
     pub fn settings(&self) -> &Settings {
         &self.settings
     }
-    /// The settings, to change (each setter validates).
+    /// The settings, to change (each setter validates). [`World::set_timestep`] and
+    /// [`World::set_integrator`] also check the step against the bodies' stiffness and mass.
     pub fn settings_mut(&mut self) -> &mut Settings {
+        self.guard.reset();
         &mut self.settings
+    }
+    /// Change the time step (refused above [`crate::settings::MAX_TIMESTEP`]); a step that
+    /// cannot be stable for the bodies with the current integrator ([`World::check_timestep`])
+    /// is accepted with a warning naming `timestep` ([`World::take_warnings`]).
+    pub fn set_timestep(&mut self, h: f64) -> Result<()> {
+        let mut s = self.settings;
+        s.set_timestep(h)?;
+        self.warn_timestep(h, self.settings.integrator);
+        self.guard.reset();
+        self.settings = s;
+        Ok(())
+    }
+    /// Change the integrator; a time step that cannot be stable with it for the bodies gives
+    /// a warning naming `timestep`.
+    pub fn set_integrator(&mut self, integrator: Integrator) -> Result<()> {
+        self.warn_timestep(self.settings.timestep(), integrator);
+        self.guard.reset();
+        self.settings.integrator = integrator;
+        Ok(())
+    }
+    /// Warnings given since the last call (a time step beyond the bodies' stability limit:
+    /// the step is kept, as tests of one step and studies of the limit need it; the divergence
+    /// guard then catches the blow-up where it starts).
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
+    fn warn_timestep(&mut self, h: f64, integrator: Integrator) {
+        if let Err(e) = self.check_timestep(h, integrator) {
+            self.warnings.push(e.to_string());
+        }
+    }
+    /// The largest stable step of `integrator` for the bodies at their current state
+    /// (`2/ω_max`, [`guard::stable_timestep`]; infinite when no force bounds it).
+    pub fn stable_timestep(&mut self, integrator: Integrator) -> f64 {
+        self.bodies
+            .as_mut_slice()
+            .iter_mut()
+            .map(|b| guard::stable_timestep(b, integrator))
+            .fold(f64::INFINITY, f64::min)
+    }
+    /// Refuse a time step `h` that cannot be stable with `integrator` for the bodies.
+    pub fn check_timestep(&mut self, h: f64, integrator: Integrator) -> Result<()> {
+        if !self.timestep_check {
+            return Ok(());
+        }
+        for (k, b) in self.bodies.as_mut_slice().iter_mut().enumerate() {
+            check_body_timestep(h, integrator, b, k)?;
+        }
+        Ok(())
+    }
+    /// Whether a time step beyond the bodies' stability limit gives a warning when it is set, a
+    /// body is added or the integrator changes (default on).
+    pub fn timestep_check(&self) -> bool {
+        self.timestep_check
+    }
+    /// Turn the set-time warning on or off.
+    pub fn set_timestep_check(&mut self, on: bool) {
+        self.timestep_check = on;
+    }
+    /// Whether the divergence guard's energy check runs ([`crate::guard`]; default on).
+    pub fn divergence_check(&self) -> bool {
+        self.guard.enabled
+    }
+    /// Turn the divergence guard's energy check on or off (non-finite states are always caught).
+    pub fn set_divergence_check(&mut self, on: bool) {
+        self.guard.reset();
+        self.guard.enabled = on;
     }
     /// Simulated time.
     pub fn time(&self) -> f64 {
@@ -89,7 +166,20 @@ impl World {
         params: CurveParams,
         springs: Option<SpringParams>,
     ) -> Result<BodyId> {
-        Ok(self.bodies.push(Body::Curve(Box::new(Curve::new(basis, q, params, springs)?))))
+        self.push_body(Body::Curve(Box::new(Curve::new(basis, q, params, springs)?)))
+    }
+    /// Push a body, with a warning if the time step cannot be stable for it
+    /// ([`World::check_timestep`]).
+    fn push_body(&mut self, mut body: Body) -> Result<BodyId> {
+        if self.timestep_check {
+            if let Err(e) =
+                check_body_timestep(self.settings.timestep(), self.settings.integrator, &mut body, self.bodies.len())
+            {
+                self.warnings.push(e.to_string());
+            }
+        }
+        self.guard.reset();
+        Ok(self.bodies.push(body))
     }
     /// Add a curve with a physical material (rest shape = `q`; see
     /// [`crate::force::material`]); returns its id.
@@ -103,7 +193,7 @@ impl World {
         material: MaterialParams,
     ) -> Result<BodyId> {
         let c = Curve::with_material(basis, q, params, springs, mass, material)?;
-        Ok(self.bodies.push(Body::Curve(Box::new(c))))
+        self.push_body(Body::Curve(Box::new(c)))
     }
     /// Add a surface on bases `bu × bv` through the control grid `q` (row by row); returns its id.
     pub fn add_surface(
@@ -114,7 +204,7 @@ impl World {
         params: SurfaceParams,
         cloth: Option<ClothParams>,
     ) -> Result<BodyId> {
-        Ok(self.bodies.push(Body::Surface(Box::new(Surface::new(bu, bv, q, params, cloth)?))))
+        self.push_body(Body::Surface(Box::new(Surface::new(bu, bv, q, params, cloth)?)))
     }
     /// The bodies.
     pub fn bodies(&self) -> &BodySet {
@@ -130,6 +220,7 @@ impl World {
     }
     /// A curve by id, mutable.
     pub fn curve_mut(&mut self, id: BodyId) -> Result<&mut Curve> {
+        self.guard.reset();
         self.bodies.curve_mut(id)
     }
     /// A surface by id.
@@ -138,6 +229,7 @@ impl World {
     }
     /// A surface by id, mutable.
     pub fn surface_mut(&mut self, id: BodyId) -> Result<&mut Surface> {
+        self.guard.reset();
         self.bodies.surface_mut(id)
     }
 
@@ -146,6 +238,7 @@ impl World {
     /// Add a constraint of any kind (see [`ConstraintSpec`]); returns its id.
     pub fn add_constraint(&mut self, spec: &ConstraintSpec) -> Result<ConstraintId> {
         let built = spec.build(&self.bodies, &self.constraints)?;
+        self.guard.reset();
         Ok(self.constraints.insert(built))
     }
     /// The constraints and their free variables.
@@ -170,6 +263,7 @@ impl World {
     }
     /// Remove a constraint and the free variables it owns (refused while another shares one).
     pub fn remove_constraint(&mut self, id: ConstraintId) -> Result<()> {
+        self.guard.reset();
         self.constraints.remove(id)
     }
     /// Whether a constraint takes part in the solve.
@@ -178,11 +272,13 @@ impl World {
     }
     /// Enable or disable a constraint; enabling clears the "exited" state of its free variables.
     pub fn set_active(&mut self, id: ConstraintId, active: bool) -> Result<()> {
+        self.guard.reset();
         self.constraints.set_active(id, active)
     }
     /// Let the curve kink at a sliding or fixed point (issue 15): springs straddling it are
     /// measured through it ([`crate::force::kink`]).
     pub fn set_kink(&mut self, id: ConstraintId, on: bool) -> Result<()> {
+        self.guard.reset();
         self.constraints.set_kink(id, on)
     }
     /// Whether the curve may kink at this constraint.
@@ -195,10 +291,12 @@ impl World {
     }
     /// Set the value of one of a constraint's free variables (`which` = 0 or 1).
     pub fn set_free_value(&mut self, id: ConstraintId, which: usize, value: f64) -> Result<()> {
+        self.guard.reset();
         self.constraints.set_free_value(id, which, value)
     }
     /// Set value, rate and end flags of one of a constraint's free variables (a reload).
     pub fn set_free_state(&mut self, id: ConstraintId, which: usize, state: FreeState) -> Result<()> {
+        self.guard.reset();
         self.constraints.set_free_state(id, which, state)
     }
     /// Constraints whose rows could not be satisfied together in the last step.
@@ -230,6 +328,7 @@ impl World {
         stiffness: f64,
     ) -> Result<ProbeId> {
         let probe = Probe::new(&self.bodies, self.constraints.free(), body, at, target, stiffness)?;
+        self.note_probe_edit();
         Ok(ProbeId(self.probes.insert(probe)))
     }
     /// A probe by id.
@@ -238,11 +337,25 @@ impl World {
     }
     /// A probe by id, mutable (the caller validates what it writes).
     pub fn probe_mut(&mut self, id: ProbeId) -> Result<&mut Probe> {
+        self.note_probe_edit();
         self.probes.get_mut(id.0).ok_or_else(|| unknown_probe(id))
     }
     /// Remove a probe (its slot is reused).
     pub fn remove_probe(&mut self, id: ProbeId) -> Result<()> {
+        self.note_probe_edit();
         self.probes.remove(id.0).map(|_| ()).ok_or_else(|| unknown_probe(id))
+    }
+    /// The probes' energy now.
+    fn probe_energy(&self) -> f64 {
+        self.probes.values().map(|p| p.energy(&self.bodies, self.constraints.free())).sum()
+    }
+    /// Before a probe is added, changed or removed: the guard counts the change of the
+    /// probes' energy it causes as work done from outside (a drag in the viewer), measured at
+    /// the next step.
+    fn note_probe_edit(&mut self) {
+        if self.guard.probe_before.is_none() {
+            self.guard.probe_before = Some(self.probe_energy());
+        }
     }
     /// Ids of the probes.
     pub fn probe_ids(&self) -> Vec<ProbeId> {
@@ -299,6 +412,7 @@ impl World {
         if !self.constraints.restore_free(&s.free) {
             return Err(other());
         }
+        self.guard.reset();
         self.time = s.time;
         for (k, (b, (q, qd))) in self.bodies.as_mut_slice().iter_mut().zip(&s.bodies).enumerate() {
             // The saved control points belong to the basis with the saved kink knots.
@@ -314,29 +428,136 @@ impl World {
 
     // ---- dynamics -------------------------------------------------------------------------
 
-    /// Run `n` steps. A step that produces a non-finite state is undone (the world is as
-    /// it was before that step) and reported.
+    /// Run `n` steps. A blow-up is caught where it starts by the divergence guard
+    /// ([`crate::guard`]: energy beyond what the work of the external forces allows, checked
+    /// every [`guard::CHECK_EVERY`] steps) and a non-finite state at once; either way the world
+    /// is rolled back to the last state that passed the check (or, before any check passed,
+    /// to before the failing step) and the error names the quantity, the step and time, and
+    /// the largest stable explicit step ([`Error::Diverged`], [`Error::NonFinite`]).
     pub fn step(&mut self, n: usize) -> Result<()> {
         crate::math::fpu::flush_denormals(|| self.step_n(n))
     }
 
     fn step_n(&mut self, n: usize) -> Result<()> {
+        let h = self.settings.timestep();
+        if let Some(before) = self.guard.probe_before.take() {
+            let w = self.probe_energy() - before;
+            self.guard.add_external(w);
+        }
         for k in 0..n {
+            let pre = if self.guard.due() { Some((self.state(), self.energies())) } else { None };
+            self.ws.want_stab = pre.is_some();
             let out =
                 pipeline::step(&mut self.bodies, &mut self.constraints, &self.probes, &self.settings, &mut self.ws);
             let Some(conflicts) = out else {
+                let t_bad = self.time;
+                let back = self.roll_back();
+                let hint = self.hint();
                 return Err(Error::NonFinite(format!(
-                    "step {} of {n} (t = {}) produced a non-finite state; the world was rolled back to before it \
-                     (time step too large for the stiffness, or a degenerate constraint)",
+                    "step {} of {n} (t = {t_bad}) produced a non-finite state; the world was rolled back to {back} \
+                     (time step too large for the stiffness, or a degenerate constraint); {hint}",
                     k + 1,
-                    self.time
                 )));
             };
             self.conflicts = conflicts;
-            self.time += self.settings.timestep();
+            let Some((state, e)) = pre else {
+                self.guard.add_work(self.ws.work);
+                self.time += h;
+                continue;
+            };
+            {
+                let floor = if self.guard.has_reference() { 0.0 } else { guard::floor(&self.bodies) };
+                let integrator = self.settings.integrator;
+                if let Err(v) =
+                    self.guard.check(state, e, self.ws.vdotb, self.ws.stab, self.ws.work, h, integrator, floor)
+                {
+                    let t_bad = self.time;
+                    let back = self.roll_back();
+                    let hint = self.hint();
+                    return Err(Error::Diverged(format!(
+                        "diverged at step {} of {n} (t = {t_bad:.6} s): energy {:.4e} J is {:.3e} J above what the \
+                         work of the external forces allows (tolerance {:.3e} J); rolled back to {back}; {hint}",
+                        k + 1,
+                        v.energy,
+                        v.excess,
+                        v.allowed,
+                    )));
+                }
+            }
+            self.time += h;
         }
         Ok(())
     }
+
+    /// Restore the last good state of the guard (the state before the failing step if there
+    /// is none: the pipeline leaves it so); describe where the world now is.
+    fn roll_back(&mut self) -> String {
+        let good = self.guard.last_good().cloned();
+        let now = self.time;
+        let out = match good {
+            Some(s) if self.restore(&s).is_ok() => {
+                let back = ((now - s.time) / self.settings.timestep()).round();
+                format!("the last good state, t = {:.6} s ({back} steps earlier)", s.time)
+            }
+            _ => "before the failing step".to_string(),
+        };
+        self.guard.reset();
+        out
+    }
+
+    /// The hint of a divergence error: the largest stable explicit step for the current
+    /// stiffness and mass, and what to do.
+    fn hint(&mut self) -> String {
+        let h = self.settings.timestep();
+        let explicit = self.stable_timestep(Integrator::Explicit);
+        let mut out = format!(
+            "largest stable explicit step for the current stiffness and mass ~ {explicit:.3e} s (timestep {h:.3e} s)"
+        );
+        match self.settings.integrator {
+            Integrator::Explicit => {
+                if h > explicit {
+                    out += &format!("; reduce timestep below {explicit:.3e} s or use integrator='implicit'");
+                } else {
+                    out += ": within it, so a constraint or a fast edit may be at fault; try a smaller timestep or \
+                            integrator='implicit'";
+                }
+            }
+            Integrator::Implicit => {
+                let implicit = self.stable_timestep(Integrator::Implicit);
+                out += &format!("; integrator='implicit' keeps springs explicit: they allow ~ {implicit:.3e} s");
+            }
+        }
+        out
+    }
+}
+
+/// Refuse `h` for body number `k` when it exceeds the largest stable step of `integrator`
+/// ([`guard::stable_timestep`]), naming `timestep`.
+fn check_body_timestep(h: f64, integrator: Integrator, body: &mut Body, k: usize) -> Result<()> {
+    let limit = guard::stable_timestep(body, integrator);
+    if h <= limit {
+        return Ok(());
+    }
+    let other = match integrator {
+        Integrator::Explicit => {
+            let imp = guard::stable_timestep(body, Integrator::Implicit);
+            if imp.is_finite() {
+                format!(" or use integrator='implicit' (its limit here: {imp:.3e} s, set by the discrete springs)")
+            } else {
+                " or use integrator='implicit' (no limit here)".to_string()
+            }
+        }
+        Integrator::Implicit => String::new(),
+    };
+    Err(Error::arg(
+        "timestep",
+        format!(
+            "{h:e} s cannot be stable with integrator='{}' for body #{k} ({} control points): its largest stable \
+             step is 2/omega_max = {limit:.3e} s (omega_max from its stiffness and mass); use timestep <= {limit:.3e}{other}",
+            integrator.name(),
+            body.len(),
+        ),
+    ))
 }
 
 fn unknown_probe(id: ProbeId) -> Error {
