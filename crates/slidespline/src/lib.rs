@@ -17,6 +17,7 @@ pub mod constraint;
 pub mod contact;
 pub mod error;
 pub mod force;
+pub mod guard;
 pub mod integrator;
 pub mod math;
 pub mod pipeline;

@@ -7,6 +7,8 @@
 //! 3. transform for `epsilon` (eq. 13) or `exact` (system 12, [`crate::solver::transform`]);
 //! 4. solve (*) for `A`, `λ` ([`crate::solver::schur`] or [`crate::solver::kkt`]), then `σ̈`;
 //! 5. integrate: semi-implicit Euler ([`crate::integrator::explicit`]), kept only if finite;
+//!    the work of the moving targets over the step is kept for the divergence guard
+//!    ([`crate::guard`], which `World::step` runs around this function);
 //! 6. domain exit: free variables leaving `[0, 1]` release or clamp ([`crate::integrator::exit`]).
 //!
 //! Contact ([`crate::contact`]) wraps stages 3–4 of either integrator: its unilateral rows
@@ -17,6 +19,7 @@ use crate::body::{BodySet, Scratch};
 use crate::constraint::ConstraintSet;
 use crate::contact::ContactSet;
 use crate::force::{self, probe::Probe};
+use crate::guard;
 use crate::integrator::{self, explicit, implicit, Integrator};
 use crate::settings::Settings;
 use crate::solver::rows::{self, AssembleWs, Rows};
@@ -36,6 +39,17 @@ pub struct Workspace {
     free_out: Vec<(FreeVarId, f64, f64)>,
     implicit: implicit::ImplicitWs,
     wraps: Vec<force::kink::Wrap>,
+    /// `v · B(q)` at the state the last step started from (the divergence guard's shadow
+    /// energy, [`crate::guard`]).
+    pub(crate) vdotb: f64,
+    /// The stabilisation energy at that state ([`crate::guard::stabilisation_energy`]).
+    pub(crate) stab: f64,
+    /// Whether this step starts at a state the guard checks (then `stab` is computed).
+    pub(crate) want_stab: bool,
+    /// Work of the moving targets over the last step ([`crate::guard::target_work`]).
+    pub(crate) work: f64,
+    targets: guard::Targets,
+    steps: u64,
 }
 
 impl Workspace {
@@ -78,6 +92,7 @@ pub fn step(
     // Springs that straddle a ring with `kink` on are measured through it (issue 15).
     set.kink_wraps(&mut ws.wraps);
     force::kink::apply(bodies, &mut ws.wraps, Some(&mut ws.forces));
+    ws.vdotb = guard::power(bodies, &ws.forces);
     // 2. Constraint rows (eq. 8–10); frames that follow a surface are re-read first.
     set.update_moving_frames(bodies);
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
@@ -87,7 +102,9 @@ pub fn step(
     // 3. Transform for the free variables' resolution (eq. 12/13).
     // 4. Solve (*) for A and λ, then σ̈, conflicts and released pins.
     // Contact (`crate::contact`): 3–4 repeated with the active contact rows until they settle.
+    // The guard's stabilisation energy is read right after the transform (`crate::guard`).
     let solver_ws = &mut ws.solver;
+    let (want_stab, stab) = (ws.want_stab, &mut ws.stab);
     contacts.solve_with(
         bodies,
         set,
@@ -95,7 +112,12 @@ pub fn step(
         &mut ws.rows,
         &mut ws.forces,
         &mut ws.sol,
-        |rows| transform::apply(rows, settings.solver, settings.epsilon()),
+        |rows| {
+            transform::apply(rows, settings.solver, settings.epsilon());
+            if want_stab {
+                *stab = guard::stabilisation_energy(rows, inv_tau * inv_tau);
+            }
+        },
         |rows, forces, sol| solver::solve(bodies, forces, rows, settings.linear, sol, solver_ws),
     );
     let inv_tau2 = 1.0 / (settings.tau() * settings.tau());
@@ -106,6 +128,8 @@ pub fn step(
         return None;
     }
     explicit::commit(bodies, &mut ws.spare);
+    ws.steps += 1;
+    ws.work = guard::target_work(set, &ws.rows, &ws.sol.lambda, 1.0, inv_tau * inv_tau, &mut ws.targets, ws.steps);
     // 6. Domain exit (paper §8).
     integrator::exit(set.free_mut(), &ws.free_out);
     Some(std::mem::take(&mut ws.sol.conflicts))
@@ -159,6 +183,8 @@ fn implicit_stages(
         return None;
     }
     explicit::commit(bodies, &mut ws.spare);
+    ws.steps += 1;
+    ws.work = guard::target_work(set, &ws.rows, &ws.sol.lambda, 1.0 / h, (beta / h).powi(2), &mut ws.targets, ws.steps);
     integrator::exit(set.free_mut(), &ws.free_out);
     Some(std::mem::take(&mut ws.sol.conflicts))
 }
@@ -175,6 +201,7 @@ fn implicit_solve(
     let (h, beta) = (settings.timestep(), settings.drift());
     // Contact (`crate::contact`): repeated with the active contact rows until they settle.
     let implicit_ws = &mut ws.implicit;
+    let (want_stab, stab) = (ws.want_stab, &mut ws.stab);
     contacts.solve_with(
         bodies,
         set,
@@ -182,7 +209,12 @@ fn implicit_solve(
         &mut ws.rows,
         &mut ws.forces,
         &mut ws.sol,
-        |rows| transform::apply(rows, settings.solver, settings.epsilon()),
+        |rows| {
+            transform::apply(rows, settings.solver, settings.epsilon());
+            if want_stab {
+                *stab = guard::stabilisation_energy(rows, (beta / h).powi(2));
+            }
+        },
         |rows, forces, sol| implicit::solve(bodies, forces, rows, h, sol, implicit_ws),
     );
     // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
