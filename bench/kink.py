@@ -69,7 +69,7 @@ def thread(n: int, kink: bool | None = None, timestep: float | None = None, damp
     springs = ss.Springs(stretch=EA / ls, bend=EI / ls**3, samples=SAMPLES)
     # Explicit stability: h below l / c, c = sqrt(EA / ρ) the speed of sound in the thread.
     h = timestep if timestep is not None else 0.3 * ls / np.sqrt(EA / (MASS / LENGTH))
-    w = ss.World(timestep=h, gravity=(0.0, 0.0, -G))
+    w = ss.World(timestep=h, gravity=(0.0, 0.0, -G), integrator="explicit")
     c = w.add_curve(ss.bspline(pts), mass=MASS, damping=damping, springs=springs)
     w.add(ss.FixedPoint(c, s=0.0))
     kw = {} if kink is None else {"kink": kink}

@@ -52,7 +52,7 @@ def line_world(n: int, sliding: int, linear: str = "auto") -> tuple[ss.World, ss
     """A straight rope of n control points through `sliding` rings, one end fixed, the other
     dragged along the rope (no gravity: with no stiffness to hold it, a rope under gravity
     would fall through every ring and the rows would leave the system)."""
-    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0))
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0), integrator="explicit")
     world.linear_solver = linear
     pts = np.linspace([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], n)
     rope = world.add_curve(ss.bspline(pts), mass=1.0, damping=1.0)
@@ -65,7 +65,7 @@ def line_world(n: int, sliding: int, linear: str = "auto") -> tuple[ss.World, ss
 
 def patch_world(n: int, sliding: int, linear: str = "auto") -> ss.World:
     """An n × n bicubic patch, one fixed corner and `sliding` sliding points (paper fig. 5)."""
-    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81), integrator="explicit")
     world.linear_solver = linear
     u, v = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n), indexing="ij")
     grid = np.stack([u, v, np.zeros_like(u)], axis=-1)
@@ -79,7 +79,7 @@ def patch_world(n: int, sliding: int, linear: str = "auto") -> ss.World:
 
 def suture_world() -> tuple[ss.World, ss.FixedPoint]:
     """A thread through a hole of a 6 × 6 tissue, its tangent along the normal, pulled up."""
-    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0))
+    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0), integrator="explicit")
     u, v = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 6), indexing="ij")
     tissue = world.add_surface(
         ss.bspline_surface(np.stack([u, v, 0 * u], axis=-1)), mass=0.3, stretch=5.0, damping=5.0
@@ -201,23 +201,9 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="fewer repeats and smaller sweeps")
-    args = ap.parse_args()
-    reps = 3 if args.quick else 7
-
-    print(f"Machine: {machine()}\n")
-    print("| case | linear solver | per step | paper (P4 2.4 GHz) | ratio |")
-    print("|---|---|---|---|---|")
-    for linear in ("auto", "schur", "kkt"):
-        world, end = shoelace(linear=linear)
-        t = time_steps(world, 2000, reps, drag=end)
-        print(
-            f"| shoelace-like: n = 40, 6 sliding + 1 dragged fixed | {linear} | {fmt(t)} "
-            f"| 12 ms | {12e-3 / t:,.0f}× |"
-        )
-
+def implicit_tables(reps: int) -> None:
+    """The implicit step's tables: the shoelace with ``integrator="implicit"`` and the
+    161-point ring against the explicit step at its bisected largest stable step."""
     world, end = shoelace(integrator="implicit")
     t = time_steps(world, 2000, reps, drag=end)
     print(
@@ -244,6 +230,30 @@ def main() -> None:
     )
     t_60 = time_steps(ring_world("implicit", 1 / 60), 200, reps)
     print(f"| implicit | 1/60 s | {fmt(t_60)} | {t_60 * 60:.4f} | 1/{cost_exp / (t_60 * 60):.0f} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats and smaller sweeps")
+    ap.add_argument("--implicit", action="store_true", help="only the implicit-step tables")
+    args = ap.parse_args()
+    reps = 3 if args.quick else 7
+    if args.implicit:
+        implicit_tables(reps)
+        return
+
+    print(f"Machine: {machine()}\n")
+    print("| case | linear solver | per step | paper (P4 2.4 GHz) | ratio |")
+    print("|---|---|---|---|---|")
+    for linear in ("auto", "schur", "kkt"):
+        world, end = shoelace(linear=linear)
+        t = time_steps(world, 2000, reps, drag=end)
+        print(
+            f"| shoelace-like: n = 40, 6 sliding + 1 dragged fixed | {linear} | {fmt(t)} "
+            f"| 12 ms | {12e-3 / t:,.0f}× |"
+        )
+
+    implicit_tables(reps)
 
     sizes = [100, 1000, 10000] if args.quick else [100, 1000, 10000, 100000]
     print("\n| n (control points), 10 sliding | per step | steps timed |")

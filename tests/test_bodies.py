@@ -104,7 +104,7 @@ def test_curve_evaluation_matches_reference_basis(kind, degree, knots, n):
     ROUNDOFF of the value scale; derivatives scale with the number of spans)."""
     rng = np.random.default_rng(3)
     q = rng.normal(size=(n, 3))
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     curve = world.add_curve(shape(kind, q, degree, knots), mass=1.0)
     b = basis_of(kind, n, degree, knots)
     s = np.linspace(0.0, 1.0, 53)
@@ -124,7 +124,7 @@ def test_mass_stiffness_and_gravity_equal_the_reference_gram_matrices(kind, degr
     q0 = straight(b) if knots is None else ref.SplineBasis(n, degree, knots).greville()[:, None]
     q0 = np.broadcast_to(q0, (n, 3)).copy()
     mass = 0.7
-    world = ss.World(timestep=H, gravity=G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G)
     curves = {
         "stretch": world.add_curve(shape(kind, q0, degree, knots), mass=mass, stretch=1.0),
         "bend": world.add_curve(shape(kind, q0, degree, knots), mass=mass, bend=1.0),
@@ -175,7 +175,7 @@ def test_step_uses_the_reference_mass(kind, degree, knots, n):
     400 undamped steps equal the reference symplectic Euler run (DISCRETE_EXACT)."""
     rng = np.random.default_rng(5)
     q0 = rng.normal(scale=0.2, size=(n, 3)) + np.linspace(0, 1, n)[:, None]
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     curve = world.add_curve(shape(kind, q0, degree, knots), mass=0.7, stretch=2.0, bend=0.01)
     model = ref.CurveModel(n, 0.7, 2.0, 0.01, ZERO_G, degree, knots, kind)
     world.step(1)
@@ -206,7 +206,7 @@ def test_rope_through_ring_rests_at_the_static_minimum(kind, degree, knots, n, s
     if q0 is None:  # user knots: the line through the Greville abscissae of those knots
         q0 = np.zeros((n, 3))
         q0[:, 0] = ref.SplineBasis(n, degree, knots).greville()
-    world = ss.World(timestep=H, gravity=G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G)
     curve = world.add_curve(
         shape(kind, q0, degree, knots), mass=1.0, stretch=10.0, bend=0.01, damping=10.0
     )
@@ -272,7 +272,7 @@ def test_surface_mass_membrane_plate_equal_the_reference(kinds, degree, size):
         for key, st, be in (("membrane", 1.0, 0.0), ("plate", 0.0, 1.0))
     }
     grid = plane_grid(model["membrane"])
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     patches = {
         "membrane": world.add_surface(surface_shape(kinds, grid, degree), mass=mass, stretch=1.0),
         "plate": world.add_surface(surface_shape(kinds, grid, degree), mass=mass, bend=1.0),
@@ -303,7 +303,7 @@ def test_surface_mass_membrane_plate_equal_the_reference(kinds, degree, size):
 
     rng = np.random.default_rng(11)
     q0 = grid + rng.normal(scale=0.05, size=grid.shape)
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     patch = world.add_surface(surface_shape(kinds, q0, degree), mass=mass, stretch=1.0, bend=0.1)
     m = ref.SurfaceModel(nu, nv, mass, 1.0, 0.1, ZERO_G, degree, kinds)
     world.step(1)
@@ -342,7 +342,7 @@ def test_non_bicubic_surface_rests_at_the_static_minimum(solver, settle_world):
     grid, sigma, q_ref, grad, eig = _surface_reference()
     assert_less(grad, STATIONARY, "reference |grad E*| at its optimum")
     assert_less(0.0, float(eig.min()), "reference: a minimum, not a saddle")
-    world = ss.World(timestep=H, gravity=ZERO_G, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G, solver=solver)
     patch = world.add_surface(
         ss.bspline_surface(grid, degree=(2, 4)), mass=0.3, stretch=2.0, bend=0.01, damping=10.0
     )

@@ -95,7 +95,7 @@ def test_curvature_sliding_at_rest_is_the_static_minimum(solver, settle_world):
     the engine's regularisation delta = 1e-8 s_bar of the row group sustains
     |g_r| = tau^2 delta |lambda_r|, and s_bar is dominated by the curvature rows (weights
     b''); the measured residual is bounded by that prediction (reference multipliers)."""
-    world = ss.World(timestep=H, gravity=G, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G, solver=solver)
     curve, system = rope_between_ends(world)
     curvature = np.array([0.0, 0.0, 3.0])
     ring = world.add(ss.SlidingPoint(curve, target=RING, s=0.45))
@@ -129,7 +129,7 @@ def test_tangent_sliding_at_rest_is_the_static_minimum(solver, direction_only, s
     normals n_k). At rest q and s equal the static minimiser (s* = 0.38720 and 0.38322), and the
     tangent holds to EQUILIBRIUM: |P' - T| for the magnitude; the sine of the angle between
     P'(s) and the direction for direction_only."""
-    world = ss.World(timestep=H, gravity=G, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G, solver=solver)
     curve, system = rope_between_ends(world)
     tangent = np.array([1.0, 0.0, 0.6]) if direction_only else np.array([1.2, 0.0, 0.3])
     ring = world.add(ss.SlidingPoint(curve, target=RING, s=0.4))
@@ -171,7 +171,7 @@ def test_double_sliding_at_rest_is_the_static_minimum(solver, settle_world):
     anchor, u0 = ref.self_intersection(pts, (0.25, 0.75))
     posts = (anchor + 0.3 * (u0 - anchor), anchor + 0.7 * (u0 - anchor))
     stretch, bend = 10.0, 0.1
-    world = ss.World(timestep=H, gravity=ZERO_G, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G, solver=solver)
     # damping 30/s: with 10/s the transient makes P'(s1) parallel to P'(s2) (Ls singular) and the
     # exact solver ejects the knot, see the report of issue 13
     curve = world.add_curve(ss.bspline(pts), mass=1.0, stretch=stretch, bend=bend, damping=30.0)
@@ -206,7 +206,7 @@ def test_fixed_control_points_and_partial_axes_at_rest(solver, settle_world):
     q equals the static minimiser with exactly those rows (per axis), the held coordinates hold
     and the free ones moved."""
     g = (0.0, -3.0, -9.81)
-    world = ss.World(timestep=H, gravity=g, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=g, solver=solver)
     n = 10
     curve = world.add_curve(
         ss.bspline(ref.straight_points(n)), mass=1.0, stretch=10.0, bend=0.01, damping=10.0
@@ -243,7 +243,7 @@ def test_fixed_control_points_and_partial_axes_at_rest(solver, settle_world):
 
 def _crossing_ropes(solver, slide_a, slide_b):
     """Two ropes crossing in an X, each held at both ends, linked at their crossing."""
-    world = ss.World(timestep=H, gravity=G, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G, solver=solver)
     ends_a = (np.array([0.0, -0.5, 0.0]), np.array([1.0, 0.5, 0.1]))
     ends_b = (np.array([0.2, 0.5, 0.3]), np.array([1.0, -0.5, -0.1]))
     pa = ref.straight_points(9, *ends_a)
@@ -317,7 +317,7 @@ def test_clamp_holds_then_releases_when_the_force_points_inside(solver, settle_w
     points out (dE*/ds(1) = -0.5): s stays clamped at 1 and q is the held minimiser. Ramped
     on to 1.25 k* it points inside (dE*/ds(1) > 0): the ring is released, s moves inside and the
     rope comes to rest at the interior minimiser (s* = 0.925)."""
-    world = ss.World(timestep=H, gravity=ZERO_G, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G, solver=solver)
     curve = world.add_curve(
         ss.bspline(ref.straight_points(10)), mass=1.0, stretch=10.0, bend=0.01, damping=10.0
     )
@@ -397,7 +397,7 @@ def test_link_gliding_on_a_surface_at_rest_is_the_static_minimum(solver, settle_
     ((u, v)* = (0.6175, 0.3825), a minimum). (Pulled harder, or from above, the stationary
     point is a saddle and the end slides off the edge.)"""
     grid, sigma, q_patch, q_rope = _rope_on_patch_reference()
-    world = ss.World(timestep=H, gravity=ZERO_G, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G, solver=solver)
     patch = world.add_surface(
         ss.bspline_surface(grid), mass=0.3, stretch=2.0, bend=0.01, damping=10.0
     )

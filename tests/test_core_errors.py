@@ -21,7 +21,7 @@ def make_curve(make, *args, **kwargs):
     arguments (degree, knots, point count) only in add_curve, not in ss.bspline (deviation
     from a strict reading of docs/python-api.md; accepted: the error still precedes any change
     to a world). Returns the fresh world."""
-    world = ss.World()
+    world = ss.World(integrator="explicit")
     world.add_curve(make(*args, **kwargs), mass=1.0)
     return world
 
@@ -29,7 +29,7 @@ def make_curve(make, *args, **kwargs):
 @pytest.fixture
 def scene():
     """A small world that has already run: curve, two constraints, a probe."""
-    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    world = ss.World(integrator="explicit", timestep=1e-3, gravity=(0.0, 0.0, -9.81))
     curve = world.add_curve(ss.bspline(ref.straight_points(8)), mass=1.0, stretch=1.0, bend=0.01)
     fixed = world.add(ss.FixedPoint(curve, 0.0))
     slide = world.add(ss.SlidingPoint(curve, s=0.6))
@@ -136,7 +136,7 @@ def test_knots_decreasing_or_wrong_length():
 @pytest.mark.parametrize("dt", [0.0, -1.0, np.nan, np.inf])
 def test_world_timestep_must_be_positive(dt):
     with pytest.raises(ValueError, match=r"\btimestep\b"):
-        ss.World(timestep=dt)
+        ss.World(integrator="explicit", timestep=dt)
 
 
 @pytest.mark.parametrize("dt", [0.0, -1e-3, np.nan])
@@ -148,7 +148,7 @@ def test_set_timestep_must_be_positive(dt, scene, unchanged):
 
 def test_unknown_solver(scene, unchanged):
     with pytest.raises(ValueError, match=r"\bsolver\b"):
-        ss.World(solver="newton")
+        ss.World(integrator="explicit", solver="newton")
     world = scene[0]
     with unchanged("solver", ValueError):
         world.solver = "implicit"
@@ -157,7 +157,7 @@ def test_unknown_solver(scene, unchanged):
 @pytest.mark.parametrize("eps", [0.0, -1.0, np.nan])
 def test_epsilon_must_be_positive(eps, scene, unchanged):
     with pytest.raises(ValueError, match=r"\bepsilon\b"):
-        ss.World(epsilon=eps)
+        ss.World(integrator="explicit", epsilon=eps)
     with unchanged("epsilon", ValueError):
         scene[0].epsilon = eps
 
@@ -165,7 +165,7 @@ def test_epsilon_must_be_positive(eps, scene, unchanged):
 @pytest.mark.parametrize("tau", [0.0, -1.0])
 def test_tau_must_be_positive(tau, scene, unchanged):
     with pytest.raises(ValueError, match=r"\btau\b"):
-        ss.World(tau=tau)
+        ss.World(integrator="explicit", tau=tau)
     with unchanged("tau", ValueError):
         scene[0].tau = tau
 
@@ -173,7 +173,7 @@ def test_tau_must_be_positive(tau, scene, unchanged):
 @pytest.mark.parametrize("g", [(0.0, 0.0), (0.0, np.nan, 0.0), "down"])
 def test_gravity_must_be_a_finite_3_vector(g, scene, unchanged):
     with pytest.raises(ERRORS, match=r"\bgravity\b"):
-        ss.World(gravity=g)
+        ss.World(integrator="explicit", gravity=g)
     with unchanged("gravity"):
         scene[0].gravity = g
 
@@ -299,7 +299,7 @@ def test_constraint_on_a_curve_of_another_world(scene, unchanged):
     """A constraint built on a curve of world A cannot be added to world B (names 'curve');
     neither world changes."""
     world, curve = scene[0], scene[1]
-    other = ss.World(timestep=1e-3)
+    other = ss.World(integrator="explicit", timestep=1e-3)
     other_curve = other.add_curve(ss.bspline(ref.straight_points(6)), mass=1.0)
     other_before = other.snapshot()
     with unchanged("curve"):
@@ -344,7 +344,7 @@ def test_restore_rejects_foreign_or_corrupt_snapshot(scene, unchanged):
     """restore() of a snapshot with wrong shapes or NaN is rejected without a partial write."""
     world = scene[0]
     snap = world.snapshot()
-    other = ss.World()
+    other = ss.World(integrator="explicit")
     other.add_curve(ss.bspline(ref.straight_points(5)), mass=1.0)
     with unchanged("snap(shot)?", ERRORS):
         world.restore(other.snapshot())
@@ -359,7 +359,7 @@ def test_restore_rejects_foreign_or_corrupt_snapshot(scene, unchanged):
 def test_clock_setter_rejects_bad_times_and_keeps_the_state():
     """world.time is assignable (a loaded scene sets its clock) but only to a finite t >= 0;
     a refused value changes nothing, an accepted one changes only the clock."""
-    world = ss.World()
+    world = ss.World(integrator="explicit")
     curve = world.add_curve(ss.bspline(ref.straight_points(6)), mass=1.0)
     world.step(3)
     before = curve.control_points

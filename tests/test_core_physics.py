@@ -81,7 +81,7 @@ def test_free_fall_is_the_discrete_symplectic_euler_parabola():
     """Without constraints and elasticity every control point falls freely (M^-1 f = g per
     point). Symplectic Euler gives exactly q0 + v0 t + g t^2/2 + g h t/2 (checked to 1e-10),
     which is the analytic parabola up to the O(h) term g h t / 2 (4.9e-3 m at t = 1 s)."""
-    world = ss.World(timestep=H, gravity=tuple(G))
+    world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G))
     rng = np.random.default_rng(1)
     pts = ref.straight_points(8, (0.0, 0.0, 2.0), (1.0, 0.5, 2.0))
     curve = world.add_curve(ss.bspline(pts), mass=0.7)
@@ -116,7 +116,7 @@ def _wavy_curve(world, n=8):
 def test_energies_match_reference_gram_matrices():
     """world.energies() of a given state equals the reference's 1/2 qdot^T M qdot, the elastic
     1/2 alpha q^T K1 q + 1/2 beta q^T K2 q and the gravity -sum f_i . q_i (relative 1e-9)."""
-    world = ss.World(timestep=H, gravity=tuple(G))
+    world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G))
     curve, pts = _wavy_curve(world)
     rng = np.random.default_rng(2)
     v = rng.normal(size=pts.shape)
@@ -134,7 +134,7 @@ def test_energies_match_reference_gram_matrices():
 def test_elastic_dynamics_matches_reference_integrator():
     """1000 undamped steps of a free elastic curve equal the reference's symplectic Euler run
     with the reference Gram matrices (same discrete map, so agreement to 1e-9)."""
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     curve, pts = _wavy_curve(world)
     model = ref.CurveModel(len(pts), 1.0, 1.0, 1e-3, ZERO_G)
     world.step(1000)
@@ -148,7 +148,7 @@ def test_undamped_energy_stays_in_band_over_1e5_steps():
     of a free elastic curve the total energy stays within ENERGY_BAND (2 %, relative) of its
     initial value (the reference integrator shows 0.32 %), and the mean over the last 10 % of
     the run equals the mean over the first 10 % to 0.1 %."""
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     curve, pts = _wavy_curve(world)
     e0 = world.energy()
     energies = [e0]
@@ -175,7 +175,7 @@ def test_fixed_point_residual_decays_and_stays_small(solver):
     """A FixedPoint whose target is 5 cm away from the curve: the Baumgarte-stabilised
     residual (default tau = 2 h, eigenvalues 0 and 3/4) decays below 1e-9 within 300 steps
     and stays below it for 2000 more steps while gravity keeps loading the curve."""
-    world = ss.World(timestep=H, gravity=tuple(G), solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G), solver=solver)
     curve = rope(world, n=8, stretch=1.0, bend=0.01)
     target = curve.evaluate(0.3) + np.array([0.0, 0.02, 0.05])
     c = world.add(ss.FixedPoint(curve, 0.3, target=target))
@@ -202,7 +202,7 @@ def test_fixed_point_residual_decays_and_stays_small(solver):
 
 
 def _ring_scene(solver, damping=12.0):
-    world = ss.World(timestep=H, gravity=tuple(G), solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G), solver=solver)
     curve = rope(world, n=10, stretch=10.0, bend=0.01, damping=damping)
     ends = fix_ends(world, curve)
     ring = world.add(ss.SlidingPoint(curve, s=0.3))
@@ -253,7 +253,7 @@ def test_sliding_point_spreads_control_points_evenly_fig2(settle_world):
     target = np.array([0.8, 0.0, 0.3])
     results = {}
     for kind in ("fixed", "sliding"):
-        world = ss.World(timestep=H, gravity=ZERO_G)
+        world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
         curve = rope(world, n=10, stretch=10.0, bend=0.01, damping=10.0)
         fix_ends(world, curve)
         if kind == "fixed":
@@ -300,7 +300,7 @@ def test_epsilon_solver_converges_to_exact_solver():
         kwargs = {"solver": solver}
         if eps is not None:
             kwargs["epsilon"] = eps
-        world = ss.World(timestep=H, gravity=tuple(G), **kwargs)
+        world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G), **kwargs)
         curve = rope(world, n=10, stretch=10.0, bend=0.01, damping=1.0)
         fix_ends(world, curve)
         ring = world.add(ss.SlidingPoint(curve, s=0.3))
@@ -338,7 +338,7 @@ def test_running_knot_loop_closes_and_shrinks_when_pulled(settle_world):
     pts = ref.loop_points()
     anchor, u0 = ref.self_intersection(pts, (0.25, 0.75))
     s_post = 0.5 * (anchor + u0)
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     stretch, bend = 10.0, 0.1
     curve = world.add_curve(ss.bspline(pts), mass=1.0, stretch=stretch, bend=bend, damping=8.0)
     post = curve.evaluate(s_post)
@@ -400,7 +400,7 @@ def _shoelace(on_exit):
     initial shape) instead of the variational stretch energy: that energy is a zero-rest-length
     band, whose free tail would collapse into the eyelet on its own.
     """
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     curve = world.add_curve(
         ss.bspline(ref.straight_points(10)),
         mass=1.0,
@@ -473,7 +473,7 @@ def test_damped_energy_decreases_monotonically():
     """Rope with fixed ends (residual 0) released under gravity with damping 2/s and no
     driving: the total energy never increases from one step to the next (beyond round-off,
     1e-12 relative) over 5000 steps, and drops by more than 5 %."""
-    world = ss.World(timestep=H, gravity=tuple(G))
+    world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G))
     curve = rope(world, n=10, stretch=10.0, bend=0.01, damping=2.0)
     fix_ends(world, curve)
     energies = [world.energy()]
@@ -490,7 +490,7 @@ def test_damped_energy_decreases_monotonically():
 def test_conflicting_fixed_points_flag_conflict_and_stay_finite():
     """Two FixedPoints at the same s with targets 10 cm apart cannot both hold: the state stays
     finite, world.conflict is True and the step warns."""
-    world = ss.World(timestep=H, gravity=tuple(G))
+    world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G))
     curve = rope(world, n=8, stretch=1.0, bend=0.01, damping=1.0)
     p = curve.evaluate(0.5)
     world.add(ss.FixedPoint(curve, 0.5, target=p))
@@ -513,7 +513,7 @@ def test_consistent_constraints_do_not_flag_conflict():
     sliding ring at rest, are satisfiable, so world.conflict stays False and no conflict
     warning is issued during the first 100 steps."""
     for scene in ("offset fixed point", "ends + ring"):
-        world = ss.World(timestep=H, gravity=tuple(G))
+        world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G))
         curve = rope(world, n=8, stretch=1.0, bend=0.01, damping=1.0)
         if scene == "offset fixed point":
             world.add(ss.FixedPoint(curve, 0.3, target=curve.evaluate(0.3) + [0.0, 0.0, 0.05]))

@@ -56,7 +56,9 @@ class Pair:
     """The same world in the engine and in the dense reference, stepped side by side."""
 
     def __init__(self, solver: str, epsilon: float = 1e-3, gravity=(0.0, 0.0, -9.81)):
-        self.w = ss.World(timestep=H, gravity=gravity, solver=solver, epsilon=epsilon)
+        self.w = ss.World(
+            integrator="explicit", timestep=H, gravity=gravity, solver=solver, epsilon=epsilon
+        )
         self.r = DenseWorld(H, gravity, solver=solver, epsilon=epsilon)
         self.curves: list[tuple[ss.Curve, int]] = []
         #: (name, engine getter, reference free-variable id)

@@ -46,7 +46,7 @@ def swept_ring(solver, epsilon=None, seconds=HORIZON, perturbation=0.0):
     kwargs = {"solver": solver}
     if epsilon is not None:
         kwargs["epsilon"] = epsilon
-    world = ss.World(timestep=H, gravity=G, **kwargs)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G, **kwargs)
     pts = ref.straight_points(10)
     pts[4, 2] += perturbation
     curve = world.add_curve(
@@ -194,7 +194,7 @@ def kinked_ring(solver, epsilon=None, h=2e-3, stretch=100.0, seconds=2.0):
     kwargs = {"solver": solver}
     if epsilon is not None:
         kwargs["epsilon"] = epsilon
-    world = ss.World(timestep=h, gravity=(0.0, 0.0, 0.0), **kwargs)
+    world = ss.World(integrator="explicit", timestep=h, gravity=(0.0, 0.0, 0.0), **kwargs)
     curve = world.add_curve(
         ss.bspline(ref.straight_points(10), degree=3),
         mass=1.0,
@@ -240,7 +240,7 @@ def naive_critical_epsilon(curve, ring, h):
                 curve.control_points = q
                 grad[i, a] += sign * world.energies()["elastic"] / (2 * step)
     curve.control_points = q0
-    probe = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0))
+    probe = ss.World(integrator="explicit", timestep=1e-3, gravity=(0.0, 0.0, 0.0))
     twin = probe.add_curve(ss.bspline(ref.straight_points(n), degree=3), mass=1.0)
     weights = np.zeros((3, n))  # rows: ring at s, end at 0, end at 1
     mass_diag = np.zeros(n)
@@ -306,12 +306,12 @@ def test_unstable_epsilon_is_refused_with_the_bound(eps):
     ``epsilon`` and stating the bound (a number in (1e-15, 1e-6]); the bound itself is
     accepted and a world with epsilon = 1e-8 (used above) still runs."""
     with pytest.raises(ValueError, match="epsilon") as info:
-        ss.World(timestep=H, gravity=G, epsilon=eps)
+        ss.World(integrator="explicit", timestep=H, gravity=G, epsilon=eps)
     bound = _bound_in_message(str(info.value), eps)
     assert bound is not None, f"the error does not state the bound: {info.value}"
     assert_less(eps, bound, "the stated bound is above the refused epsilon")
-    ss.World(timestep=H, gravity=G, epsilon=bound)
-    ss.World(timestep=H, gravity=G, epsilon=1e-8)
+    ss.World(integrator="explicit", timestep=H, gravity=G, epsilon=bound)
+    ss.World(integrator="explicit", timestep=H, gravity=G, epsilon=1e-8)
 
 
 @pytest.mark.parametrize("eps", UNSTABLE_EPSILONS)
@@ -320,7 +320,7 @@ def test_unstable_epsilon_setter_leaves_the_world_unchanged(eps):
     leaves the world as it was: same epsilon, and it steps on to the same state as a twin."""
     worlds = []
     for _ in range(2):
-        world = ss.World(timestep=H, gravity=G, epsilon=1e-3)
+        world = ss.World(integrator="explicit", timestep=H, gravity=G, epsilon=1e-3)
         curve = world.add_curve(
             ss.bspline(ref.straight_points(10), degree=3), mass=1.0, stretch=10.0
         )

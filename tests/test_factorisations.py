@@ -23,7 +23,7 @@ RINGS = 32
 
 
 def _rope_through_rings(solver, linear):
-    world = ss.World(timestep=H, gravity=(0.0, 0.0, -9.81), solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=(0.0, 0.0, -9.81), solver=solver)
     world.linear_solver = linear
     n = 100
     q0 = ref.straight_points(n, (0.0, 0.0, 0.0), (3.0, 0.0, 0.0))

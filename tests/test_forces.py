@@ -59,7 +59,7 @@ def test_curve_springs_energy_and_force(kind):
     basis = ref.make_basis(n, kind)
     q0 = ref.straight_points(n) if kind == "bspline" else basis.greville()[:, None] * [1, 0, 0]
     q0 = np.asarray(q0, float)
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     springs = ss.Springs(stretch=300.0, bend=20.0, samples=3)
     shp = ss.bspline(q0) if kind == "bspline" else ss.catmull_rom(q0)
     curve = world.add_curve(shp, mass=0.5, springs=springs)
@@ -87,7 +87,7 @@ def test_cloth_springs_energy_and_force():
     gu, gv = model.bu.greville(), model.bv.greville()
     grid = np.zeros((nu, nv, 3))
     grid[..., 0], grid[..., 1] = np.meshgrid(gu, gv, indexing="ij")
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     cloth = ss.Cloth(stretch=200.0, shear=40.0, bend=5.0, samples=2)
     patch = world.add_surface(ss.bspline_surface(grid), mass=0.4, cloth=cloth)
     assert_less(world.energies()["springs"], ROUNDOFF, "cloth energy of the rest shape")
@@ -108,7 +108,7 @@ def test_cloth_springs_energy_and_force():
 def test_probe_energy_and_force(body):
     """A probe of stiffness 40 pulling P(0.3) (or P(0.3, 0.6)) toward a target 10 cm away:
     energy 1/2 k |P - target|^2 and force k w (target - P) = -grad E (one step)."""
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     k = 40.0
     if body == "curve":
         q0 = ref.straight_points(8)
@@ -143,7 +143,7 @@ def test_every_energy_entry():
     cloth: kinetic (1/2 qdot^T M qdot), gravity (-sum f . q), elastic (membrane/plate and
     stretch/bend quadratic forms), springs (curve springs + cloth) and probe entries each equal
     the reference, and world.energy() is their sum (relative ENERGY_MATCH)."""
-    world = ss.World(timestep=H, gravity=tuple(G))
+    world = ss.World(integrator="explicit", timestep=H, gravity=tuple(G))
     rng = np.random.default_rng(9)
     n = 8
     q0 = ref.straight_points(n)
@@ -214,7 +214,7 @@ def test_damping_decay_of_a_free_rope_in_uniform_motion(gravity):
     errors = {}
     for h in (H, H / 2):
         steps = int(round(1.0 / h))
-        world = ss.World(timestep=h, gravity=tuple(g))
+        world = ss.World(integrator="explicit", timestep=h, gravity=tuple(g))
         q0 = ref.straight_points(9, (0.0, 0.0, 1.0), (1.0, 0.3, 1.2))
         curve = world.add_curve(
             ss.bspline(q0),

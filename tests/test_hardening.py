@@ -203,10 +203,12 @@ def test_cli_integer_beyond_float_is_one_line(tmp_path, capsys):
 def test_cli_run_that_diverges_exits_2_with_one_line(tmp_path, capsys):
     """§2, CLI half: a run whose step produces a non-finite state (stiffness 1e9 on 1 µg with
     h = 10 ms: h * omega ~ 1e7, far beyond the explicit limit 2) ends with status 2 and one
-    line giving the simulated time, not status 0."""
+    line giving the simulated time, not status 0. The explicit integrator is named: the
+    implicit one (the default since issue 14) is stable there."""
     text = """
 [world]
 timestep = 0.01
+integrator = "explicit"
 [[bodies]]
 name = "c"
 kind = "bspline"
@@ -583,7 +585,7 @@ def test_bspline_with_too_few_points_is_refused_when_made(degree):
         f"got {degree}"
     )
     shape = ss.bspline(np.vstack([pts, [[degree, 0.0, 0.0]]]), degree=degree)  # deg + 1: fine
-    world = ss.World()
+    world = ss.World(integrator="explicit")
     world.add_curve(shape, mass=1.0)
     assert len(world.curves) == 1
 
@@ -607,7 +609,7 @@ def test_bspline_surface_with_too_few_rows_refused_when_made():
 
 
 def test_bad_shape_leaves_world_unchanged():
-    world = ss.World()
+    world = ss.World(integrator="explicit")
     world.add_curve(ss.bspline(np.column_stack([np.arange(4.0), np.zeros(4), np.zeros(4)])), 1.0)
     snap = world.snapshot()
     with pytest.raises(ValueError):

@@ -384,16 +384,17 @@ def test_drift_correction_error_map_of_a_linear_constraint():
         tol.assert_close(g, want, tol.DRIFT_MAP_REL * 1e-3, f"residuals, drift = {beta}")
 
 
-def test_explicit_is_the_default_and_integrator_and_material_errors():
-    """The explicit step stays the default (the paper's results); bad input names its argument
-    and leaves the world unchanged."""
+def test_implicit_is_the_default_and_integrator_and_material_errors():
+    """The implicit step is the default (issue 14's API), the explicit one is kept for the
+    paper's results; bad input names its argument and leaves the world unchanged."""
+    assert ss.World(timestep=1e-3, integrator="explicit").integrator == "explicit"
     w = ss.World(timestep=1e-3)
-    assert w.integrator == "explicit" and w.drift == 1.0
+    assert w.integrator == "implicit" and w.drift == 1.0 and w.newton_iterations == 1
     with pytest.raises(ValueError, match="integrator"):
         ss.World(integrator="backward")
     with pytest.raises(ValueError, match="integrator"):
         w.integrator = "rk4"
-    assert w.integrator == "explicit"
+    assert w.integrator == "implicit"
     with pytest.raises(ValueError, match="drift"):
         w.drift = 1.5
     assert w.drift == 1.0

@@ -71,7 +71,7 @@ def springs(n: int) -> tuple[ss.Springs, float]:
 
 def thread(n: int, kink: bool = True):
     sp, h = springs(n)
-    w = ss.World(timestep=h, gravity=(0.0, 0.0, -G))
+    w = ss.World(integrator="explicit", timestep=h, gravity=(0.0, 0.0, -G))
     c = w.add_curve(ss.bspline(greville_line(n)), mass=MASS, damping=6.0, springs=sp)
     w.add(ss.FixedPoint(c, s=0.0))
     ring = w.add(ss.SlidingPoint(c, target=RING, s=0.5, kink=kink))
@@ -200,7 +200,7 @@ def lace(start_speed: float):
     ls = 1.0 / (2 * (n - 3))
     sp = ss.Springs(stretch=50.0 / ls, bend=1e-7 / ls**3, samples=2)
     h = 0.3 * ls / np.sqrt(50.0 / 0.05)
-    w = ss.World(timestep=h, gravity=(0.0, 0.0, -G))
+    w = ss.World(integrator="explicit", timestep=h, gravity=(0.0, 0.0, -G))
     c = w.add_curve(ss.bspline(greville_line(n)), mass=0.05, damping=6.0, springs=sp)
     w.add(ss.FixedPoint(c, s=0.0))
     rings = [

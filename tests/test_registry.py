@@ -42,7 +42,7 @@ def _rope(world, start, end, n=8):
 
 def _world_with_every_kind() -> ss.World:
     """One constraint of each kind (surface variants too), each owner added before its users."""
-    w = ss.World()
+    w = ss.World(integrator="explicit")
     sheet = w.add_surface(ss.bspline_surface(_sheet()), mass=0.2, bend=1e-3, damping=0.5)
     w.add(ss.FixedPoint(sheet, uv=(0.0, 0.0)))
     w.add(ss.SlidingPoint(sheet, target=[1.0, 1.0, 0.0], uv=(0.9, 0.9), on_exit="clamp"))

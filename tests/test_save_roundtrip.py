@@ -109,7 +109,7 @@ def _sheet(n=5, z=0.0) -> np.ndarray:
 
 
 def test_save_keeps_surfaces_without_constraints(tmp_path):
-    w = ss.World()
+    w = ss.World(integrator="explicit")
     w.add_surface(ss.bspline_surface(_sheet()), mass=0.2, bend=1e-3)
     w.add_surface(ss.catmull_rom_surface(_sheet(z=0.5)), mass=0.1, stretch=0.5)
     w.step(20)
@@ -119,7 +119,7 @@ def test_save_keeps_surfaces_without_constraints(tmp_path):
 
 
 def test_save_with_link_does_not_raise(tmp_path):
-    w = ss.World()
+    w = ss.World(integrator="explicit")
     a = w.add_curve(ss.bspline(np.linspace([0, 0, 0], [1, 0, 0], 6)), mass=0.1, bend=1e-3)
     b = w.add_curve(ss.bspline(np.linspace([1, 0, 0], [2, 0, 0], 6)), mass=0.1, bend=1e-3)
     w.add(ss.FixedPoint(a, 0.0))
@@ -171,7 +171,7 @@ def _thread(world, start, end, n=8, **kw):
 
 @pytest.mark.parametrize(("slide_a", "slide_b"), [(False, False), (True, False), (True, True)])
 def test_links_curve_to_surface(tmp_path, slide_a, slide_b):
-    w = ss.World(timestep=5e-4, tau=2e-3)
+    w = ss.World(integrator="explicit", timestep=5e-4, tau=2e-3)
     w.linear_solver = "kkt"
     sheet = w.add_surface(ss.bspline_surface(_sheet()), mass=0.2, bend=1e-3, damping=0.5)
     w.add(ss.FixedPoint(sheet, uv=(0.0, 0.0)))
@@ -189,7 +189,7 @@ def test_links_curve_to_surface(tmp_path, slide_a, slide_b):
 
 
 def test_suture_normal_and_shared_parameters(tmp_path):
-    w = ss.World()
+    w = ss.World(integrator="explicit")
     tissue = w.add_surface(
         ss.bspline_surface(_sheet()), mass=0.2, bend=1e-3, cloth=ss.Cloth(stretch=5.0, shear=1.0)
     )
@@ -216,7 +216,7 @@ def test_suture_normal_and_shared_parameters(tmp_path):
 
 def test_saved_file_is_stable(tmp_path):
     """Saving the reloaded world writes the same text: nothing is lost or reordered."""
-    w = ss.World()
+    w = ss.World(integrator="explicit")
     sheet = w.add_surface(ss.uniform_bspline_surface(_sheet()), mass=0.2)
     rope = _thread(w, [0, 0, 0], [0, 0, -1])
     w.add(ss.Link(rope, sheet, 0.0, (0.5, 0.5), slide_b=True))
@@ -240,7 +240,7 @@ def test_reloaded_free_velocities(tmp_path):
 def test_a_bad_saved_free_state_names_its_key(tmp_path):
     """A hand-edited ``state`` the engine refuses (held away from an end) is reported at
     ``constraints[i].state`` and no world is made."""
-    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    world = ss.World(integrator="explicit", timestep=1e-3, gravity=(0.0, 0.0, -9.81))
     rope = world.add_curve(ss.bspline(np.linspace([0, 0, 0], [1, 0, 0], 8)), mass=0.1)
     ring = world.add(ss.SlidingPoint(rope, s=0.4, on_exit="clamp"))
     ring.s = 0.4

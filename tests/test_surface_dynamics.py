@@ -61,7 +61,9 @@ def run(solver: str, patch: str, mutate=None, steps: int = STEPS):
     """Engine and reference side by side; returns (max error, engine (u, v) history)."""
     degree, (nu, nv) = PATCHES[patch]
     grid = curtain(nu, nv)
-    w = ss.World(timestep=H, gravity=(0, 0, -9.81), solver=solver, epsilon=1e-3)
+    w = ss.World(
+        integrator="explicit", timestep=H, gravity=(0, 0, -9.81), solver=solver, epsilon=1e-3
+    )
     r = DenseSurfaceWorld(H, (0, 0, -9.81), solver=solver, epsilon=1e-3)
     p = w.add_surface(ss.bspline_surface(grid, degree=degree), **SHEET)
     i = r.add_surface(DenseSurface(grid, degree, **SHEET))

@@ -79,7 +79,7 @@ def test_patch_with_sliding_point_rests_at_static_equilibrium(solver, settle_wor
     out through u = 0), so that scene has no interior equilibrium to compare."""
     n, mass, stretch, bend = 7, 0.2, 1.0, 0.01
     grid = flat_grid(n, n)
-    world = ss.World(timestep=H, gravity=G, solver=solver)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G, solver=solver)
     patch = world.add_surface(
         ss.bspline_surface(grid), mass=mass, stretch=stretch, bend=bend, damping=10.0
     )
@@ -134,7 +134,7 @@ def test_free_patch_matches_dense_kronecker_integration(damping):
     grid = flat_grid(nu, nv)
     grid[..., 2] = 0.05 * rng.normal(size=(nu, nv))
     v0 = 0.1 * rng.normal(size=grid.shape)
-    world = ss.World(timestep=H, gravity=G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G)
     patch = world.add_surface(
         ss.bspline_surface(grid), mass=mass, stretch=stretch, bend=bend, damping=damping
     )
@@ -176,7 +176,7 @@ def test_sliding_point_dragged_past_edge_releases():
     1, the constraint deactivates (release) with u = 1.0 exactly and v still ~0.5, nothing
     becomes NaN, the fixed corners keep residuals < 1e-9 throughout (measured ~1e-10), and
     the patch then settles under gravity and the corners alone."""
-    world = ss.World(timestep=H, gravity=G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G)
     patch = world.add_surface(
         ss.bspline_surface(flat_grid(7, 7)), mass=0.2, stretch=1.0, bend=0.01, damping=10.0
     )
@@ -233,7 +233,7 @@ def test_thread_pulled_through_tissue_hole():
     hole stays within 0.5 deg of the tissue normal (measured 0.23 deg); the tissue's hole
     point moves > 5 mm (measured 15.6 mm). The thread leaves the hole (active False, s = 1.0)
     within 3000 x 5 steps (measured 217 x 5), its length kept to 5 % by the springs."""
-    world = ss.World(timestep=H, gravity=ZERO_G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=ZERO_G)
     tissue = world.add_surface(
         ss.bspline_surface(flat_grid(6, 6)), mass=0.2, stretch=5.0, damping=1.0
     )
@@ -307,7 +307,7 @@ def test_two_patches_linked_along_shared_edge_rest_continuous(settle_world):
     between them (7 interpolation conditions on a 7-control-point cubic edge curve make the
     two edge curves identical). The joined sheet sags symmetrically about x = 1."""
     n = 7
-    world = ss.World(timestep=H, gravity=G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G)
     kw = {"mass": 0.2, "stretch": 1.0, "bend": 0.01, "damping": 10.0}
     p1 = world.add_surface(ss.bspline_surface(flat_grid(n, n, 0.0, 1.0)), **kw)
     p2 = world.add_surface(ss.bspline_surface(flat_grid(n, n, 1.0, 2.0)), **kw)
@@ -355,7 +355,7 @@ def test_two_patches_linked_along_shared_edge_rest_continuous(settle_world):
 @pytest.fixture
 def surface_scene():
     """A world that has run: a patch with a fixed corner and a sliding point, and a curve."""
-    world = ss.World(timestep=H, gravity=G)
+    world = ss.World(integrator="explicit", timestep=H, gravity=G)
     patch = world.add_surface(
         ss.bspline_surface(flat_grid(7, 7)), mass=0.2, stretch=1.0, bend=0.01, damping=1.0
     )

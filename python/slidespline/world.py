@@ -22,10 +22,10 @@ class ConflictWarning(UserWarning):
 class World:
     """Bodies, constraints and probes stepped together.
 
-    ``integrator``: ``"explicit"`` (semi-implicit Euler with Baumgarte stabilisation, the
-    paper's step and today's default) or ``"implicit"`` (one Newton step of backward Euler
-    with the constraints in one saddle-point system, stable at large time steps for stiff
-    physical threads; ``integrator/implicit.rs``).
+    ``integrator``: ``"implicit"`` (the default: one Newton step of backward Euler with the
+    constraints in one saddle-point system, every force linearised; stable at large time
+    steps for stiff physical threads; ``integrator/implicit/``) or ``"explicit"``
+    (semi-implicit Euler with Baumgarte stabilisation, the paper's step and its results).
     ``solver``: ``"epsilon"`` (paper eq. 13, the default) or ``"exact"`` (system 12).
     ``epsilon``: dimensionless inertia of the free parameters (relative to the
     constrained point's effective mass); ``tau``: Baumgarte time constant in seconds,
@@ -44,7 +44,7 @@ class World:
         solver: str = "epsilon",
         epsilon: float = _core.DEFAULT_EPSILON,
         tau: float | None = None,
-        integrator: str = "explicit",
+        integrator: str = "implicit",
         newton_iterations: int = 1,
         newton_tolerance: float = _core.DEFAULT_NEWTON_TOLERANCE,
     ) -> None:

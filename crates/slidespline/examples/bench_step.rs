@@ -31,6 +31,25 @@ fn shoelace(linear: LinearSolver) -> (World, ConstraintId) {
 
 fn main() {
     let only = std::env::args().nth(1);
+    if only.as_deref() == Some("implicit") {
+        let mut runs = Vec::new();
+        for _ in 0..5 {
+            let (mut w, end) = shoelace(LinearSolver::Auto);
+            w.settings_mut().integrator = slidespline::Integrator::Implicit;
+            w.step(10).expect("warm-up");
+            let t = Instant::now();
+            let mut x = 1.0;
+            for _ in 0..200 {
+                x += 2e-4 * 10.0;
+                w.set_target(end, [x, 0.0, 0.0]).expect("target");
+                w.step(10).expect("step");
+            }
+            runs.push(t.elapsed().as_secs_f64() / 2000.0);
+        }
+        runs.sort_by(f64::total_cmp);
+        println!("shoelace-like, implicit: median {:.2} µs/step", runs[2] * 1e6);
+        return;
+    }
     for linear in [LinearSolver::Auto, LinearSolver::Schur, LinearSolver::Kkt] {
         if only.as_deref().is_some_and(|o| !format!("{linear:?}").eq_ignore_ascii_case(o)) {
             continue;
