@@ -127,16 +127,16 @@ pub fn prefer_schur(terms: usize, points: usize, rows: usize) -> bool {
 
 /// Whether [`LinearSolver::Auto`] takes the condensed profile path ([`band`]) over the Schur
 /// complement, for a world of curves only, by the same kind of cost model (2-core Xeon,
-/// bench/RESULTS.md, issue 14 section): the profile path costs about `25 ns · n + 0.7 µs · c`
+/// bench/RESULTS.md, issue 14 section): the profile path costs about `15 ns · n + 0.7 µs · c`
 /// (the runs' three-column solves and back-substitution, the reduced profile of the rows'
 /// neighbourhoods) plus, for `c_f` rows that couple two bodies or distant spans, one more
 /// solve per row, `8 ns · 3 c_f n`; the Schur path as in [`prefer_schur`]. The profile path
-/// wins from a few hundred control points with a handful of rows; the shoelace (40 points,
-/// 21 rows) stays on the Schur path.
+/// wins from a few hundred control points with a handful of rows (measured crossover near 300
+/// points with 10 sliding points); the shoelace (40 points, 21 rows) stays on the Schur path.
 pub fn prefer_band(terms: usize, points: usize, rows: usize, far_rows: usize) -> bool {
     let c = rows as f64;
     let schur = 8e-9 * (terms * points) as f64 + 2.8e-11 * c * c * c;
-    let band = 2.5e-8 * points as f64 + 7e-7 * c + 8e-9 * (3 * far_rows * points) as f64;
+    let band = 1.5e-8 * points as f64 + 7e-7 * c + 8e-9 * (3 * far_rows * points) as f64;
     band < schur
 }
 
