@@ -279,6 +279,8 @@ struct Structure {
     far: Vec<usize>,
     runs: Vec<Run>,
     profile: Profile,
+    /// The reduced matrix without the rows (see [`Structure::fill_base`]).
+    base: Vec<f64>,
 }
 
 /// Reused structure and buffers of the profile path.
@@ -501,6 +503,7 @@ impl Structure {
         }
         debug_assert_eq!(next, local.len());
         st.profile = Profile::new(first);
+        st.fill_base();
         Some(st)
     }
 
@@ -555,9 +558,9 @@ impl Structure {
         Some(Run { body: b, start, end, llt, bnd, schur, y, split })
     }
 
-    /// The reduced profile's values for `rows` (mass between active points minus the runs'
-    /// Schur complements, then `C` and `−D` of the local rows), factored. False on a zero pivot.
-    fn factor(&mut self, rows: &Rows) -> bool {
+    /// The constant part of the reduced matrix into `self.base`: the mass between active points
+    /// minus the runs' Schur complements (constant while the key is unchanged).
+    fn fill_base(&mut self) {
         let pr = &mut self.profile;
         pr.val.iter_mut().for_each(|v| *v = 0.0);
         for (b, m) in self.mass.iter().enumerate() {
@@ -596,6 +599,14 @@ impl Structure {
                 }
             }
         }
+        self.base.clone_from(&self.profile.val);
+    }
+
+    /// The reduced profile's values for `rows` (the constant base, then `C` and `−D` of the
+    /// local rows), factored. False on a zero pivot.
+    fn factor(&mut self, rows: &Rows) -> bool {
+        let pr = &mut self.profile;
+        pr.val.copy_from_slice(&self.base);
         for g in &rows.groups {
             if g.nrows == 0 || self.row_pos[g.row0] == usize::MAX {
                 continue;
