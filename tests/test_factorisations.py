@@ -1,11 +1,12 @@
 """The factorisations of the constraint system from Python: Schur complement vs sparse KKT vs
 the condensed profile LDL^T ordered by parameter (issue 14, solver/band.rs).
 
-``world.linear_solver`` = "schur" | "kkt" | "band" forces one path (docs/python-api.md; "auto" picks by
-a cost model). Both solve the same quasi-definite system (*) of crates/slidespline/src/solver,
-so trajectories must agree to round-off amplified by the step map (FACTORISATION_MATCH) over a
-few hundred steps, for both resolutions of the free variables, on scenes with many constraints:
-a long rope sliding fast through 32 rings, and shipped scenes (curves and surfaces). The KKT
+``world.linear_solver`` = "schur" | "kkt" | "band" forces one path (docs/python-api.md;
+"auto" picks by a cost model). All solve the same quasi-definite system (*) of
+crates/slidespline/src/solver, so trajectories must agree to round-off amplified by the step
+map (FACTORISATION_MATCH) over a few hundred steps, for both resolutions of the free
+variables, on scenes with many constraints: a long rope sliding fast through 32 rings, and
+shipped scenes (curves and surfaces). The KKT
 path's symbolic analyses counter shows that the forced path is the one that ran.
 """
 
@@ -64,8 +65,8 @@ def _compare(runs, what, names=("schur", "kkt", "band")):
 def test_kkt_equals_schur_rope_through_32_rings(solver):
     """A 100-point rope moving at 0.8 m/s through 32 rings (96 constraint rows, 32 free
     variables), gravity: 300 steps with the Schur path, the sparse KKT path and the profile
-    path give the same control points and ring parameters to FACTORISATION_MATCH (velocities to 100x that:
-    they are differences of positions divided by h)."""
+    path give the same control points and ring parameters to FACTORISATION_MATCH (velocities
+    to 100x that: they are differences of positions divided by h)."""
     runs = []
     for linear in ("schur", "kkt", "band"):
         world, bodies, rings = _rope_through_rings(solver, linear)
