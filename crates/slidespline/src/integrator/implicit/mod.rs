@@ -295,6 +295,9 @@ pub fn solve(
                     *f = BandCholesky::new(&hb).map_or(Factor::None, |llt| Factor::Separable { key, llt });
                 }
             }
+            // Factored by an earlier solve of this step (contact's active set solves again with
+            // more rows; `H` is the same): `forces` takes the storage back at the next step.
+            Body::Curve(_) if ws.hbands[b].is_none() && f.coupled() => {}
             Body::Curve(_) => {
                 *f = match ws.hbands[b].take() {
                     Some(mut band) if band.n() == 3 * body.len() => {
