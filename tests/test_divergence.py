@@ -92,23 +92,24 @@ def test_stable_timestep_matches_the_dense_eigenvalue_variational(n):
     assert w._core.stable_timestep("implicit") == np.inf
 
 
-@pytest.mark.parametrize("integrator", ["explicit", "implicit"])
-def test_stable_timestep_matches_the_dense_eigenvalue_springs(integrator):
-    """The discrete springs stay explicit in both integrators: both report the springs'
-    ``2/ω_max`` (dense Hessian at rest, written here)."""
+def test_stable_timestep_matches_the_dense_eigenvalue_springs():
+    """The discrete springs bound the explicit step by their ``2/ω_max`` (dense Hessian at
+    rest, written here); the implicit step linearises them (their projected Hessian, issue 14),
+    so it reports no bound from them."""
     n, mass, k, samples = 16, 0.1, 40.0, 3
     pts = rope_points(n, 0.5)
-    w = ss.World(timestep=1e-6, gravity=(0, 0, 0), integrator=integrator)
+    w = ss.World(timestep=1e-6, gravity=(0, 0, 0), integrator="explicit")
     w.add_curve(ss.bspline(pts), mass=mass, springs=ss.Springs(stretch=k, samples=samples))
     ref = dense_limit_springs(pts, mass, k, samples)
     T.assert_close(w._core.stable_timestep(), ref, T.STABLE_STEP_REL, "2/omega_max", relative=True)
+    assert w._core.stable_timestep("implicit") == np.inf
 
 
 def diverging_rope(stretch: float, factor: float = 1.5):
     """A rope with springs ``stretch``, fixed at one end, stepped at ``factor`` times its
     explicit limit (set-time warning off: this world is meant to diverge)."""
     n, mass = 12, 0.1
-    w = ss.World(timestep=1e-6, gravity=(0, 0, -G))
+    w = ss.World(timestep=1e-6, gravity=(0, 0, -G), integrator="explicit")
     w._core.timestep_check = False
     c = w.add_curve(ss.bspline(rope_points(n)), mass=mass, springs=ss.Springs(stretch=stretch))
     w.add(ss.FixedPoint(c, 0.0))
@@ -151,7 +152,7 @@ def test_a_timestep_beyond_the_explicit_limit_is_flagged_at_set_time():
     ref = dense_limit_variational(n, mass, alpha)
     shape = ss.bspline(rope_points(n))
 
-    w = ss.World(timestep=1.5 * ref, gravity=(0, 0, 0))
+    w = ss.World(timestep=1.5 * ref, gravity=(0, 0, 0), integrator="explicit")
     with pytest.warns(
         RuntimeWarning, match=r"^timestep: .* cannot be stable with integrator='explicit'"
     ):
@@ -164,7 +165,7 @@ def test_a_timestep_beyond_the_explicit_limit_is_flagged_at_set_time():
     with pytest.warns(RuntimeWarning, match=r"^timestep: .*use timestep <= "):
         w.integrator = "explicit"
 
-    w = ss.World(timestep=0.5 * ref, gravity=(0, 0, 0))
+    w = ss.World(timestep=0.5 * ref, gravity=(0, 0, 0), integrator="explicit")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         w.add_curve(shape, mass=mass, stretch=alpha)
@@ -173,15 +174,18 @@ def test_a_timestep_beyond_the_explicit_limit_is_flagged_at_set_time():
         w.timestep = 1.05 * ref
 
 
-def test_the_implicit_bound_follows_the_springs():
-    """With springs (kept explicit by the implicit step) the implicit bound is the springs'
-    limit: beyond it the implicit world warns too."""
+def test_the_implicit_step_has_no_bound_from_the_springs():
+    """With springs (linearised by the implicit step since issue 14) an implicit world 1.5×
+    beyond the springs' explicit limit is not warned about; the explicit one is."""
     n, mass, k = 16, 0.1, 40.0
     pts = rope_points(n, 0.5)
     ref = dense_limit_springs(pts, mass, k, 3)
     w = ss.World(timestep=1.5 * ref, gravity=(0, 0, 0), integrator="implicit")
-    with pytest.warns(RuntimeWarning, match=r"^timestep: .*integrator='implicit'"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         w.add_curve(ss.bspline(pts), mass=mass, springs=ss.Springs(stretch=k))
+    with pytest.warns(RuntimeWarning, match=r"^timestep: .*integrator='explicit'"):
+        w.integrator = "explicit"
 
 
 def test_the_shipped_scenes_load_without_a_timestep_warning():
@@ -282,15 +286,15 @@ EDGE_STEPS = 10_000
 
 def edge_rope(integrator: str, factor: float, guard: bool):
     """An undamped rope with springs, fixed at one end, released horizontally under gravity,
-    stepped at ``factor`` times its explicit limit (the springs' limit also bounds the implicit
-    step, which keeps them explicit)."""
+    stepped at ``factor`` times its explicit limit (the same step for both integrators; the
+    implicit one linearises the springs since issue 14, so it has no limit there)."""
     n, mass, k = 12, 0.05, 60.0
     w = ss.World(timestep=1e-6, gravity=(0, 0, -G), integrator=integrator)
     w._core.timestep_check = False
     w._core.divergence_check = guard
     c = w.add_curve(ss.bspline(rope_points(n)), mass=mass, springs=ss.Springs(stretch=k))
     w.add(ss.FixedPoint(c, 0.0))
-    w.timestep = factor * w._core.stable_timestep()
+    w.timestep = factor * w._core.stable_timestep("explicit")
     return w, c, mass * G * 1.0  # energy scale m g L
 
 
@@ -312,12 +316,13 @@ def unguarded_onset(integrator: str, factor: float):
 
 @pytest.mark.parametrize("integrator", ["explicit", "implicit"])
 def test_stability_edge_sweep_every_blow_up_raised_near_its_onset(integrator):
-    """12 step sizes around the limit per integrator (24 rope configurations): every one that
-    diverges unguarded raises a DivergenceError within ``ONSET_LATE_STEPS`` of its onset when
-    the step is at or above the rest-state limit (fast growth), within ``EDGE_LATE_STEPS`` below
-    it (slow growth: the swing's tension lowers the limit) (+ the 10-step sampling of the
-    reference) and is rolled back to a finite state of the rope's
-    size with a finite energy; none that stays bounded unguarded is flagged in 10 000 steps."""
+    """12 step sizes around the explicit limit per integrator (24 rope configurations): every
+    one that diverges unguarded raises a DivergenceError within ``ONSET_LATE_STEPS`` of its
+    onset when the step is at or above the rest-state limit (fast growth), within
+    ``EDGE_LATE_STEPS`` below it (slow growth: the swing's tension lowers the limit) (+ the
+    10-step sampling of the reference) and is rolled back to a finite state of the rope's size
+    with a finite energy; none that stays bounded unguarded is flagged in 10 000 steps. The
+    implicit step (springs linearised) stays bounded at all 12 and is never flagged."""
     diverged, stable = [], []
     for f in EDGE_FACTORS:
         onset, _ = unguarded_onset(integrator, f)
@@ -344,6 +349,10 @@ def test_stability_edge_sweep_every_blow_up_raised_near_its_onset(integrator):
         assert np.isfinite(q).all() and np.abs(q).max() < T.EDGE_ROLLBACK_SIZE
         e = w.energy()
         assert np.isfinite(e) and abs(e) < scale, (f, e)
+    if integrator == "implicit":
+        # The springs are linearised (issue 14): no step of the sweep diverges, none is flagged.
+        assert not diverged, diverged
+        return
     # The sweep straddles the edge: both kinds occur.
     assert diverged and stable, (diverged, stable)
     assert max(stable) < min(diverged), (stable, diverged)

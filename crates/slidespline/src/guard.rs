@@ -454,17 +454,12 @@ pub fn extent(q: &[[f64; 3]]) -> f64 {
 }
 
 /// The forces whose stiffness bounds the step of `integrator`: all of `B` for the explicit one;
-/// for the implicit one, those it keeps explicit (a curve's discrete springs; everything of a
-/// surface). Gravity is left out (it has no stiffness).
+/// for the implicit one, those it keeps explicit: none of a curve (its energies, springs and
+/// material are linearised, `integrator::implicit`), everything of a surface (conservative:
+/// its cloth stays explicit). Gravity is left out (it has no stiffness).
 fn stiff_forces(body: &Body, integrator: Integrator, f: &mut [[f64; 3]], scratch: &mut Scratch) {
     match (body, integrator) {
-        (Body::Curve(c), Integrator::Implicit) => {
-            f.iter_mut().for_each(|x| *x = [0.0; 3]);
-            if let Some(sp) = &c.springs {
-                let [pts, fk] = &mut scratch.points;
-                sp.add_forces(&c.q, f, pts, fk);
-            }
-        }
+        (Body::Curve(_), Integrator::Implicit) => f.iter_mut().for_each(|x| *x = [0.0; 3]),
         _ => body.forces([0.0; 3], f, scratch),
     }
 }

@@ -329,8 +329,11 @@ impl World {
     pub fn contacts(&self) -> &ContactSet {
         &self.contacts
     }
-    /// The obstacles, to add, move or remove (each method validates).
+    /// The obstacles, to add, move or remove (each method validates). An edit of the world for
+    /// the divergence guard: a kinematic obstacle does work that is not counted, so the guard
+    /// takes a new reference after it (as after an edit of a body).
     pub fn contacts_mut(&mut self) -> &mut ContactSet {
+        self.guard.reset();
         &mut self.contacts
     }
 
@@ -548,7 +551,7 @@ impl World {
             }
             Integrator::Implicit => {
                 let implicit = self.stable_timestep(Integrator::Implicit);
-                out += &format!("; integrator='implicit' keeps springs explicit: they allow ~ {implicit:.3e} s");
+                out += &format!("; with integrator='implicit' the forces it keeps explicit allow ~ {implicit:.3e} s");
             }
         }
         out
