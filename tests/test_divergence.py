@@ -28,8 +28,10 @@ import scipy.linalg
 import slidespline as ss
 import tolerance as T
 from reference import CurveModel, span_samples
-from slidespline import cli
-from slidespline._core import DivergenceError
+from slidespline import (
+    DivergenceError,  # the package's export (a RuntimeError)
+    cli,
+)
 from slidespline.scene import load_scene
 
 G = 9.81

@@ -7,6 +7,7 @@ constraint kinds (``registry``), scenes (``scene``), pictures (``frame``, ``rend
 command line (``cli``).
 """
 
+from ._core import DivergenceError
 from .bodies import Curve, Surface
 from .constraints import (
     Constraint,
@@ -41,6 +42,7 @@ from .world import ConflictWarning, World
 __version__ = "0.1.0"
 
 __all__ = [
+    "DivergenceError",
     "Box",
     "Capsule",
     "Contact",
