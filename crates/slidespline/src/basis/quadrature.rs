@@ -107,59 +107,8 @@ pub(crate) fn ders_basis_funs_fixed(i: usize, u: f64, p: usize, knots: &[f64]) -
 /// Non-zero basis functions and derivatives at `u` in knot span `i` (The NURBS Book, A2.3).
 /// Returns `ders[k][j]` = k-th derivative of `N_{i−p+j}`, for `k ≤ nd`.
 pub(crate) fn ders_basis_funs(i: usize, u: f64, p: usize, nd: usize, knots: &[f64]) -> Vec<Vec<f64>> {
-    let mut ndu = vec![vec![0.0; p + 1]; p + 1];
-    let mut left = vec![0.0; p + 1];
-    let mut right = vec![0.0; p + 1];
-    ndu[0][0] = 1.0;
-    for j in 1..=p {
-        left[j] = u - knots[i + 1 - j];
-        right[j] = knots[i + j] - u;
-        let mut saved = 0.0;
-        for r in 0..j {
-            ndu[j][r] = right[r + 1] + left[j - r];
-            let temp = ndu[r][j - 1] / ndu[j][r];
-            ndu[r][j] = saved + right[r + 1] * temp;
-            saved = left[j - r] * temp;
-        }
-        ndu[j][j] = saved;
-    }
-    let mut ders = vec![vec![0.0; p + 1]; nd + 1];
-    for j in 0..=p {
-        ders[0][j] = ndu[j][p];
-    }
-    let mut a = vec![vec![0.0; p + 1]; 2];
-    for r in 0..=p {
-        let (mut s1, mut s2) = (0usize, 1usize);
-        a[0][0] = 1.0;
-        for k in 1..=nd {
-            let mut d = 0.0;
-            let rk = r as isize - k as isize;
-            let pk = p - k;
-            if rk >= 0 {
-                a[s2][0] = a[s1][0] / ndu[pk + 1][rk as usize];
-                d = a[s2][0] * ndu[rk as usize][pk];
-            }
-            let j1 = if rk >= -1 { 1 } else { (-rk) as usize };
-            let j2 = if r as isize - 1 <= pk as isize { k - 1 } else { p - r };
-            for j in j1..=j2 {
-                let idx = (rk + j as isize) as usize;
-                a[s2][j] = (a[s1][j] - a[s1][j - 1]) / ndu[pk + 1][idx];
-                d += a[s2][j] * ndu[idx][pk];
-            }
-            if r <= pk {
-                a[s2][k] = -a[s1][k - 1] / ndu[pk + 1][r];
-                d += a[s2][k] * ndu[r][pk];
-            }
-            ders[k][r] = d;
-            std::mem::swap(&mut s1, &mut s2);
-        }
-    }
-    let mut f = p as f64;
-    for (k, row) in ders.iter_mut().enumerate().skip(1) {
-        for v in row.iter_mut() {
-            *v *= f;
-        }
-        f *= (p - k) as f64;
-    }
-    ders
+    // One implementation of A2.3 (on the stack, all derivatives); derivatives above the
+    // degree are zero.
+    let all = ders_basis_funs_fixed(i, u, p, knots);
+    (0..=nd).map(|k| if k <= p { all[k][..=p].to_vec() } else { vec![0.0; p + 1] }).collect()
 }

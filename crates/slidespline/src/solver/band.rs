@@ -76,9 +76,7 @@
 use super::{Rows, Solution};
 use crate::body::Body;
 use crate::math::band::{Band, BandCholesky};
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::{factor, solve};
-use faer::{Conj, MatMut, MatRef, Par};
+use faer::dyn_stack::MemBuffer;
 
 /// A symmetric matrix stored by rows of its lower envelope: row `k` holds columns
 /// `first[k] ..= k` at `val[start[k] ..]`, the diagonal last. Factored in place into the unit
@@ -884,34 +882,11 @@ fn far_rows(rows: &Rows, ws: &mut BandWs) {
             ws.s[i * cf + j] = m;
         }
     }
-    let req = StackReq::any_of(&[
-        factor::cholesky_in_place_scratch::<f64>(cf, Par::Seq, Default::default()),
-        solve::solve_in_place_scratch::<f64>(cf, 1, Par::Seq),
-    ]);
-    let mem = ws.mem.get_or_insert_with(|| MemBuffer::new(req));
-    if mem.len() < req.size_bytes() {
-        *mem = MemBuffer::new(req);
-    }
-    let ok = factor::cholesky_in_place(
-        MatMut::from_column_major_slice_mut(&mut ws.s, cf, cf),
-        Default::default(),
-        Par::Seq,
-        MemStack::new(mem),
-        Default::default(),
-    )
-    .is_ok();
-    if !ok {
+    if !crate::math::dense::spd_solve_in_place(&mut ws.s, &mut ws.rhs, cf, &mut ws.mem) {
         ws.rhs.iter_mut().for_each(|x| *x = f64::NAN);
         ws.x.iter_mut().for_each(|x| *x = f64::NAN);
         return;
     }
-    solve::solve_in_place_with_conj(
-        MatRef::from_column_major_slice(&ws.s, cf, cf),
-        Conj::No,
-        MatMut::from_column_major_slice_mut(&mut ws.rhs, cf, 1),
-        Par::Seq,
-        MemStack::new(mem),
-    );
     // x ← x + K_b⁻¹ [C_fᵀ; 0] λ_f (the primal part is P C_fᵀ λ_f; the local rows' part is the
     // change of their −λ).
     for k in 0..n {

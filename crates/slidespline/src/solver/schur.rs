@@ -8,9 +8,7 @@
 
 use super::{Rows, Solution};
 use crate::body::Body;
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::{factor, solve};
-use faer::{Conj, MatMut, MatRef, Par};
+use faer::dyn_stack::MemBuffer;
 
 /// Reused buffers.
 #[derive(Default)]
@@ -113,33 +111,10 @@ pub fn solve(curves: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
         }
     }
     // 4. Dense Cholesky of S (symmetric positive definite: D ≥ δ I).
-    let req = StackReq::any_of(&[
-        factor::cholesky_in_place_scratch::<f64>(c, Par::Seq, Default::default()),
-        solve::solve_in_place_scratch::<f64>(c, 1, Par::Seq),
-    ]);
-    let mem = ws.mem.get_or_insert_with(|| MemBuffer::new(req));
-    if mem.len() < req.size_bytes() {
-        *mem = MemBuffer::new(req);
-    }
-    let ok = factor::cholesky_in_place(
-        MatMut::from_column_major_slice_mut(&mut ws.s, c, c),
-        Default::default(),
-        Par::Seq,
-        MemStack::new(mem),
-        Default::default(),
-    )
-    .is_ok();
-    if !ok {
+    if !crate::math::dense::spd_solve_in_place(&mut ws.s, &mut ws.rhs, c, &mut ws.mem) {
         sol.lambda.iter_mut().for_each(|l| *l = f64::NAN);
         return;
     }
-    solve::solve_in_place_with_conj(
-        MatRef::from_column_major_slice(&ws.s, c, c),
-        Conj::No,
-        MatMut::from_column_major_slice_mut(&mut ws.rhs, c, 1),
-        Par::Seq,
-        MemStack::new(mem),
-    );
     sol.lambda.copy_from_slice(&ws.rhs);
     // 5. A = A_t + Σ_t (M⁻¹ w_t) ⊗ f_t, with f_t = Σ_r C[r, t] λ_r.
     for (t, td) in rows.terms.iter().enumerate() {

@@ -6,9 +6,6 @@
 use super::{Factor, ImplicitWs};
 use crate::body::Body;
 use crate::solver::{Rows, Solution, DELTA_REL};
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::{factor, solve as llt_solve};
-use faer::{Conj, MatMut, MatRef, Par};
 
 /// Apply `H⁻¹` in place to a body's `n × k` row-major buffer (separable or surface factor).
 fn solve_separable(f: &Factor, body: &Body, buf: &mut [f64], k: usize) {
@@ -148,30 +145,7 @@ pub(super) fn add_regularised_d(rows: &mut Rows, c: usize, s: &mut [f64]) {
 /// Dense Cholesky of `ws.s` (`c × c`, column-major) and the solve of `ws.rhs` in place (NaN if
 /// `S` is not positive definite).
 pub(super) fn factor_and_solve(c: usize, ws: &mut ImplicitWs) {
-    let req = StackReq::any_of(&[
-        factor::cholesky_in_place_scratch::<f64>(c, Par::Seq, Default::default()),
-        llt_solve::solve_in_place_scratch::<f64>(c, 1, Par::Seq),
-    ]);
-    let mem = ws.mem.get_or_insert_with(|| MemBuffer::new(req));
-    if mem.len() < req.size_bytes() {
-        *mem = MemBuffer::new(req);
-    }
-    let fact = factor::cholesky_in_place(
-        MatMut::from_column_major_slice_mut(&mut ws.s, c, c),
-        Default::default(),
-        Par::Seq,
-        MemStack::new(mem),
-        Default::default(),
-    );
-    if fact.is_err() {
+    if !crate::math::dense::spd_solve_in_place(&mut ws.s, &mut ws.rhs, c, &mut ws.mem) {
         ws.rhs.iter_mut().for_each(|x| *x = f64::NAN);
-    } else {
-        llt_solve::solve_in_place_with_conj(
-            MatRef::from_column_major_slice(&ws.s, c, c),
-            Conj::No,
-            MatMut::from_column_major_slice_mut(&mut ws.rhs, c, 1),
-            Par::Seq,
-            MemStack::new(mem),
-        );
     }
 }
