@@ -120,21 +120,23 @@ def test_bad_values_name_the_key(change, keypath, words):
     assert words in msg, msg
 
 
-def test_material_on_a_surface_is_refused():
+def test_curve_material_keys_on_a_surface_are_named():
+    """A surface takes a material too (tests/test_surface_material.py) but not a curve's
+    ``radius``; without mass or density it names the missing key."""
     text = textwrap.dedent(
         """
         [[bodies]]
         name = "sheet"
         kind = "bspline_surface"
         mass = 0.1
-        stretch_stiffness = 10.0
+        radius = 1e-3
         generator = { type = "plane", center = [0.0, 0.0, 0.0], size = [1.0, 1.0], n = [4, 4] }
         """
     )
-    with pytest.raises(SceneError, match=r"bodies\[0\]\.stretch_stiffness: not allowed .*curves"):
+    with pytest.raises(SceneError, match=r"bodies\[0\]\.radius: not allowed .*thickness"):
         scene_from_text(text, "s.toml")
     with pytest.raises(SceneError, match=r"bodies\[0\]\.mass: missing required key"):
-        scene_from_text(text.replace("mass = 0.1\nstretch_stiffness = 10.0\n", ""), "s.toml")
+        scene_from_text(text.replace("mass = 0.1\nradius = 1e-3\n", ""), "s.toml")
 
 
 def test_info_shows_material_and_integrator(tmp_path, capsys):

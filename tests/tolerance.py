@@ -440,3 +440,23 @@ EDGE_LATE_STEPS = 2_100
 #: Size bound (m) of the rolled-back rope (length 1 m, fixed at one end): the issue's rollback
 #: went to 1e154 m.
 EDGE_ROLLBACK_SIZE = 3.0
+
+# --- issue 14: surfaces in physical units (tests/test_surface_material.py) ----------------
+#: Uniaxial stretch of a patch: strain vs F/(E t W) and the Poisson contraction vs −ν × it.
+#: The brief's 1 %; the model's own difference (SVK in the Green strain under a nominal
+#: traction) is 0.15 % at the test's strain 1e-3, the spline space holds the exact state.
+SURF_UNIAXIAL_REL = 1e-2
+#: Cantilever plate strip: tip deflection vs ρ g L⁴/(8 D) at 7 control points along 2L
+#: (measured 5.6e-6: cubic Galerkin beams are nodally exact under a uniform load; what is
+#: left is the finite deflection's (w/L)² ≈ 6e-6). 1e-3 is well inside the brief's "a few %"
+#: and fails at once if the bending stiffness or the quadrature were off by 0.1 %.
+SURF_CANTILEVER_REL = 1e-3
+#: The cantilever's distance to the finest strip must fall by at least this factor per
+#: refinement 5 → 7 → 9 → 11 points (measured factors 9, 11, 6).
+SURF_CANTILEVER_ORDER = 4.0
+#: Explicit vs implicit equilibrium of the same strip: both are at rest to 1e-6 m/s against a
+#: tip velocity scale of ~0.1 m/s, the remaining motion is ~1e-5 of the deflection.
+SURF_INTEGRATORS_REL = 1e-4
+#: A patch at rest after 200 steps: its rest force is round-off (1e-13 of forces of order
+#: Y × size = 1e2 N), integrated over 200 steps of 1e-4 s by a mass of 0.02 kg.
+SURF_REST_DRIFT = 1e-10

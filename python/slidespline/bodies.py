@@ -183,6 +183,17 @@ class Surface(_Body):
     mass = property(lambda self: self._static["mass"], doc="Total mass (kg).")
 
     @property
+    def material(self) -> dict[str, float] | None:
+        """The physical material (``density`` ρ kg/m², ``stretch_stiffness`` Y = E·t in N/m,
+        ``poisson`` ν, ``bend_stiffness`` D in N·m, ``thickness`` m, and the ``rest_area`` m²),
+        or None for the paper's energies."""
+        m = self._static["material"]
+        if m is None:
+            return None
+        keys = ("density", "stretch_stiffness", "poisson", "bend_stiffness", "thickness")
+        return {**dict(zip(keys, m, strict=True)), "rest_area": self._static["rest_area"]}
+
+    @property
     def knots(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Knot vectors ``(knots_u, knots_v)`` rescaled to [0, 1] (None for uniform kinds)."""
         return tuple(None if k is None else np.array(k) for k in self._static["knots"])

@@ -264,15 +264,31 @@ class World:
     def add_surface(
         self,
         shape: SurfaceShape,
-        mass: float,
+        mass: float | None = None,
         stretch: float = 0.0,
         bend: float = 0.0,
         damping: float = 0.0,
         cloth: Cloth | None = None,
+        *,
+        density: float | None = None,
+        stretch_stiffness: float | None = None,
+        poisson: float | None = None,
+        bend_stiffness: float | None = None,
+        thickness: float | None = None,
     ) -> Surface:
-        """Add a surface of total ``mass`` with membrane energy ``½·stretch·∫∫|P_u|²+|P_v|²``,
-        thin-plate energy ``½·bend·∫∫|P_uu|²+2|P_uv|²+|P_vv|²``, damping and optional cloth
-        springs."""
+        """Add a surface.
+
+        The paper's energies: total ``mass`` (kg) spread over ``(u, v)``, membrane energy
+        ``½·stretch·∫∫|P_u|²+|P_v|²``, thin-plate energy ``½·bend·∫∫|P_uu|²+2|P_uv|²+|P_vv|²``,
+        optional ``cloth`` springs.
+
+        A physical material (any of ``density``, ``stretch_stiffness``, ``poisson``,
+        ``bend_stiffness``, ``thickness`` given; docs/materials.md): the rest shape is the
+        initial shape (its first fundamental form is the rest metric); ``density`` ρ (kg/m²
+        of rest area, or ``mass=`` kg), ``stretch_stiffness`` Y = E·t (N/m) and ``poisson`` ν
+        (default 0.3) of a St Venant–Kirchhoff membrane, ``bend_stiffness`` D (N·m),
+        ``thickness`` t (m; recorded, for drawing and contact later). ``stretch``, ``bend``
+        and ``cloth`` add their energies. ``damping`` is ``−damping·M·q̇`` (1/s)."""
         if not isinstance(shape, SurfaceShape):
             raise TypeError(
                 "shape: expected a SurfaceShape (ss.bspline_surface, ss.uniform_bspline_surface,"
@@ -282,19 +298,47 @@ class World:
             raise TypeError(f"cloth: expected ss.Cloth, got {type(cloth).__name__}")
         cl = _spring_fields("cloth", cloth, ("stretch", "shear", "bend"))
         nu, nv, _ = shape.grid.shape
-        sid = self._core.add_surface(
-            shape.kinds,
-            np.ascontiguousarray(shape.grid.reshape(nu * nv, 3)),
-            nu,
-            nv,
-            shape.degree,
-            shape.knots,
-            _number("mass", mass),
-            _number("stretch", stretch),
-            _number("bend", bend),
-            _number("damping", damping),
-            cl,
-        )
+        grid = np.ascontiguousarray(shape.grid.reshape(nu * nv, 3))
+        material = (density, stretch_stiffness, poisson, bend_stiffness, thickness)
+        if any(x is not None for x in material):
+            if (density is None) == (mass is None):
+                raise ValueError("density: give exactly one of density= (kg/m²) or mass= (kg)")
+            sid = self._core.add_material_surface(
+                shape.kinds,
+                grid,
+                nu,
+                nv,
+                shape.degree,
+                shape.knots,
+                _opt_number("density", density),
+                _opt_number("mass", mass),
+                _number("stretch", stretch),
+                _number("bend", bend),
+                _number("damping", damping),
+                cl,
+                _number(
+                    "stretch_stiffness", 0.0 if stretch_stiffness is None else stretch_stiffness
+                ),
+                _number("poisson", 0.3 if poisson is None else poisson),
+                _number("bend_stiffness", 0.0 if bend_stiffness is None else bend_stiffness),
+                _number("thickness", 0.0 if thickness is None else thickness),
+            )
+        else:
+            if mass is None:
+                raise TypeError("mass: required (kg), or give density= with a physical material")
+            sid = self._core.add_surface(
+                shape.kinds,
+                grid,
+                nu,
+                nv,
+                shape.degree,
+                shape.knots,
+                _number("mass", mass),
+                _number("stretch", stretch),
+                _number("bend", bend),
+                _number("damping", damping),
+                cl,
+            )
         surface = Surface(self, sid, shape.grid)
         self._surfaces.append(surface)
         return surface

@@ -7,7 +7,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use slidespline::body::Body;
 use slidespline::{
-    Basis, ClothParams, CurveKind, CurveParams, Error, MassSpec, MaterialParams, SpringParams, SurfaceParams, World,
+    Basis, ClothParams, CurveKind, CurveParams, Error, MassSpec, MaterialParams, SpringParams, SurfaceMaterialParams,
+    SurfaceParams, World,
 };
 
 /// Curve arguments as Python passes them.
@@ -116,7 +117,9 @@ fn surface_basis(
     })
 }
 
-pub fn add_surface(w: &mut World, a: SurfaceArgs<'_>) -> PyResult<usize> {
+type SurfaceParts = (Basis, Basis, Vec<[f64; 3]>, Option<ClothParams>);
+
+fn surface_parts(a: &SurfaceArgs<'_>) -> PyResult<SurfaceParts> {
     let (nu, nv) = (a.nu, a.nv);
     let q = points_of("grid", &a.grid)?;
     if q.len() != nu * nv {
@@ -125,7 +128,22 @@ pub fn add_surface(w: &mut World, a: SurfaceArgs<'_>) -> PyResult<usize> {
     let bu = surface_basis(&a.kinds.0, nu, a.degree.0, &a.knots.0, "u")?;
     let bv = surface_basis(&a.kinds.1, nv, a.degree.1, &a.knots.1, "v")?;
     let cloth = a.cloth.map(|(s, sh, b, k)| ClothParams { stretch: s, shear: sh, bend: b, samples: k });
+    Ok((bu, bv, q, cloth))
+}
+
+pub fn add_surface(w: &mut World, a: SurfaceArgs<'_>) -> PyResult<usize> {
+    let (bu, bv, q, cloth) = surface_parts(&a)?;
     Ok(w.add_surface(bu, bv, q, a.params, cloth).map_err(py_err)?.index())
+}
+
+pub fn add_material_surface(
+    w: &mut World,
+    a: SurfaceArgs<'_>,
+    mass: MassSpec,
+    material: SurfaceMaterialParams,
+) -> PyResult<usize> {
+    let (bu, bv, q, cloth) = surface_parts(&a)?;
+    Ok(w.add_material_surface(bu, bv, q, a.params, cloth, mass, material).map_err(py_err)?.index())
 }
 
 pub fn set_body_state(w: &mut World, id: usize, which: &str, x: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
@@ -189,5 +207,10 @@ pub fn surface_info<'py>(py: Python<'py>, w: &World, id: usize) -> PyResult<Boun
     d.set_item("bend", p.bend)?;
     d.set_item("damping", p.damping)?;
     d.set_item("cloth", s.cloth_params().map(|c| (c.stretch, c.shear, c.bend, c.samples)))?;
+    d.set_item(
+        "material",
+        s.material().map(|m| (m.density, m.stretch_stiffness, m.poisson, m.bend_stiffness, m.thickness)),
+    )?;
+    d.set_item("rest_area", s.rest_area())?;
     Ok(d)
 }

@@ -8,7 +8,9 @@ use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use slidespline::world::State;
-use slidespline::{Axes, ConstraintSpec as S, CurveParams, MassSpec, MaterialParams, SurfaceParams};
+use slidespline::{
+    Axes, ConstraintSpec as S, CurveParams, MassSpec, MaterialParams, SurfaceMaterialParams, SurfaceParams,
+};
 
 /// A saved world state (opaque; pass it back to `World.restore`).
 #[pyclass(module = "slidespline._core", frozen)]
@@ -336,6 +338,43 @@ impl World {
         let params = SurfaceParams { mass, stretch, bend, damping };
         let id =
             bodies::add_surface(&mut self.inner, SurfaceArgs { kinds, grid, nu, nv, degree, knots, params, cloth })?;
+        emit_warnings(&mut self.inner)?;
+        Ok(id)
+    }
+    #[pyo3(signature = (kinds, grid, nu, nv, degree, knots, density, mass, stretch, bend, damping, cloth, stretch_stiffness, poisson, bend_stiffness, thickness))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_material_surface(
+        &mut self,
+        kinds: (String, String),
+        grid: PyReadonlyArray2<'_, f64>,
+        nu: usize,
+        nv: usize,
+        degree: (usize, usize),
+        knots: (Option<PyReadonlyArray1<'_, f64>>, Option<PyReadonlyArray1<'_, f64>>),
+        density: Option<f64>,
+        mass: Option<f64>,
+        stretch: f64,
+        bend: f64,
+        damping: f64,
+        cloth: Option<(f64, f64, f64, usize)>,
+        stretch_stiffness: f64,
+        poisson: f64,
+        bend_stiffness: f64,
+        thickness: f64,
+    ) -> PyResult<usize> {
+        let spec = match (density, mass) {
+            (Some(d), None) => MassSpec::Density(d),
+            (None, Some(m)) => MassSpec::Total(m),
+            _ => return Err(pyo3::exceptions::PyValueError::new_err("density: give exactly one of density= or mass=")),
+        };
+        let material = SurfaceMaterialParams { density: 1.0, stretch_stiffness, poisson, bend_stiffness, thickness };
+        let params = SurfaceParams { mass: 1.0, stretch, bend, damping };
+        let id = bodies::add_material_surface(
+            &mut self.inner,
+            SurfaceArgs { kinds, grid, nu, nv, degree, knots, params, cloth },
+            spec,
+            material,
+        )?;
         emit_warnings(&mut self.inner)?;
         Ok(id)
     }

@@ -455,11 +455,13 @@ pub fn extent(q: &[[f64; 3]]) -> f64 {
 
 /// The forces whose stiffness bounds the step of `integrator`: all of `B` for the explicit one;
 /// for the implicit one, those it keeps explicit: none of a curve (its energies, springs and
-/// material are linearised, `integrator::implicit`), everything of a surface (conservative:
-/// its cloth stays explicit). Gravity is left out (it has no stiffness).
+/// material are linearised, `integrator::implicit`), everything of a surface but its material
+/// (conservative: its cloth stays explicit; its material is linearised). Gravity is left out (it has no stiffness).
 fn stiff_forces(body: &Body, integrator: Integrator, f: &mut [[f64; 3]], scratch: &mut Scratch) {
     match (body, integrator) {
         (Body::Curve(_), Integrator::Implicit) => f.iter_mut().for_each(|x| *x = [0.0; 3]),
+        // A surface's material is linearised; the rest as before.
+        (Body::Surface(s), Integrator::Implicit) => s.explicit_forces_of_implicit_step(f, &mut scratch.flat),
         _ => body.forces([0.0; 3], f, scratch),
     }
 }

@@ -30,6 +30,7 @@ pub use basis::{Basis, CurveKind};
 pub use body::{ClothParams, CurveParams, MassSpec, SurfaceParams};
 pub use constraint::{Axes, ConstraintSpec, FreeState};
 pub use error::{Error, Result};
+pub use force::material::surface::SurfaceMaterialParams;
 pub use force::material::MaterialParams;
 pub use force::springs::SpringParams;
 pub use integrator::Integrator;

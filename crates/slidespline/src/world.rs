@@ -8,7 +8,7 @@ use crate::body::{Body, BodySet, Curve, CurveParams, MassSpec, Surface, SurfaceP
 use crate::constraint::{Constraint, ConstraintSet, ConstraintSpec, FreeState, Kind};
 use crate::contact::ContactSet;
 use crate::error::{self, Error, Result};
-use crate::force::material::MaterialParams;
+use crate::force::material::{surface::SurfaceMaterialParams, MaterialParams};
 use crate::force::{self, probe::Probe, springs::SpringParams};
 use crate::guard::{self, Guard};
 use crate::integrator::Integrator;
@@ -212,6 +212,22 @@ impl World {
         cloth: Option<ClothParams>,
     ) -> Result<BodyId> {
         self.push_body(Body::Surface(Box::new(Surface::new(bu, bv, q, params, cloth)?)))
+    }
+    /// Add a surface with a physical material (rest shape = `q`; see
+    /// [`crate::force::material::surface`]); returns its id.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_material_surface(
+        &mut self,
+        bu: Basis,
+        bv: Basis,
+        q: Vec<[f64; 3]>,
+        params: SurfaceParams,
+        cloth: Option<ClothParams>,
+        mass: MassSpec,
+        material: SurfaceMaterialParams,
+    ) -> Result<BodyId> {
+        let s = Surface::with_material(bu, bv, q, params, cloth, mass, material)?;
+        self.push_body(Body::Surface(Box::new(s)))
     }
     /// The bodies.
     pub fn bodies(&self) -> &BodySet {

@@ -19,10 +19,13 @@ _BODY_KEYS = {
     "degree": "an integer >= 1 (surfaces: or a pair [du, dv])",
     "knots": "an array of numbers (surfaces: a pair [knots_u, knots_v])",
     "mass": "a number > 0 (kg)",
-    "density": "a number > 0 (kg/m along the rest shape; curves, instead of mass)",
-    "stretch_stiffness": "a number >= 0 (EA, N; curves)",
-    "bend_stiffness": "a number >= 0 (EI, N m^2; curves)",
+    "density": "a number > 0 (instead of mass: kg/m along a curve's rest shape, kg/m^2 over a "
+    "surface's rest area)",
+    "stretch_stiffness": "a number >= 0 (curves: EA, N; surfaces: E t, N/m)",
+    "bend_stiffness": "a number >= 0 (curves: EI, N m^2; surfaces: D, N m)",
     "radius": "a number >= 0 (m; curves)",
+    "poisson": "a number in [0, 0.5] (surfaces; default 0.3)",
+    "thickness": "a number >= 0 (m; surfaces)",
     "stretch": "a number >= 0",
     "bend": "a number >= 0",
     "damping": "a number >= 0",
@@ -34,6 +37,8 @@ _BODY_KEYS = {
 # A physical material on a curve (docs/materials.md): any of these keys makes one; the rest
 # shape is the construction shape (``points`` / ``generator``), not the saved state.
 MATERIAL_KEYS = ("density", "stretch_stiffness", "bend_stiffness", "radius")
+# A physical material on a surface (docs/materials.md, "Surfaces"): the same rule.
+SURFACE_MATERIAL_KEYS = ("density", "stretch_stiffness", "poisson", "bend_stiffness", "thickness")
 _SPRINGS_KEYS = {"stretch": "a number >= 0", "bend": "a number >= 0", "samples": "an integer >= 1"}
 _CLOTH_KEYS = {
     "stretch": "a number >= 0",
@@ -55,16 +60,21 @@ def _validate_body(b, path, ck: _Checker, body_n: dict, budget: int = L.MAX_CONT
         ck.fail(path + ".name", f"duplicate body name {out['name']!r}")
     kind = out["kind"] = ck.string(b["kind"], path + ".kind", BODY_KINDS)
     if kind in SURFACE_KINDS:
-        for k in MATERIAL_KEYS:
-            if k in b:
-                ck.fail(
-                    _join(path, k),
-                    f"not allowed for the surface kind {kind!r} (a physical material is for "
-                    "curves only; surfaces take mass, stretch, bend, cloth)",
-                )
-        if "mass" not in b:
-            ck.fail(path + ".mass", f"missing required key ({_BODY_KEYS['mass']})")
+        if "radius" in b:
+            ck.fail(
+                path + ".radius",
+                f"not allowed for the surface kind {kind!r} (a surface's physical material "
+                "takes thickness)",
+            )
+        _mass_or_density(b, path, ck, "kg/m^2")
         return _validate_surface(b, path, ck, body_n, out, budget)
+    for k in ("poisson", "thickness"):
+        if k in b:
+            ck.fail(
+                _join(path, k),
+                f"not allowed for the curve kind {kind!r} (surfaces only; a curve's material "
+                "takes density, stretch_stiffness, bend_stiffness, radius)",
+            )
     _mass_or_density(b, path, ck)
     for k in ("grid", "cloth"):
         if k in b:
@@ -242,7 +252,10 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict, budget: in
         if nu < 4 or nv < 4:
             ck.fail(where, f"a {kind} needs at least 4 x 4 control points, got {nu} x {nv}")
     out["grid"] = grid
-    out["mass"] = ck.number(b["mass"], path + ".mass")
+    bounds = {"mass": {}, "density": {"gt": 0.0}, "poisson": {"ge": 0.0, "le": 0.5}}
+    for k in ("mass",) + SURFACE_MATERIAL_KEYS:
+        if k in b:
+            out[k] = ck.number(b[k], _join(path, k), **bounds.get(k, {"ge": 0.0}))
     for k in ("stretch", "bend", "damping"):
         out[k] = ck.number(b.get(k, 0.0), _join(path, k))
     if "cloth" in b:
@@ -273,18 +286,20 @@ def _validate_surface(b, path, ck: _Checker, body_n: dict, out: dict, budget: in
     return out
 
 
-def _mass_or_density(b: dict, path: str, ck: _Checker) -> None:
-    """A curve needs ``mass`` (kg), or ``density`` (kg/m) with a physical material, not both
-    (``World.add_curve``: the mass is ρA times the rest length)."""
+def _mass_or_density(b: dict, path: str, ck: _Checker, unit: str = "kg/m") -> None:
+    """A body needs ``mass`` (kg), or ``density`` (kg/m on a curve, kg/m^2 on a surface) with
+    a physical material, not both (``World.add_curve`` / ``add_surface``: the mass is the
+    density times the rest length or area)."""
+    rest = "rest length" if unit == "kg/m" else "rest area"
     if "mass" in b and "density" in b:
         ck.fail(
             path + ".density",
-            "give either mass (kg) or density (kg/m), not both (the mass is density x rest length)",
+            f"give either mass (kg) or density ({unit}), not both (the mass is density x {rest})",
         )
     if "mass" not in b and "density" not in b:
         ck.fail(
             path + ".mass",
-            f"missing required key ({_BODY_KEYS['mass']}, or density in kg/m for a physical "
+            f"missing required key ({_BODY_KEYS['mass']}, or density in {unit} for a physical "
             "material)",
         )
 

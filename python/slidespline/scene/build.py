@@ -8,7 +8,7 @@ import re
 import numpy as np
 
 from ..registry import KINDS
-from .body_schema import MATERIAL_KEYS, SURFACE_KINDS
+from .body_schema import MATERIAL_KEYS, SURFACE_KINDS, SURFACE_MATERIAL_KEYS
 from .checker import _Checker
 
 
@@ -166,11 +166,13 @@ def _build_surface(world, b, path, call):
         world.add_surface,
         shape,
         _entry=b,
-        mass=b["mass"],
+        mass=b.get("mass"),
         stretch=b["stretch"],
         bend=b["bend"],
         damping=b["damping"],
         cloth=cloth,
+        # a physical material when any of its keys is given (docs/materials.md, "Surfaces")
+        **{k: b[k] for k in SURFACE_MATERIAL_KEYS if k in b},
     )
     st = b.get("state", {})
     for k in ("control_points", "velocities"):

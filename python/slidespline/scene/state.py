@@ -47,6 +47,10 @@ def _body_spec(body, name: str) -> dict:
             b["knots"] = [_floats(k) for k in body.knots]
         cloth = _springs_spec(body.cloth, ("stretch", "shear", "bend"))
         b.update({"cloth": cloth} if cloth else {}, grid=_floats(body.initial_control_points))
+        if body.material is not None:
+            # density (kg/m^2; the mass is density x rest area), E t, nu, D, thickness; the
+            # rest shape is the initial shape, which ``grid`` holds.
+            b.update({k: float(v) for k, v in body.material.items() if k != "rest_area"})
     else:
         b = {"name": name, "kind": str(body.kind)}
         if b["kind"] == "bspline":

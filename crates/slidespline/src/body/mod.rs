@@ -135,8 +135,8 @@ impl Body {
     }
     /// `B` as [`Body::forces`] and the matrix of the linearly implicit step
     /// `(1 + hγ) M ⊗ I₃ + h² K` into `out` (see [`Curve::forces_and_implicit_matrix`]): for
-    /// curves only (a surface's `H` is separable, factored by its mass matrix's Kronecker
-    /// factors).
+    /// curves and material surfaces (a surface without material has a separable `H`, factored
+    /// by its mass matrix's Kronecker factors; it only gets its forces here).
     pub(crate) fn forces_and_implicit_matrix(
         &self,
         gravity: [f64; 3],
@@ -147,7 +147,15 @@ impl Body {
     ) {
         match self {
             Body::Curve(c) => c.forces_and_implicit_matrix(gravity, f, &mut scratch.points, h, out),
-            Body::Surface(s) => s.forces(gravity, f, &mut scratch.flat),
+            Body::Surface(s) => s.forces_and_implicit_matrix(gravity, f, &mut scratch.flat, h, out),
+        }
+    }
+    /// Whether the implicit step assembles a `3n × 3n` `H` for this body (a material curve or
+    /// surface, or a curve with springs).
+    pub(crate) fn couples_axes(&self) -> bool {
+        match self {
+            Body::Curve(c) => c.couples_axes(),
+            Body::Surface(s) => s.couples_axes(),
         }
     }
     /// `out = K x` for the paper's constant stiffness (`α K1 + β K2` of a curve, the membrane

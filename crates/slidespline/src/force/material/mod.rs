@@ -397,3 +397,5 @@ impl Material {
 
 #[cfg(test)]
 mod tests;
+
+pub mod surface;

@@ -49,8 +49,10 @@
 //! `α, β > 0` then factors its `n × n` band `H` once per `(h, γ, α, β)`,
 //! `Surface::implicit_band`); a curve's material (projected, `force::material`), discrete
 //! springs (projected: a compressed spring's negative transverse term is clamped,
-//! `force::springs`) and probes (exact, `force::probe`). Left explicit inside the implicit
-//! step: cloth springs, probes on surfaces, and the "wrapped − chord" correction of springs
+//! `force::springs`) and probes (exact, `force::probe`); a surface's material (its membrane
+//! projected, its bending matrix constant, `force::material::surface`) and the probes on a
+//! material surface. Left explicit inside the implicit step: cloth springs, probes on
+//! surfaces without material, and the "wrapped − chord" correction of springs
 //! that straddle a kink ring (issue 15: those springs keep their chord Hessian).
 
 use crate::arena::Arena;
@@ -138,7 +140,8 @@ pub struct ImplicitWs {
 /// and, in the same pass, `H = (1 + hγ) M ⊗ I₃ + h² K` of every coupled body (its lower
 /// triangle; factored by [`solve`]). A curve is coupled when a material, springs or an enabled
 /// probe act on it: a probe `½ k |P(s) − target|²` adds `h² k w wᵀ ⊗ I₃` (`w_i = b_i(s)`, its
-/// exact, constant Hessian). Probes on surfaces stay explicit.
+/// exact, constant Hessian). A surface is coupled when it has a material (its probes are then
+/// linearised the same way); probes on other surfaces stay explicit.
 pub fn forces(
     bodies: &BodySet,
     probes: &Arena<Probe>,
@@ -153,7 +156,7 @@ pub fn forces(
     ws.hbands.resize_with(nb, || None);
     ws.factors.resize_with(nb, || Factor::None);
     ws.coupled.clear();
-    ws.coupled.extend(bodies.as_slice().iter().map(|b| matches!(b, Body::Curve(c) if c.couples_axes())));
+    ws.coupled.extend(bodies.as_slice().iter().map(Body::couples_axes));
     for p in probes.values() {
         if p.enabled && p.stiffness > 0.0 && matches!(bodies[p.body], Body::Curve(_)) {
             ws.coupled[p.body.index()] = true;
@@ -286,19 +289,12 @@ pub fn solve(
     // 2. H and its Cholesky factor, per body.
     for (b, body) in bodies.iter().enumerate() {
         let f = &mut ws.factors[b];
+        let coupled = ws.coupled.get(b).copied().unwrap_or(false);
         match body {
-            Body::Curve(cv) if !ws.coupled.get(b).copied().unwrap_or(false) => {
-                let p = cv.params;
-                let key = [h, p.damping, p.stretch, p.bend];
-                if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
-                    let hb = Band::combine(1.0 + h * p.damping, &cv.mass, h * h, &cv.stiffness);
-                    *f = BandCholesky::new(&hb).map_or(Factor::None, |llt| Factor::Separable { key, llt });
-                }
-            }
             // Factored by an earlier solve of this step (contact's active set solves again with
             // more rows; `H` is the same): `forces` takes the storage back at the next step.
-            Body::Curve(_) if ws.hbands[b].is_none() && f.coupled() => {}
-            Body::Curve(_) => {
+            _ if coupled && ws.hbands[b].is_none() && f.coupled() => {}
+            _ if coupled => {
                 *f = match ws.hbands[b].take() {
                     Some(mut band) if band.n() == 3 * body.len() => {
                         if band.factor() {
@@ -314,6 +310,14 @@ pub fn solve(
                         Factor::None
                     }
                 };
+            }
+            Body::Curve(cv) => {
+                let p = cv.params;
+                let key = [h, p.damping, p.stretch, p.bend];
+                if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
+                    let hb = Band::combine(1.0 + h * p.damping, &cv.mass, h * h, &cv.stiffness);
+                    *f = BandCholesky::new(&hb).map_or(Factor::None, |llt| Factor::Separable { key, llt });
+                }
             }
             Body::Surface(sf) if sf.params.stretch > 0.0 || sf.params.bend > 0.0 => {
                 // K constant (membrane, thin plate): H factored once per (h, γ, α, β).

@@ -36,7 +36,7 @@
 //! 0.45 per iteration, a material thread through a sliding ring (EI = 10⁻³ N·m²) by 0.9.
 
 use super::ImplicitWs;
-use crate::body::{Body, BodySet};
+use crate::body::BodySet;
 use crate::solver::{apply_row, Rows, Solution, SolverKind};
 use crate::term::{FreeVarId, FreeVars};
 
@@ -109,14 +109,15 @@ impl Newton {
 
     /// Add `h K_k v^k` to `forces` (so that the solve's `M v + h f` gains `h² K_k v^k`), with
     /// `h² K_k = H_k − (1 + hγ) M` of the assembled, not yet factored `H_k` (coupled bodies),
-    /// `h² (α K1 + β K2)` (curves) or `h² K` (surfaces) for the others.
+    /// (material curves and surfaces, springs), `h² (α K1 + β K2)` (curves) or `h² K`
+    /// (surfaces) for the others.
     pub fn add_jacobian_term(&mut self, bodies: &BodySet, ws: &mut ImplicitWs, h: f64, forces: &mut [Vec<[f64; 3]>]) {
         for (b, body) in bodies.as_slice().iter().enumerate() {
             let vk = &self.vk[b];
             self.extra.clear();
             self.extra.resize(body.len(), [0.0; 3]);
             match (body, ws.hbands.get(b).and_then(Option::as_ref)) {
-                (Body::Curve(_), Some(band)) if ws.coupled[b] => {
+                (_, Some(band)) if ws.coupled[b] => {
                     band.mul3(vk, &mut self.extra);
                     self.mv.resize(body.len(), [0.0; 3]);
                     body.mass_mul3(vk, &mut self.mv, &mut ws.scratch);

@@ -14,12 +14,23 @@
 //! `A X Bᵀ` on the `nu × nv` grid: banded products along `v` inside each row of the
 //! grid, then along `u` across rows. `M⁻¹` is the same with the two 1-D Cholesky
 //! factors: `O(nu nv p)` per solve.
+//!
+//! A surface may also carry a physical material ([`Surface::with_material`],
+//! `force::material::surface`: SVK membrane on the rest metric, bending, areal density); its
+//! mass is then `ρ ∫ b_i b_j dA₀`, a band with its own factor (`dynamics`).
+//!
+//! Files: this one (construction, state, evaluation, closest point), `dynamics.rs` (mass,
+//! forces, energies, the implicit step's matrices), `tests.rs`.
 
 use crate::basis::{Basis, BasisEval};
+use crate::body::MassSpec;
 use crate::error::{self, Error, Result};
 use crate::force::cloth::Cloth;
 pub use crate::force::cloth::ClothParams;
+use crate::force::material::surface::{SurfaceMaterial, SurfaceMaterialParams};
 use crate::math::band::{Band, BandCholesky};
+
+mod dynamics;
 
 /// Largest degree per direction of a surface (a term then has at most 36 weights).
 pub const MAX_SURFACE_DEGREE: usize = 5;
@@ -51,6 +62,10 @@ pub struct Surface {
     /// `∫ b_i(u) du · ∫ b_j(v) dv`, `(nu · nv,)`.
     pub(crate) integrals: Vec<f64>,
     cloth: Option<Cloth>,
+    /// A physical material (rest shape = initial shape), if any.
+    pub(crate) material: Option<SurfaceMaterial>,
+    /// With a material: `M = ρ ∫ b_i b_j dA₀` and its Cholesky factor.
+    mass_band: Option<(Band, BandCholesky)>,
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -115,9 +130,52 @@ impl Surface {
             bv,
             params,
             cloth: None,
+            material: None,
+            mass_band: None,
         };
         s.cloth = cloth.map(|c| Cloth::new(&s.bu, &s.bv, &s.q, c));
         Ok(s)
+    }
+
+    /// A surface with a physical material (issue 14, `force::material::surface`): the rest
+    /// shape is `q`; the mass comes from `mass` over the rest area (the `mass` field of
+    /// `params` is replaced by the total `ρ A₀`); the paper's `stretch`, `bend` and `cloth` of
+    /// `params` act in addition.
+    pub fn with_material(
+        bu: Basis,
+        bv: Basis,
+        q: Vec<[f64; 3]>,
+        params: SurfaceParams,
+        cloth: Option<ClothParams>,
+        mass: MassSpec,
+        material: SurfaceMaterialParams,
+    ) -> Result<Self> {
+        let mut s = Surface::new(bu, bv, q, SurfaceParams { mass: 1.0, ..params }, cloth)?;
+        let probe = SurfaceMaterial::new(&s.bu, &s.bv, &s.q, SurfaceMaterialParams { density: 1.0, ..material })?;
+        let area = probe.rest_area();
+        let density = match mass {
+            MassSpec::Density(d) => error::positive("density", d)?,
+            MassSpec::Total(m) => error::positive("mass", m)? / area,
+        };
+        let mat = SurfaceMaterial::new(&s.bu, &s.bv, &s.q, SurfaceMaterialParams { density, ..material })?;
+        let (mband, int) = mat.mass(s.len());
+        let llt = BandCholesky::new(&mband).ok_or_else(|| Error::arg("grid", "the mass matrix is singular"))?;
+        s.mass_band = Some((mband, llt));
+        // Gravity acts as `m g ∫ b_i`: with m = ρ A₀, `∫ b_i` becomes `∫ b_i dA₀ / A₀`.
+        s.integrals = int.iter().map(|v| v / area).collect();
+        s.params.mass = density * area;
+        s.material = Some(mat);
+        Ok(s)
+    }
+
+    /// The material's parameters, if the surface has one.
+    pub fn material(&self) -> Option<&SurfaceMaterialParams> {
+        self.material.as_ref().map(|m| &m.params)
+    }
+
+    /// Rest area `∫ dA₀` (m²) of a material surface.
+    pub fn rest_area(&self) -> Option<f64> {
+        self.material.as_ref().map(SurfaceMaterial::rest_area)
     }
 
     /// `(nu, nv)`.
@@ -212,163 +270,6 @@ impl Surface {
         (l > 0.0 && l.is_finite()).then(|| [n[0] / l, n[1] / l, n[2] / l])
     }
 
-    /// `Y += c (A ⊗ B) X` for the grid `X` (`(nu · nv, 3)`), with `tmp` as scratch.
-    fn kron_add(a: &Band, b: &Band, c: f64, x: &[[f64; 3]], y: &mut [[f64; 3]], tmp: &mut Vec<f64>) {
-        let (nu, nv) = (a.n(), b.n());
-        let flat: &[f64] = x.as_flattened();
-        tmp.resize(2 * nu * nv * 3, 0.0);
-        let (z, w) = tmp.split_at_mut(nu * nv * 3);
-        // Z = X Bᵀ: along v inside each grid row (rows of nv × 3).
-        for (zi, xi) in z.chunks_exact_mut(nv * 3).zip(flat.chunks_exact(nv * 3)) {
-            b.mul_rows(xi, 3, zi);
-        }
-        // W = A Z: along u across grid rows (rows of nv · 3).
-        a.mul_rows(z, nv * 3, w);
-        for (yi, wi) in y.iter_mut().zip(w.chunks_exact(3)) {
-            yi[0] += c * wi[0];
-            yi[1] += c * wi[1];
-            yi[2] += c * wi[2];
-        }
-    }
-
-    /// `K q` (membrane and thin plate), into `out`.
-    pub(crate) fn stiffness_mul(&self, x: &[[f64; 3]], out: &mut [[f64; 3]], tmp: &mut Vec<f64>) {
-        out.iter_mut().for_each(|o| *o = [0.0; 3]);
-        let (al, be) = (self.params.stretch, self.params.bend);
-        let [gu, gv] = &self.g;
-        let [k1u, k1v] = &self.k1;
-        let [k2u, k2v] = &self.k2;
-        if al > 0.0 {
-            Self::kron_add(k1u, gv, al, x, out, tmp);
-            Self::kron_add(gu, k1v, al, x, out, tmp);
-        }
-        if be > 0.0 {
-            Self::kron_add(k2u, gv, be, x, out, tmp);
-            Self::kron_add(k1u, k1v, 2.0 * be, x, out, tmp);
-            Self::kron_add(gu, k2v, be, x, out, tmp);
-        }
-    }
-
-    /// `M x` into `out`.
-    pub(crate) fn mass_mul(&self, x: &[[f64; 3]], out: &mut [[f64; 3]], tmp: &mut Vec<f64>) {
-        out.iter_mut().for_each(|o| *o = [0.0; 3]);
-        Self::kron_add(&self.g[0], &self.g[1], self.params.mass, x, out, tmp);
-    }
-
-    /// Solve `M X = B` in place for `B` row-major `(nu · nv) × k`: `G_u⁻¹ ⊗ G_v⁻¹ / m`.
-    pub(crate) fn mass_solve_rows(&self, b: &mut [f64], k: usize) {
-        let nv = self.bv.len();
-        for block in b.chunks_exact_mut(nv * k) {
-            self.chol[1].solve_rows_in_place(block, k);
-        }
-        self.chol[0].solve_rows_in_place(b, nv * k);
-        let inv_m = 1.0 / self.params.mass;
-        b.iter_mut().for_each(|x| *x *= inv_m);
-    }
-
-    /// `M_ii`.
-    pub(crate) fn mass_diag(&self, i: usize) -> f64 {
-        let nv = self.bv.len();
-        self.params.mass * self.g[0].get(i / nv, i / nv) * self.g[1].get(i % nv, i % nv)
-    }
-
-    /// Upper-triangle entries of `M` (for the sparse KKT path).
-    pub(crate) fn mass_upper_triplets(&self) -> Vec<(usize, usize, f64)> {
-        let (nu, nv) = self.shape();
-        let (pu, pv) = (self.g[0].bandwidth(), self.g[1].bandwidth());
-        let mut out = Vec::new();
-        for i1 in 0..nu {
-            for i2 in i1.saturating_sub(pu)..(i1 + pu + 1).min(nu) {
-                for j1 in 0..nv {
-                    for j2 in j1.saturating_sub(pv)..(j1 + pv + 1).min(nv) {
-                        let (a, b) = (i1 * nv + j1, i2 * nv + j2);
-                        if a <= b {
-                            out.push((a, b, self.params.mass * self.g[0].get(i1, i2) * self.g[1].get(j1, j2)));
-                        }
-                    }
-                }
-            }
-        }
-        out
-    }
-
-    /// The matrix of the linearly implicit step `H = (1 + hγ) M + h² K` (the same on x, y and
-    /// z; `K` the constant membrane and thin-plate stiffness of the module docs: the elastic
-    /// force `−K q` is linear, so its Jacobian is exact), as an `n × n` band of half-bandwidth
-    /// `p_u n_v + p_v` (grid row by row). The cloth springs stay explicit.
-    pub(crate) fn implicit_band(&self, h: f64) -> Band {
-        let (nu, nv) = self.shape();
-        let (pu, pv) = (self.g[0].bandwidth(), self.g[1].bandwidth());
-        let mut out = Band::zeros(nu * nv, pu * nv + pv);
-        let (cm, h2) = ((1.0 + h * self.params.damping) * self.params.mass, h * h);
-        let (al, be) = (self.params.stretch, self.params.bend);
-        let ([gu, gv], [k1u, k1v], [k2u, k2v]) = (&self.g, &self.k1, &self.k2);
-        for i1 in 0..nu {
-            for i2 in i1.saturating_sub(pu)..(i1 + pu + 1).min(nu) {
-                let (g, k1, k2) = (gu.get(i1, i2), k1u.get(i1, i2), k2u.get(i1, i2));
-                for j1 in 0..nv {
-                    for j2 in j1.saturating_sub(pv)..(j1 + pv + 1).min(nv) {
-                        let (gb, k1b, k2b) = (gv.get(j1, j2), k1v.get(j1, j2), k2v.get(j1, j2));
-                        let k = al * (k1 * gb + g * k1b) + be * (k2 * gb + 2.0 * k1 * k1b + g * k2b);
-                        out.add(i1 * nv + j1, i2 * nv + j2, cm * g * gb + h2 * k);
-                    }
-                }
-            }
-        }
-        out
-    }
-
-    /// Generalised forces without damping: gravity, membrane, thin plate, cloth springs.
-    pub(crate) fn forces(&self, gravity: [f64; 3], f: &mut [[f64; 3]], tmp: &mut Vec<f64>) {
-        self.stiffness_mul(&self.q, f, tmp);
-        let m = self.params.mass;
-        for (fi, int) in f.iter_mut().zip(&self.integrals) {
-            for x in 0..3 {
-                fi[x] = m * int * gravity[x] - fi[x];
-            }
-        }
-        if let Some(c) = &self.cloth {
-            c.forces(&self.q, Some(f));
-        }
-    }
-
-    /// Add `−γ M q̇` to `f`.
-    pub(crate) fn add_damping_force(&self, f: &mut [[f64; 3]], tmp: &mut Vec<f64>) {
-        let g = self.params.damping;
-        if g == 0.0 {
-            return;
-        }
-        let mut mq = vec![[0.0; 3]; self.len()];
-        self.mass_mul(&self.qd, &mut mq, tmp);
-        for (fi, m) in f.iter_mut().zip(&mq) {
-            for x in 0..3 {
-                fi[x] -= g * m[x];
-            }
-        }
-    }
-
-    /// Kinetic energy `½ q̇ᵀ M q̇`.
-    pub fn kinetic_energy(&self) -> f64 {
-        let mut mq = vec![[0.0; 3]; self.len()];
-        self.mass_mul(&self.qd, &mut mq, &mut Vec::new());
-        0.5 * self.qd.iter().zip(&mq).map(|(a, b)| a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).sum::<f64>()
-    }
-    /// Gravity potential `−m g · ∫∫ P`.
-    pub fn gravity_energy(&self, g: [f64; 3]) -> f64 {
-        let m = self.params.mass;
-        -self.q.iter().zip(&self.integrals).map(|(p, i)| m * i * (p[0] * g[0] + p[1] * g[1] + p[2] * g[2])).sum::<f64>()
-    }
-    /// Membrane + thin-plate energy `½ qᵀ K q`.
-    pub fn elastic_energy(&self) -> f64 {
-        let mut kq = vec![[0.0; 3]; self.len()];
-        self.stiffness_mul(&self.q, &mut kq, &mut Vec::new());
-        0.5 * self.q.iter().zip(&kq).map(|(a, b)| a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).sum::<f64>()
-    }
-    /// Cloth spring energy.
-    pub fn spring_energy(&self) -> f64 {
-        self.cloth.as_ref().map_or(0.0, |c| c.forces(&self.q, None))
-    }
-
     /// The parameters `(u, v)` of the surface point closest to `target` (grid search, then Newton).
     pub fn closest_parameter(&self, target: [f64; 3]) -> [f64; 2] {
         let d2 = |u: f64, v: f64| {
@@ -416,5 +317,4 @@ impl Surface {
 }
 
 #[cfg(test)]
-#[path = "surface_tests.rs"]
 mod tests;
