@@ -342,35 +342,57 @@ impl SurfaceMaterial {
         (idx, b0)
     }
 
-    /// `(P_u, P_v)` at a point and the weights `∂P_u/∂q_k`, `∂P_v/∂q_k` of its support.
-    #[inline]
+    /// `(P_u, P_v)` at a point, and into `du`, `dv` the weights `∂P_u/∂q_k`, `∂P_v/∂q_k` of
+    /// its support (buffers reused across points: no copies of the arrays).
+    #[inline(always)]
     fn tangents(
         &self,
         pt: &QPoint,
         q: &[[f64; 3]],
-    ) -> ([f64; 3], [f64; 3], [f64; MAX_SUPPORT2], [f64; MAX_SUPPORT2], usize) {
+        du: &mut [f64; MAX_SUPPORT2],
+        dv: &mut [f64; MAX_SUPPORT2],
+    ) -> ([f64; 3], [f64; 3]) {
         let (mut xu, mut xv) = ([0.0; 3], [0.0; 3]);
-        let mut du = [0.0; MAX_SUPPORT2];
-        let mut dv = [0.0; MAX_SUPPORT2];
         for i in 0..self.su {
-            let row = &q[(pt.fu + i) * self.nv + pt.fv..];
-            for j in 0..self.sv {
+            let row = &q[(pt.fu + i) * self.nv + pt.fv..][..self.sv];
+            let (a1, a0) = (pt.bu[1][i], pt.bu[0][i]);
+            for (j, p) in row.iter().enumerate() {
                 let k = i * self.sv + j;
-                du[k] = pt.bu[1][i] * pt.bv[0][j];
-                dv[k] = pt.bu[0][i] * pt.bv[1][j];
-                let p = row[j];
+                du[k] = a1 * pt.bv[0][j];
+                dv[k] = a0 * pt.bv[1][j];
                 for a in 0..3 {
                     xu[a] += du[k] * p[a];
                     xv[a] += dv[k] * p[a];
                 }
             }
         }
-        let first = pt.fu * self.nv + pt.fv;
-        (xu, xv, du, dv, first)
+        (xu, xv)
+    }
+
+    /// `f_k −= ∂P_u/∂q_k g_u + ∂P_v/∂q_k g_v` over the support of a point (grid row by row).
+    #[inline(always)]
+    fn scatter(
+        &self,
+        pt: &QPoint,
+        du: &[f64; MAX_SUPPORT2],
+        dv: &[f64; MAX_SUPPORT2],
+        gu: [f64; 3],
+        gv: [f64; 3],
+        f: &mut [[f64; 3]],
+    ) {
+        for i in 0..self.su {
+            let row = &mut f[(pt.fu + i) * self.nv + pt.fv..][..self.sv];
+            let (du, dv) = (&du[i * self.sv..][..self.sv], &dv[i * self.sv..][..self.sv]);
+            for ((fi, a), b) in row.iter_mut().zip(du).zip(dv) {
+                for x in 0..3 {
+                    fi[x] -= a * gu[x] + b * gv[x];
+                }
+            }
+        }
     }
 
     /// Strain `ε = (e_uu, e_vv, e_uv)` and stress `σ = C ε` at a point.
-    #[inline]
+    #[inline(always)]
     fn strain_stress(pt: &QPoint, xu: [f64; 3], xv: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         let e = [0.5 * (dot(xu, xu) - pt.g0[0]), 0.5 * (dot(xv, xv) - pt.g0[1]), 0.5 * (dot(xu, xv) - pt.g0[2])];
         let mut s = [0.0; 3];
@@ -383,8 +405,9 @@ impl SurfaceMaterial {
     /// Membrane energy `E_m` of the shape `q`.
     pub fn membrane_energy(&self, q: &[[f64; 3]]) -> f64 {
         let mut out = 0.0;
+        let (mut du, mut dv) = ([0.0; MAX_SUPPORT2], [0.0; MAX_SUPPORT2]);
         for pt in &self.pts {
-            let (xu, xv, ..) = self.tangents(pt, q);
+            let (xu, xv) = self.tangents(pt, q, &mut du, &mut dv);
             let (e, s) = Self::strain_stress(pt, xu, xv);
             out += 0.5 * pt.w * (e[0] * s[0] + e[1] * s[1] + e[2] * s[2]);
         }
@@ -422,9 +445,9 @@ impl SurfaceMaterial {
 
     /// Add the elastic force `−∂(E_m + E_b)/∂q` to `f` `(n, 3)`.
     pub fn add_forces(&self, q: &[[f64; 3]], f: &mut [[f64; 3]]) {
-        let s2 = self.su * self.sv;
+        let (mut du, mut dv) = ([0.0; MAX_SUPPORT2], [0.0; MAX_SUPPORT2]);
         for pt in &self.pts {
-            let (xu, xv, du, dv, _) = self.tangents(pt, q);
+            let (xu, xv) = self.tangents(pt, q, &mut du, &mut dv);
             let (_, s) = Self::strain_stress(pt, xu, xv);
             // ∂E/∂P_u = w (σ_uu P_u + ½ σ_uv P_v), ∂E/∂P_v = w (σ_vv P_v + ½ σ_uv P_u).
             let mut gu = [0.0; 3];
@@ -433,12 +456,7 @@ impl SurfaceMaterial {
                 gu[a] = pt.w * (s[0] * xu[a] + 0.5 * s[2] * xv[a]);
                 gv[a] = pt.w * (s[1] * xv[a] + 0.5 * s[2] * xu[a]);
             }
-            for k in 0..s2 {
-                let fi = &mut f[(pt.fu + k / self.sv) * self.nv + pt.fv + k % self.sv];
-                for a in 0..3 {
-                    fi[a] -= du[k] * gu[a] + dv[k] * gv[a];
-                }
-            }
+            self.scatter(pt, &du, &dv, gu, gv, f);
         }
         self.add_bending_forces(q, f);
     }
@@ -499,6 +517,7 @@ impl SurfaceMaterial {
         // Lower blocks (k ≥ l) of the current span, block (k, l) at [k][l].
         let mut local = vec![[[0.0f64; 3]; 3]; s2 * s2];
         let mut key = (usize::MAX, usize::MAX);
+        let (mut du, mut dv) = ([0.0; MAX_SUPPORT2], [0.0; MAX_SUPPORT2]);
         let flush = |key: (usize, usize), local: &mut [M3], out: &mut BlockBand| {
             if key.0 == usize::MAX {
                 return;
@@ -517,7 +536,7 @@ impl SurfaceMaterial {
                 flush(key, &mut local, out);
                 key = (pt.fu, pt.fv);
             }
-            let (xu, xv, du, dv, _) = self.tangents(pt, q);
+            let (xu, xv) = self.tangents(pt, q, &mut du, &mut dv);
             let (_, s) = Self::strain_stress(pt, xu, xv);
             if let Some(f) = f.as_deref_mut() {
                 let mut gu = [0.0; 3];
@@ -526,12 +545,7 @@ impl SurfaceMaterial {
                     gu[a] = pt.w * (s[0] * xu[a] + 0.5 * s[2] * xv[a]);
                     gv[a] = pt.w * (s[1] * xv[a] + 0.5 * s[2] * xu[a]);
                 }
-                for k in 0..s2 {
-                    let fi = &mut f[(pt.fu + k / self.sv) * self.nv + pt.fv + k % self.sv];
-                    for a in 0..3 {
-                        fi[a] -= du[k] * gu[a] + dv[k] * gv[a];
-                    }
-                }
+                self.scatter(pt, &du, &dv, gu, gv, f);
             }
             // hm[a][c] (a, c ∈ {u, v}): the 3 × 3 blocks of Jᵀ C J + S₊ ⊗ I₃ (or S₋ ⊗ I₃).
             let sp = positive_part(s[0], 0.5 * s[2], s[1]);

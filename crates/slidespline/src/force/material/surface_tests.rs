@@ -129,7 +129,8 @@ fn hessian_is_exact_in_biaxial_tension() {
     let q: Vec<[f64; 3]> = q0.iter().map(|p| [1.1 * p[0], 1.08 * p[1], 1.2 * p[2]]).collect();
     // Every point in tension: S = [[σ_uu, ½σ_uv], [½σ_uv, σ_vv]] has positive eigenvalues.
     for pt in &m.pts {
-        let (xu, xv, ..) = m.tangents(pt, &q);
+        let (mut du, mut dv) = ([0.0; MAX_SUPPORT2], [0.0; MAX_SUPPORT2]);
+        let (xu, xv) = m.tangents(pt, &q, &mut du, &mut dv);
         let (_, s) = SurfaceMaterial::strain_stress(pt, xu, xv);
         assert_eq!(positive_part(s[0], 0.5 * s[2], s[1]), [s[0], 0.5 * s[2], s[1]]);
     }
