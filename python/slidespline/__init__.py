@@ -4,9 +4,10 @@ After Lenoir et al., *Smooth constraints for spline variational modeling* (2004)
 All physics runs in the Rust engine (``slidespline._core``); this package gives it
 handles (``shapes``, ``world``, ``bodies``, ``constraints``, ``probe``), one registry of the
 constraint kinds (``registry``), scenes (``scene``), pictures (``frame``, ``render``) and a
-command line (``cli``).
+command line (``cli``) and parameter sweeps (``sweep``).
 """
 
+from . import sweep  # slidespline.sweep(scene, {...}) runs a sweep (docs/sweeps.md)
 from ._core import DivergenceError
 from .bodies import Curve, Surface
 from .constraints import (
@@ -82,4 +83,5 @@ __all__ = [
     "list_scenes",
     "load_scene",
     "save_scene",
+    "sweep",
 ]

@@ -5,6 +5,10 @@
     slidespline run SCENE [--duration T | --steps N] [--png FILE [--strip T0,T1,...]]
                           [--gif FILE] [--fps F] [--record FILE.npz] [--save FILE.toml]
     slidespline plot FILE.npz [--png out.png]
+    slidespline sweep SCENE --set KEY=VALUES ... [--samples N --seed S] [--duration T | --steps N]
+                      --out results.parquet [--backend local|dask --address ... --workers W]
+                      [--record] [--outcome NAME ...]
+    slidespline plot results.parquet --x KEY --y OUTCOME [--out fig.png]
 
 SCENE is a shipped scene name (see ``slidespline scenes``) or a path to a scene file.
 
@@ -380,11 +384,118 @@ def cmd_plot(args) -> int:
     src = Path(args.record)
     if not src.is_file():
         raise CliError(f"{src}: no such file")
+    if args.png and args.out:
+        raise CliError("give --png or --out, not both")
+    args.png = args.png or args.out
+    if src.suffix.lower() == ".parquet":
+        return cmd_plot_sweep(args, src)
+    if args.x or args.y:
+        raise CliError("--x/--y are for a sweep table (results.parquet), not a record")
     out = Path(args.png) if args.png else src.with_suffix(".png")
     if out.suffix.lower() != ".png":
         raise CliError(f"--png: expected a file name ending in .png, got {str(out)!r}")
     plot_record(load_record(src), out)
     print(f"wrote {out}")
+    return 0
+
+
+def cmd_plot_sweep(args, src: Path) -> int:
+    """``slidespline plot results.parquet --x KEY --y OUTCOME``: docs/sweeps.md."""
+    from .sweep import MissingDependency
+    from .sweep.plot import plot_sweep
+
+    if not args.y:
+        raise CliError("--y OUTCOME: which column of the sweep table to draw")
+    out = Path(args.png) if args.png else src.with_suffix(".png")
+    if out.suffix.lower() != ".png":
+        raise CliError(f"--out: expected a file name ending in .png, got {_echo(str(out))}")
+    try:
+        plot_sweep(src, args.x, args.y, out, logx=args.logx, logy=args.logy)
+    except MissingDependency as e:
+        raise CliError(str(e)) from None
+    print(f"wrote {out}")
+    return 0
+
+
+def _sweep_keys(scene) -> int:
+    from .sweep import outcome_names, settable_keys
+
+    spec = _load(scene).spec
+    print("keys (--set KEY=VALUES):")
+    for k, what in settable_keys(spec).items():
+        print(f"  {k:<40} {what}")
+    print("outcomes (--outcome NAME; always: energies, max_residual, active.*, free.*):")
+    for k in outcome_names(spec):
+        print(f"  {k}")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    """``slidespline sweep``: docs/sweeps.md."""
+    from . import sweep as sw
+
+    if args.keys:
+        return _sweep_keys(args.scene)
+    if not args.set or not args.out:
+        raise CliError("sweep needs --set KEY=VALUES and --out FILE.parquet (--keys lists keys)")
+    if Path(args.out).suffix.lower() != ".parquet":
+        raise CliError(f"--out: expected a file name ending in .parquet, got {_echo(args.out)}")
+    if args.address and args.backend != "dask":
+        raise CliError("--address: only with --backend dask")
+    params = {}
+    for item in args.set:
+        key, eq, values = item.partition("=")
+        if not eq or not key.strip():
+            raise CliError(f"--set: expected KEY=VALUES, got {_echo(item)}")
+        if key.strip() in params:
+            raise CliError(f"--set {key.strip()}: given twice")
+        params[key.strip()] = values
+    state = {"last": 0.0, "bad": 0, "ran": 0}
+    start = _time.perf_counter()
+
+    def progress(row, done, total):
+        state["bad"] += row["status"] != "ok"
+        state["ran"] = done
+        now = _time.perf_counter()
+        if args.quiet or (now - state["last"] < 2.0 and done < total):
+            return
+        state["last"] = now
+        print(
+            f"[{done}/{total}] {now - start:.1f} s, {state['bad']} failed or diverged",
+            file=sys.stderr,
+        )
+
+    try:
+        table = sw.sweep(
+            args.scene,
+            params,
+            samples=args.samples,
+            seed=args.seed,
+            duration=args.duration,
+            steps=args.steps,
+            outcomes=args.outcome or (),
+            out=args.out,
+            resume=not args.overwrite,
+            record=args.record,
+            record_rate=args.record_rate,
+            backend=args.backend,
+            address=args.address,
+            workers=args.workers,
+            progress=progress,
+        )
+    except sw.MissingDependency as e:
+        raise CliError(str(e)) from None
+    status = table.column("status").to_pylist()
+    ran = state["ran"]
+    kinds = {k: status.count(k) for k in ("ok", "diverged", "failed", "lost") if k in status}
+    print(
+        f"wrote {args.out}: {table.num_rows} runs ("
+        + ", ".join(f"{v} {k}" for k, v in kinds.items())
+        + f"); {ran} ran now, {table.num_rows - ran} were already in the file; "
+        f"{_time.perf_counter() - start:.1f} s"
+    )
+    if args.record:
+        print(f"records in {sw.records_dir(args.out)}")
     return 0
 
 
@@ -463,10 +574,51 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_run)
     s.add_argument("--debug", **debug)
 
-    s = sub.add_parser("plot", help="draw residuals and energy over time from a --record file")
-    s.add_argument("record", metavar="FILE.npz")
+    s = sub.add_parser(
+        "plot",
+        help="draw a --record file over time, or a sweep table (results.parquet, --x, --y)",
+    )
+    s.add_argument("record", metavar="FILE", help="FILE.npz (a record) or FILE.parquet (a sweep)")
     s.add_argument("--png", metavar="FILE", help="output picture (default: FILE.png)")
+    s.add_argument("--out", metavar="FILE", help="the same as --png")
+    s.add_argument("--x", metavar="KEY", help="sweep: the swept key on the x axis")
+    s.add_argument("--y", metavar="OUTCOME", help="sweep: the column on the y axis")
+    s.add_argument("--logx", action="store_true", help="sweep: logarithmic x axis")
+    s.add_argument("--logy", action="store_true", help="sweep: logarithmic y axis")
     s.set_defaults(func=cmd_plot)
+    s.add_argument("--debug", **debug)
+
+    s = sub.add_parser("sweep", help="run a scene over a grid or sample of parameters (Parquet)")
+    s.add_argument("scene", metavar="SCENE", help="shipped scene name or scene file")
+    s.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUES",
+        help="a scene key path (world.timestep, bodies.lace.damping, constraints.NAME.KEY) and "
+        "its values: a,b,c | a:b:n | uniform(a,b) | loguniform(a,b); several make a grid",
+    )
+    s.add_argument("--samples", type=int, metavar="N", help="draws of each distribution")
+    s.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--duration", type=float, metavar="T", help="simulate T s per run")
+    g.add_argument("--steps", type=int, metavar="N", help="simulate N steps per run")
+    s.add_argument("--out", metavar="FILE.parquet", help="the table (resumed)")
+    s.add_argument("--keys", action="store_true", help="list the scene's keys and outcomes")
+    s.add_argument("--overwrite", action="store_true", help="start over instead of resuming")
+    s.add_argument("--backend", choices=("local", "dask"), default="local")
+    s.add_argument("--address", metavar="tcp://HOST:PORT", help="dask: the scheduler")
+    s.add_argument("--workers", type=int, metavar="W", help="processes (default: one per core)")
+    s.add_argument("--record", action="store_true", help="each run's time series, beside --out")
+    s.add_argument("--record-rate", type=float, default=100.0, metavar="HZ")
+    s.add_argument(
+        "--outcome",
+        action="append",
+        metavar="NAME",
+        help="an extra column: constraints.NAME.force|residual|conflict, probes.NAME.force, "
+        "bodies.NAME.length",
+    )
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    s.set_defaults(func=cmd_sweep)
     s.add_argument("--debug", **debug)
 
     from .viewer import add_view_parser  # the browser viewer (viser), docs/viewer.md
