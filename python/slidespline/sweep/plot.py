@@ -15,9 +15,9 @@ from pathlib import Path
 
 __all__ = ["plot_sweep", "LOG_SPAN"]
 
-LOG_SPAN = 50.0
-"""An axis whose positive values span more than a factor of 50 is drawn logarithmic (a
-loguniform sweep, a time step halved five times)."""
+LOG_SPAN = 10.0
+"""An axis whose positive values span more than a factor of 10 is drawn logarithmic (a
+loguniform sweep, a time step halved four times); a range such as 0.5:4:8 stays linear."""
 
 
 def _meta(table) -> dict:
@@ -106,6 +106,12 @@ def plot_sweep(table, x: str | None, y: str, out, *, logx: bool = False, logy: b
         )
     if _log(xs, logx):
         ax.set_xscale("log")
+        ticks = sorted({v for v in xs if v is not None and v > 0})
+        if len(ticks) <= 12:  # a few swept values: label them, not the decades' minor ticks
+            from matplotlib.ticker import NullFormatter
+
+            ax.set_xticks(ticks, [f"{v:g}" for v in ticks])
+            ax.xaxis.set_minor_formatter(NullFormatter())
     if _log(ys, logy):
         ax.set_yscale("log")
     ax.set_xlabel(x)
