@@ -14,6 +14,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+import slidespline as ss
 from slidespline.record import load_record
 from slidespline.scene import scene_from_text, scene_path
 from slidespline.sweep import SweepError, records_dir, sweep
@@ -36,7 +37,8 @@ def _without_wall_time(table):
 
 
 def test_grid_is_the_cartesian_product_in_order():
-    t = sweep(
+    assert callable(ss.sweep) and ss.sweep.SweepError is SweepError  # the module runs a sweep
+    t = ss.sweep(
         "shoelace",
         {"bodies.lace.damping": "0.5:2:4", "world.timestep": "1e-3,5e-4"},
         steps=0,
