@@ -226,11 +226,18 @@ def test_resume_skips_finished_runs(tmp_path):
     def count(row, done, total):
         ran.append(row["bodies.lace.damping"])
 
-    first = sweep("shoelace", {"bodies.lace.damping": "1,2,3"}, steps=10, out=out, progress=count)
+    first = sweep(
+        "shoelace", {"bodies.lace.damping": "1,2,3"}, steps=10, out=out, progress=count, workers=1
+    )
     assert sorted(ran) == [1, 2, 3] and first.num_rows == 3
     ran.clear()
     second = sweep(
-        "shoelace", {"bodies.lace.damping": "1,2,3,4,5"}, steps=10, out=out, progress=count
+        "shoelace",
+        {"bodies.lace.damping": "1,2,3,4,5"},
+        steps=10,
+        out=out,
+        progress=count,
+        workers=1,
     )
     assert sorted(ran) == [4, 5]  # 3 skipped, 2 ran
     assert second.num_rows == 5
@@ -238,11 +245,16 @@ def test_resume_skips_finished_runs(tmp_path):
     assert _rows(second)[:3] == _rows(first)
     ran.clear()
     third = sweep(
-        "shoelace", {"bodies.lace.damping": "1,2,3,4,5"}, steps=10, out=out, progress=count
+        "shoelace",
+        {"bodies.lace.damping": "1,2,3,4,5"},
+        steps=10,
+        out=out,
+        progress=count,
+        workers=1,
     )
     assert ran == [] and third.equals(second)
     # another run length is another run
-    sweep("shoelace", {"bodies.lace.damping": "1"}, steps=11, out=out, progress=count)
+    sweep("shoelace", {"bodies.lace.damping": "1"}, steps=11, out=out, progress=count, workers=1)
     assert ran == [1]
     # a run whose worker was lost is run again
     t = pq.read_table(out)
@@ -251,7 +263,14 @@ def test_resume_skips_finished_runs(tmp_path):
     t = t.set_column(t.column_names.index("status"), "status", pa.array(status))
     write_table(t, out)
     ran.clear()
-    sweep("shoelace", {"bodies.lace.damping": "1,2,3,4,5"}, steps=10, out=out, progress=count)
+    sweep(
+        "shoelace",
+        {"bodies.lace.damping": "1,2,3,4,5"},
+        steps=10,
+        out=out,
+        progress=count,
+        workers=1,
+    )
     assert ran == [2]
     assert pq.read_table(out).num_rows == 6
     # a file that is not a sweep table is refused, not overwritten
@@ -287,8 +306,55 @@ def test_record_keeps_each_runs_time_series(tmp_path):
     assert len(list(rdir.glob("*.npz"))) == 2
 
 
+def test_an_interrupted_sweep_resumes_from_its_checkpoint(tmp_path, monkeypatch):
+    import slidespline.sweep as sw
+
+    monkeypatch.setattr(sw, "CHECKPOINT_SECONDS", 0.0)  # write after every run
+    out = tmp_path / "r.parquet"
+    seen = []
+
+    def stop_after_two(row, done, total):
+        seen.append(pq.read_table(out).num_rows if out.exists() else 0)
+        if done == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep(
+            "shoelace",
+            {"bodies.lace.damping": "1,2,3,4"},
+            steps=5,
+            out=out,
+            workers=1,
+            progress=stop_after_two,
+        )
+    assert seen == [0, 1]  # the first run was on disk before the second finished
+    assert pq.read_table(out).num_rows == 2  # written when interrupted
+    ran = []
+    t = sweep(
+        "shoelace",
+        {"bodies.lace.damping": "1,2,3,4"},
+        steps=5,
+        out=out,
+        workers=1,
+        progress=lambda row, done, total: ran.append(row["bodies.lace.damping"]),
+    )
+    assert len(ran) == 2 and t.num_rows == 4
+    assert sorted(t.column("bodies.lace.damping").to_pylist()) == [1, 2, 3, 4]
+
+
 # --------------------------------------------------------------------------------------------
 # backends
+
+
+def test_a_run_that_kills_its_worker_is_a_lost_row_and_the_others_finish():
+    from slidespline.sweep.backends import _local
+    from sweep_worker import die_on_b  # a small module: what a spawned worker imports
+
+    tasks = [{"run_id": r} for r in "abcd"]
+    rows = {r["run_id"]: r for r in _local(tasks, "", 2, fn=die_on_b)}
+    assert sorted(rows) == ["a", "b", "c", "d"]
+    assert rows["b"]["status"] == "lost" and "worker process died" in rows["b"]["error"]
+    assert all(rows[k]["status"] == "ok" for k in "acd")
 
 
 def test_local_and_a_dask_cluster_give_identical_tables():

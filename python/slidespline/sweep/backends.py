@@ -76,7 +76,7 @@ def _pool(workers: int, text: str):
     )
 
 
-def _local(tasks, text, workers) -> Iterator[dict]:
+def _local(tasks, text, workers, fn=_local_task) -> Iterator[dict]:
     from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
 
@@ -84,7 +84,7 @@ def _local(tasks, text, workers) -> Iterator[dict]:
     unfinished = []
     pool = _pool(n, text)
     try:
-        futures = {pool.submit(_local_task, t): t for t in tasks}
+        futures = {pool.submit(fn, t): t for t in tasks}
         for fut in as_completed(futures):
             try:
                 row = fut.result()
@@ -94,14 +94,20 @@ def _local(tasks, text, workers) -> Iterator[dict]:
             yield row
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
-    # the pool broke: rerun the runs it left, one at a time, to find the one that kills it
-    for task in unfinished:
-        pool = _pool(1, text)
-        try:
-            yield pool.submit(_local_task, task).result()
-        except BrokenProcessPool as e:
-            yield lost_row(task, f"the worker process died ({e})")
-        finally:
+    # the pool broke: rerun the runs it left one at a time in a one-process pool, so the run
+    # in flight when it breaks again is the one that kills it (a new pool after each)
+    pool = None
+    try:
+        for task in unfinished:
+            pool = pool or _pool(1, text)
+            try:
+                yield pool.submit(fn, task).result()
+            except BrokenProcessPool as e:
+                pool.shutdown(wait=True)
+                pool = None
+                yield lost_row(task, f"the worker process died ({e})")
+    finally:
+        if pool is not None:
             pool.shutdown(wait=True)
 
 
