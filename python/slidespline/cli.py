@@ -612,7 +612,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--record-rate", type=float, default=100.0, metavar="HZ")
     s.add_argument(
         "--outcome",
-        action="append",
+        action="extend",
+        nargs="+",
         metavar="NAME",
         help="an extra column: constraints.NAME.force|residual|conflict, probes.NAME.force, "
         "bodies.NAME.length",
