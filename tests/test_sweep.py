@@ -16,7 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 import slidespline as ss
 from slidespline.record import load_record
-from slidespline.scene import scene_from_text, scene_path
+from slidespline.scene import load_scene, scene_from_text, scene_path
 from slidespline.sweep import SweepError, records_dir, sweep
 from slidespline.sweep.table import write_table
 from tolerance import ROUNDOFF, assert_close
@@ -152,6 +152,19 @@ def test_outcomes_equal_a_direct_run_of_the_same_scene():
     # the run moved: the free parameters are not where the file put them
     start = scene_from_text(text, "start").free_parameters()
     assert max(abs(free[k] - start[k]) for k in free) > 0
+
+
+def test_a_scene_object_is_swept_from_its_current_state():
+    """A Scene is swept from its state now (saved and loaded again, bit for bit per
+    docs/scenes.md): a run equals the scene continued here."""
+    sc = load_scene("shoelace")
+    sc.advance(steps=STEPS // 2)
+    (row,) = _rows(ss.sweep(sc, {"bodies.lace.damping": "2.0"}, steps=STEPS // 2, workers=1))
+    sc.advance(steps=STEPS // 2)
+    assert row["status"] == "ok" and row["time"] == sc.time
+    assert row["energy"] == sc.world.energy() and row["max_residual"] == sc.world.max_residual
+    for name, v in sc.free_parameters().items():
+        assert row[f"free.{name}"] == v
 
 
 def test_probe_force_is_the_spring_of_the_probe_energy():
