@@ -294,6 +294,17 @@ def test_resume_skips_finished_runs(tmp_path):
     assert pq.read_table(other).column_names == ["x"]
 
 
+def test_rows_the_file_cannot_take_are_kept_beside_it(tmp_path):
+    out = tmp_path / "r.parquet"
+    sweep("shoelace", {"world.linear_solver": "1,2"}, steps=0, out=out, workers=1)  # failed rows
+    with pytest.raises(SweepError, match="cannot append these runs") as e:
+        sweep("shoelace", {"world.linear_solver": "auto,band"}, steps=0, out=out, workers=1)
+    (side,) = tmp_path.glob("r.new-*.parquet")
+    assert str(side) in str(e.value)
+    assert pq.read_table(side).column("world.linear_solver").to_pylist() == ["auto", "band"]
+    assert pq.read_table(out).column("world.linear_solver").to_pylist() == [1, 2]  # untouched
+
+
 def test_record_keeps_each_runs_time_series(tmp_path):
     out = tmp_path / "r.parquet"
     t = sweep(

@@ -139,7 +139,7 @@ def sweep(
     from .backends import BACKENDS, execute
     from .table import concat, finished_ids, to_table, write_table
 
-    require_pyarrow()
+    pa, _ = require_pyarrow()
     if backend not in BACKENDS:
         raise SweepError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
     bad_workers = isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
@@ -215,7 +215,16 @@ def sweep(
 
     def table_now():
         new = to_table(sorted(rows, key=lambda r: order[r["run_id"]]), [a.key for a in axes])
-        t = concat(existing, new)
+        try:
+            t = concat(existing, new)
+        except (pa.ArrowInvalid, pa.ArrowTypeError, pa.ArrowNotImplementedError) as e:
+            # the file's columns do not take these rows (a key swept with numbers there and
+            # words here): keep the new rows beside it rather than lose them
+            side = out.with_name(f"{out.stem}.new-{os.getpid()}.parquet")
+            write_table(new.replace_schema_metadata({"slidespline": json.dumps(meta)}), side)
+            raise SweepError(
+                f"{out}: cannot append these runs ({e}); they are in {side}; use a new --out"
+            ) from None
         return t.replace_schema_metadata({"slidespline": json.dumps(meta)})
 
     last = _time.monotonic()
@@ -238,9 +247,10 @@ def sweep(
                 write_table(table_now(), out)
                 last = _time.monotonic()
     finally:
-        if out is not None and (rows or existing is None):
-            write_table(table_now(), out)
-    return table_now()
+        if out is not None and rows:
+            result = table_now()
+            write_table(result, out)
+    return result if out is not None and rows else table_now()
 
 
 class _CallableModule(types.ModuleType):
