@@ -117,6 +117,7 @@ def test_viewer_click_point_then_delete(viewer, tmp_path):
     viewer.open("direct-edit")
     viewer.state.paused = True  # the saved state must be the one read back below
     base = free_readout(viewer)
+    viewer.show_gizmos(True)  # "Target gizmos" ticked: the new point gets one
     h = viewer.add_sliding_point("curve", 0.25)
     assert viewer.read(lambda sc: "slide1" in sc.objects and h in sc.world.constraints)
     assert "slide1" in viewer.graph.gizmos
@@ -132,6 +133,8 @@ def test_viewer_click_point_then_delete(viewer, tmp_path):
     viewer.delete("slide1")
     assert viewer.read(lambda sc: "slide1" not in sc.objects and h not in sc.world.constraints)
     assert "slide1" not in viewer.graph.gizmos and "/marker/slide1" not in viewer.graph.nodes
+    viewer.show_gizmos(False)
+    assert all(n == "__grab__" for n in viewer.graph.gizmos), "gizmos left while unticked"
     assert free_readout(viewer) == base
     # deleting a scripted object drops its script path too; the loop keeps running
     viewer.play()

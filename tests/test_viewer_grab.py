@@ -275,6 +275,65 @@ def test_pulling_the_lacing_keeps_it_in_its_eyelets(viewer, page):
     assert all(active), "an eyelet let the lace go"
 
 
+HAND_PULL = 0.054  # m: the drag of the shoelace's hand that whipped the lace out of its eyelets
+
+
+def test_dragging_the_shoelace_hand_keeps_the_lace_in_its_eyelets(viewer, page):
+    """Regression (issue 11, last session's finding): dragging the hand (the FixedPoint at the
+    lace's end) 5.4 cm whipped the lace out of all six eyelets; with the divergence guard the
+    same jump of the target raised a DivergenceError within 16 steps, and a smooth pull at
+    0.1 m/s made the middle eyelets' s(t) oscillate with period two steps (|s'| to 20/s).  The
+    dragged target now follows the pointer at ``app.DRAG_SPEED`` (0.15 scene sizes/s, 3 cm/s
+    here), moved every step: the lace is pulled through, every eyelet holding it to 1 mm, and
+    those it leaves are the first ones from its free tail, left through its end (s = 0)."""
+    paused_at_start(viewer, page, "shoelace")
+    cam = Camera(viewer)
+    hand0 = viewer.read(lambda sc: np.array(sc.objects["hand"].target))
+    start = cam.pixel(hand0)  # the centre of the hand's sphere
+    delta = np.array([HAND_PULL / cam.world_per_pixel(hand0), 0.0])  # 5.4 cm right (+x)
+
+    def hold():
+        wait_for_pointer(viewer, cam, start + delta, "the end of the drag")
+
+    drag(page, viewer, start, delta, hold)
+    assert viewer.state.grab is None, "a drag on the hand grabbed the lace"
+    goal = np.array(viewer.state.goals["hand"])
+    assert_close(goal - hand0, [HAND_PULL, 0.0, 0.0], DRAG_DISTANCE * HAND_PULL, "hand's goal")
+    dt = viewer.read(lambda sc: sc.world.timestep)
+    travel = HAND_PULL / (viewer.state.drag_speed * viewer.size)
+    residuals = []
+    for _ in range(round((travel + SETTLE) / (20 * dt))):  # 20 steps at a time
+        step(viewer, 20 * dt)
+        residuals.append(viewer.read(lambda sc: sc.world.max_residual))
+    names = [f"eyelet{k}" for k in range(1, 7)]
+
+    def read(sc):
+        eyelets = [sc.objects[n] for n in names]
+        end = np.asarray(sc.bodies["lace"].evaluate(1.0)).reshape(3)
+        return (
+            [bool(h.active) for h in eyelets],
+            [bool(h.free_state["exited"][0]) for h in eyelets],
+            [float(h.s) for h in eyelets],
+            np.array(sc.objects["hand"].target),
+            end,
+            np.all(np.isfinite(sc.bodies["lace"].control_points)),
+        )
+
+    active, exited, s, hand, end, finite = viewer.read(read)
+    print(
+        f"hand pulled {np.linalg.norm(hand - hand0) * 1e3:.1f} mm in {travel:.2f} s: max residual"
+        f" {max(residuals):.2e} m; active {active}; exited {exited}; s {np.round(s, 3)}"
+    )
+    assert viewer.state.error == "" and finite, viewer.state.error
+    assert_close(hand, goal, 0.0, "the hand's target at the pointer's goal")
+    assert_less(float(np.linalg.norm(end - hand)), EDIT_REACHED, "lace end to the hand")
+    assert_less(max(residuals), EDIT_REACHED, "max residual of the holding eyelets")
+    held = active.index(True)
+    assert all(active[held:]), f"an eyelet other than the first ones let go: {active}"
+    assert all(exited[:held]), f"a released eyelet did not leave through the end: {exited}"
+    assert held <= 2 and all(x == 0.0 for x in s[:held]), (held, s)
+
+
 def ring_rim(viewer, cam: Camera, name: str) -> np.ndarray:
     """A world point on the rim of sliding point ``name``'s ring, toward the screen's up (the
     ring's axis is the curve's tangent; the rim direction is the screen's up made normal to
@@ -305,11 +364,18 @@ def test_drag_a_sliding_point_marker_moves_its_target(viewer, page):
 
     drag(page, viewer, start, delta, hold)
     assert viewer.state.grab is None, "a drag on the marker grabbed the curve"
+    # the target goes where the pointer went, at the drag speed (app.DRAG_SPEED): paused, it
+    # has not moved yet; it gets there within |displacement| / speed of simulated time
+    goal = viewer.read(lambda sc: np.array(viewer.state.goals["edit"]))
+    assert_close(goal - target0, expected, DRAG_DISTANCE * np.linalg.norm(expected), "goal")
+    speed = viewer.state.drag_speed * viewer.size
+    travel = float(np.linalg.norm(goal - target0)) / speed
+    step(viewer, travel + SETTLE)
+    assert "edit" not in viewer.state.goals, "the target did not arrive"
     target = viewer.read(lambda sc: np.array(sc.objects["edit"].target))
     moved = target - target0
-    print(f"target moved {moved * 1e3} mm, expected {expected * 1e3} mm")
+    print(f"target moved {moved * 1e3} mm in {travel:.2f} s, expected {expected * 1e3} mm")
     assert_close(moved, expected, DRAG_DISTANCE * np.linalg.norm(expected), "target displacement")
-    step(viewer, SETTLE)
 
     def through(sc):
         s = np.linspace(0.0, 1.0, 4001)

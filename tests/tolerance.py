@@ -440,3 +440,28 @@ EDGE_LATE_STEPS = 2_100
 #: Size bound (m) of the rolled-back rope (length 1 m, fixed at one end): the issue's rollback
 #: went to 1e154 m.
 EDGE_ROLLBACK_SIZE = 3.0
+
+# --- issue 11: the viewer's world, obstacles, shadows, camera (tests/test_viewer_world.py) --
+#: A drawn mesh vertex (float32, as viser sends it) lies on its obstacle's closed-form surface,
+#: a contact marker on its contact point, to this fraction of the scene size: float32 rounds
+#: coordinates of up to a scene size to 6e-8 of it; the pose's quaternion adds as much.
+MESH_FLOAT32 = 1e-6
+#: The camera the browser reports vs the one set (scene file or Frame scene), as a fraction of
+#: the scene size: it is sent and read back as float64 (the client's state); 1e-6 allows for
+#: a float32 hop in the browser's camera controls.
+CAMERA_POSE = 1e-6
+#: A pixel is darker by this much (sum of R, G, B, 0-765) with shadows on than off: the lace's
+#: shadow darkens the ground by up to 68 (measured on shoelace; the rest of the picture by 0).
+SHADOW_DARKER = 30
+#: At least this many pixels darken with shadows on (measured 3 233 on shoelace at 1100x700).
+SHADOW_PIXELS = 1000
+#: Of the points where the lace's shadow must fall (each lace point carried to the ground
+#: along the light) and that the lace does not cover, at least this fraction is darkened by
+#: SHADOW_DARKER / 2: the shadow map's texels (about 0.5 mm here) and its percentage-closer
+#: filter blur the shadow's edge by a pixel or two (measured 0.90 of 249 points).
+SHADOW_HIT = 0.8
+#: A pixel shows an obstacle when its chroma (pixel less its grey mean) points as the obstacle
+#: colour's (190, 150, 110) does to a cosine of 0.9 and is at least 0.2 of its brightness (the
+#: colour's own: 0.42; shading scales both; the grey background and bluish ground: ~0 or < 0).
+OBSTACLE_HUE_COS = 0.9
+OBSTACLE_CHROMA = 0.2

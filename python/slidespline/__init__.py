@@ -42,8 +42,18 @@ from .world import ConflictWarning, World
 
 __version__ = "0.1.0"
 
+
+def view(world_or_scene=None, **kwargs):
+    """The interactive browser viewer on a World built in Python (obstacles included), a Scene
+    or a scene name / file (``docs/viewer.md``); ``block=False`` returns the running viewer."""
+    from .viewer.launch import view as _view  # viser only when asked for
+
+    return _view(world_or_scene, **kwargs)
+
+
 __all__ = [
     "DivergenceError",
+    "view",
     "Box",
     "Capsule",
     "Contact",

@@ -169,6 +169,12 @@ _VIEW_KEYS = {
     "show_inactive": "true/false",
     "title": "a string",
     "strip": "an array of times for figure strips",
+    "camera": "the viewer's camera: {position = [x, y, z], look_at = [x, y, z], up = [x, y, z]}",
+}
+_CAMERA_KEYS = {
+    "position": "[x, y, z] where the camera is (m)",
+    "look_at": "[x, y, z] the point it looks at (m)",
+    "up": "[x, y, z] the screen's up direction (default: the [view] plane's)",
 }
 _PLANES = ("xy", "xz", "yz", "yx", "zx", "zy", "auto")
 
@@ -425,6 +431,8 @@ def _validate(data: dict, ck: _Checker) -> dict:
             view[k] = ck.numbers(
                 val, kp, min_count=1, max_count=L.MAX_STRIP, what="strip times", limit=L.MAX_TIME
             )
+        elif k == "camera":
+            view[k] = _camera(val, kp, ck)
     if ("right" in view) != ("up" in view):
         ck.fail(
             "view.up" if "right" in view else "view.right",
@@ -442,6 +450,22 @@ def _validate(data: dict, ck: _Checker) -> dict:
             ck.fail("view.size", f"at most {L.MAX_PIXELS} pixels (size x dpi), got {px:.3g}")
     spec["view"] = view
     return spec
+
+
+def _camera(v, path: str, ck: _Checker) -> dict:
+    """``[view] camera``: the viewer's initial camera (and its *Frame scene* button's);
+    ``position`` and ``look_at`` required and distinct, ``up`` optional, not along the line of
+    sight."""
+    c = ck.table(v, path, _CAMERA_KEYS, required=("position", "look_at"))
+    cam = {k: ck.vector(c[k], _join(path, k), nonzero=(k == "up")) for k in c}
+    sight = np.array(cam["look_at"]) - np.array(cam["position"])
+    if not np.linalg.norm(sight) > 0.0:
+        ck.fail(_join(path, "look_at"), "expected a point other than camera.position")
+    if "up" in cam:
+        up = np.array(cam["up"])
+        if np.linalg.norm(np.cross(sight, up)) < 1e-9 * np.linalg.norm(sight) * np.linalg.norm(up):
+            ck.fail(_join(path, "up"), "expected a direction not along the line of sight")
+    return cam
 
 
 def _timestep(v, ck: _Checker) -> float:

@@ -28,15 +28,25 @@ from .edits import add_constraint, movable_targets, new_name, remove_constraint
 from .gui import CLICK_MODES, Panel
 from .loop import SimLoop
 from .nodes import GRAB, SceneGraph
+from .obstacles import capture_obstacles
 from .params import ParameterRefused, set_checked
 from .picking import nearest_curve_s, nearest_surface_uv, pick
 from .recording import MAX_FRAMES, Recording
 from .security import PathPolicy
+from .worldscene import WorldScene
 
 DEFAULT_SCENE = "shoelace"
 FPS = 30.0  # frames per wall-clock second (stepping and drawing), default
 HISTORY = 400  # samples kept for the energy / residual plot
 NOTICES = 50  # notifications remembered (for tests and debugging)
+#: the speed (scene sizes per simulated second) at which a dragged target (a marker or a
+#: gizmo) follows the pointer.  A target that jumps makes the constraint pull its point there
+#: within the stabilisation's tau = 2 dt: dragging the shoelace's hand (a FixedPoint) 5.4 cm
+#: in one move raised a DivergenceError within 16 steps, and even a smooth pull at 0.1 m/s
+#: (0.5 sizes/s) made the middle eyelets' s(t) oscillate with period 2 steps (|s'| growing to
+#: 20/s) until the guard stopped it; at 0.15 sizes/s (0.031 m/s), moved every step, the same
+#: 5.4 cm pull keeps every active eyelet within 1e-4 m (tests/test_viewer_grab.py)
+DRAG_SPEED = 0.15
 
 
 def marker_axis(h):
@@ -66,6 +76,8 @@ class ViewerState:
         self.single_steps = 0  # steps requested by the Step button while paused
         self.behind = False  # last frames could not keep real time
         self.grab = None  # (handle, kind) of the probe or control-point grab
+        self.goals: dict = {}  # constraint name -> where its dragged target is going
+        self.drag_speed = DRAG_SPEED  # scene sizes per simulated second (see DRAG_SPEED)
         self.hand = None  # the drag in progress: {"key", "start", "offset" | "target0"}
         self.history: deque = deque(maxlen=HISTORY)  # (t, energy, residual)
         self.step_us = 0.0  # mean wall time per step, µs
@@ -90,8 +102,12 @@ class Viewer:
         fps: float = FPS,
         root=None,
         url: str = "",
+        on_frame=None,
     ):
         self.server = server
+        #: ``on_frame(world, t)``: called under the lock before each frame's steps (it may
+        #: move obstacles: kinematic obstacles of a World given to ``ss.view``)
+        self.on_frame = on_frame
         self.url = url  # what the user opens (with the token)
         self.frame = 1.0 / float(fps)  # wall-clock seconds per frame
         self.max_substeps = int(max_substeps)
@@ -144,6 +160,7 @@ class Viewer:
         with st.lock:
             self._release_grab()
             st.hand = None
+            st.goals = {}
             if self.recording is not None:
                 self.stop_recording()  # the record's columns belong to the previous scene
             self.graph.clear()  # before anything reads the new scene through old names
@@ -157,7 +174,9 @@ class Viewer:
             st.step_us = 0.0
             st.script_on = True
             self.panel.g["script"].value = True
-            self.graph.build(scene, capture(scene), grid_visible=self.panel.g["grid"].value)
+            frame = capture(scene)
+            frame["obstacles"] = capture_obstacles(scene.world, self.graph.center, self.size)
+            self.graph.build(scene, frame, grid_visible=self.panel.g["grid"].value)
             for name in movable_targets(scene):
                 h = scene.objects[name]
                 self._add_gizmo(name, h.target, self._target_setter(h))
@@ -180,8 +199,14 @@ class Viewer:
         self.set_scene(scene_from_text(text, source), source)
 
     def reset(self) -> None:
-        """Back to the state the current scene was opened with."""
+        """Back to the state the current scene was opened with (a World given to ``ss.view``:
+        its state, obstacle fields and targets then, :meth:`WorldScene.reset`)."""
         with self.state.lock:
+            if isinstance(self.scene, WorldScene):
+                self._release_grab()
+                self.scene.reset()
+                self.set_scene(self.scene, self.state.label)
+                return
             self.set_scene(Scene(self.state.initial, self.scene.source), self.state.label)
 
     def save(self, path) -> Path:
@@ -229,7 +254,7 @@ class Viewer:
     def frame_scene(self) -> None:
         """The "Frame scene" button: the camera a fresh open of the scene sets."""
         with self.state.lock:
-            self.graph.set_camera(self.scene, capture(self.scene))
+            self.graph.set_camera(self.scene, self.snapshot())
 
     def play(self) -> None:
         st = self.state
@@ -257,6 +282,7 @@ class Viewer:
     def snapshot(self) -> dict:
         """Everything a frame draws, read from the engine (call with the lock held)."""
         frame = capture(self.scene)
+        frame["obstacles"] = capture_obstacles(self.scene.world, self.graph.center, self.size)
         grab = self.state.grab
         frame["grab"] = None
         if grab is not None:
@@ -362,8 +388,7 @@ class Viewer:
                 return  # the end of a gesture whose start was dropped
             hand = self._begin_drag(key, start)
         if key[0] == "marker":
-            target = hand["target0"] + (end - hand["start"])
-            self.scene.objects[key[1]].target = target
+            st.goals[key[1]] = hand["target0"] + (end - hand["start"])
         else:
             st.grab[0].target = end + hand["offset"]
         if phase == "end":
@@ -382,7 +407,10 @@ class Viewer:
             if not hasattr(h, "target") or kind_of(h).path_property != "target":
                 raise ValueError("this constraint has no target to move")
             self._take_over(name)
-            hand = {"key": key, "start": start, "target0": np.array(h.target, dtype=float)}
+            # from where the target is going (a drag that starts before the last one's target
+            # arrived continues from that goal, not from the point in between)
+            target0 = st.goals.get(name, np.array(h.target, dtype=float))
+            hand = {"key": key, "start": start, "target0": np.array(target0, dtype=float)}
         else:
             self._release_grab()
             body = self.scene.bodies[name]
@@ -407,8 +435,13 @@ class Viewer:
     # ---- gizmos and edits -------------------------------------------------------------------
 
     def _add_gizmo(self, name: str, position, on_move):
-        """A gizmo calling ``on_move(xyz)`` (under the lock) while the user drags it."""
+        """A gizmo calling ``on_move(xyz)`` (under the lock) while the user drags it; none
+        while *Target gizmos* is off (the grab's always): viser's transform controls still
+        take presses when hidden, and a hidden gizmo at a fixed point's target ate every press
+        on its sphere (found dragging the shoelace's hand)."""
         graph, st = self.graph, self.state
+        if not (self.panel.g["gizmos"].value or name == GRAB):
+            return None
 
         def on_update(ev) -> None:
             if ev.client is None:
@@ -422,14 +455,55 @@ class Viewer:
             if ev.phase == "end":
                 graph.dragging.discard(name)
 
-        visible = self.panel.g["gizmos"].value or name == GRAB
-        return graph.add_gizmo(name, position, visible, on_update)
+        return graph.add_gizmo(name, position, True, on_update)
+
+    def show_gizmos(self, on: bool) -> None:
+        """*Target gizmos*: a gizmo on every movable target, or none (but the grab's)."""
+        with self.state.lock:
+            if self.panel.g["gizmos"].value != bool(on):
+                self.panel.g["gizmos"].value = bool(on)
+            if on:
+                for name in movable_targets(self.scene):
+                    if name not in self.graph.gizmos:
+                        h = self.scene.objects[name]
+                        self._add_gizmo(name, h.target, self._target_setter(h))
+                return
+            for name in [n for n in self.graph.gizmos if n != GRAB]:
+                self.graph.gizmos.pop(name).remove()
+                self.graph.dragging.discard(name)
 
     def _target_setter(self, handle):
+        """A gizmo's move: the target goes toward it at the drag speed (:meth:`follow`)."""
+        name = next((n for n, h in self.scene.objects.items() if h is handle), None)
+
         def move(xyz):
-            handle.target = xyz
+            if name is None:
+                handle.target = xyz
+            else:
+                self.state.goals[name] = np.array(xyz, dtype=float)
 
         return move
+
+    def follow(self, dt: float) -> None:
+        """Move each dragged target toward its goal by at most ``drag_speed`` scene sizes per
+        second over one step of ``dt`` (call with the lock held, before each step): the hand
+        moves at a speed the step can follow rather than jumping (see ``DRAG_SPEED``)."""
+        st = self.state
+        reach = st.drag_speed * self.size * dt
+        for name, goal in list(st.goals.items()):
+            h = self.scene.objects.get(name)
+            if h is None or h.world is None:
+                del st.goals[name]
+                continue
+            now = np.asarray(h.target, dtype=float)
+            gap = goal - now
+            d = float(np.linalg.norm(gap))
+            if d <= reach:
+                h.target = goal
+                if st.hand is None or st.hand["key"] != ("marker", name):
+                    del st.goals[name]  # arrived and no longer held
+            else:
+                h.target = now + gap * (reach / d)
 
     def _take_over(self, name: str) -> None:
         """The user grabbed something the script drives: turn the script off."""

@@ -16,7 +16,6 @@ import numpy as np
 
 from ..scene import list_scenes
 from .edits import free_variables, movable_targets
-from .nodes import GRAB
 
 CLICK_MODES = ("Grab (probe)", "Add sliding point", "Off")
 #: the time-scale choices: simulated seconds per wall second (None: as fast as possible)
@@ -59,8 +58,11 @@ class Panel:
         # no image-based lighting: its start-up filtering stalls software (SwiftShader) WebGL
         # for seconds, and the unlit lines and small spheres do not need it
         scene.configure_environment_map(hdri=None)
-        # cheap lights instead, enough to shade the surfaces (no shadows: acne on thin sheets)
-        scene.configure_default_lights(enabled=True, cast_shadow=False)
+        # cheap lights instead, enough to shade the surfaces; the key light (from above: viser's
+        # default lights live in three.js' +y-up frame) casts soft (percentage-closer filtered)
+        # shadows, which only the ground receives: every mesh has receive_shadow=False (a thin
+        # sheet receiving its own shadow shows acne)
+        scene.configure_default_lights(enabled=True, cast_shadow=True)
         s = math.sqrt(0.5)
         scene.add_light_hemisphere(
             "/lights/hemisphere",
@@ -126,6 +128,7 @@ class Panel:
         g["polygon"] = gui.add_checkbox("Control polygon", False)
         g["gizmos"] = gui.add_checkbox("Target gizmos", False)
         g["grid"] = gui.add_checkbox("Grid", True)
+        g["shadows"] = gui.add_checkbox("Shadows", True)
         g["names"] = gui.add_checkbox("Names", False)
 
         @g["names"].on_update
@@ -134,8 +137,11 @@ class Panel:
 
         @g["gizmos"].on_update
         def _(ev) -> None:
-            for name, h in v.graph.gizmos.items():
-                h.visible = bool(ev.target.value) or name == GRAB
+            v.show_gizmos(bool(ev.target.value))
+
+        @g["shadows"].on_update
+        def _(ev) -> None:
+            self.server.scene.configure_default_lights(enabled=True, cast_shadow=ev.target.value)
 
         @g["grid"].on_update
         def _(ev) -> None:
@@ -165,12 +171,19 @@ class Panel:
             )
             g["stiffness"] = gui.add_slider("log10 probe N/m", -2.0, 0.0, LOG_STEP, -1.0)
             g["release"] = gui.add_button("Release grab", disabled=True)
+            g["drag_speed"] = gui.add_slider(
+                "Drag speed (sizes/s)", 0.01, 2.0, 0.01, min(v.state.drag_speed, 2.0)
+            )
             g["edit_which"] = gui.add_dropdown("Target of", ("-",), initial_value="-")
             g["edit_target"] = gui.add_vector3("Target", (0.0, 0.0, 0.0), step=1e-4)
 
         @g["release"].on_click
         def _(_) -> None:
             v.release_grab()
+
+        @g["drag_speed"].on_update
+        def _(ev) -> None:
+            v.state.drag_speed = float(ev.target.value)
 
         @g["stiffness"].on_update
         def _(ev) -> None:
@@ -194,6 +207,7 @@ class Panel:
         g = self.g
         with gui.add_folder("Readouts"):
             g["numbers"] = gui.add_markdown("")
+            g["forces"] = gui.add_markdown("")
             zero = np.zeros(2)
             self._plot_units = ("J", "m")
             series, axes = plot_layout(*self._plot_units)
@@ -456,12 +470,15 @@ class Panel:
                     f"| energy | {w.energy():.4e} J |\n"
                     f"| conflict | {'yes' if w.conflict else 'no'} |"
                 )
+                forces = force_table(sc)
             except Exception as e:  # noqa: BLE001 - the readouts must never hide the status
                 text = f"readouts unavailable: {type(e).__name__}: {e}"
+                forces = ""
             actives = {n: bool(h.active) for n, h in sc.objects.items() if n in self._list_handles}
             hist = np.array(st.history) if len(st.history) > 1 else None
             # set under the lock too: a frame's numbers never land after a newer scene's
             self.g["numbers"].content = text
+            self.g["forces"].content = forces
             self.g["status"].content = self.status_line()
             if hist is not None:
                 self.plot(hist)
@@ -522,6 +539,21 @@ def plot_layout(energy_unit: str, residual_unit: str) -> tuple:
         ),
     )
     return series, axes
+
+
+def force_table(scene) -> str:
+    """Each constraint's force on its (first) body in the last step, ``c.force`` (N): its
+    magnitude and components, "released" when inactive (a markdown table)."""
+    rows = ["| constraint | \\|F\\| (N) | F (N) |", "|---|---|---|"]
+    for c in scene.spec["constraints"]:
+        h = scene.objects[c["name"]]
+        if not bool(h.active):
+            rows.append(f"| {c['name']} | released | |")
+            continue
+        f = np.asarray(h.force, dtype=float)
+        xyz = ", ".join(f"{x:.3g}" for x in f)
+        rows.append(f"| {c['name']} | {float(np.linalg.norm(f)):.6g} | ({xyz}) |")
+    return "\n".join(rows)
 
 
 def _target_of(scene, name: str):

@@ -24,6 +24,7 @@ from .security import (
     new_token,
     secured_serve,
 )
+from .worldscene import WorldScene
 
 
 def run_viewer(
@@ -39,16 +40,24 @@ def run_viewer(
     verbose: bool = True,
     root=None,
     token: str | None = None,
+    on_frame=None,
 ) -> Viewer:
-    """Serve the viewer on ``http://host:port`` showing ``scene`` (a name, path or Scene;
-    default: the shoelace).  ``block=False`` returns the running :class:`Viewer` (call
-    ``.stop()``; its ``.url`` holds the token); otherwise serves until Ctrl-C.  A non-loopback
-    ``host`` needs ``allow_remote=True`` (``--host`` given explicitly).  ``root`` (default: the
-    current directory) is the only directory the page may load from or save to; ``token``
-    (default: a fresh random one) must be in the URL.  Raises :class:`ViewerError` if the port
-    is taken, the host is refused or the root is not a directory."""
+    """Serve the viewer on ``http://host:port`` showing ``scene`` (a name, path, Scene, or a
+    ``slidespline.World`` built in Python, obstacles included; default: the shoelace).
+    ``on_frame(world, t)``, if given, is called under the viewer's lock before each frame's
+    steps (e.g. to move a kinematic obstacle).  ``block=False`` returns the running
+    :class:`Viewer` (call ``.stop()``; its ``.url`` holds the token); otherwise serves until
+    Ctrl-C.  A non-loopback ``host`` needs ``allow_remote=True`` (``--host`` given
+    explicitly).  ``root`` (default: the current directory) is the only directory the page may
+    load from or save to; ``token`` (default: a fresh random one) must be in the URL.  Raises
+    :class:`ViewerError` if the port is taken, the host is refused or the root is not a
+    directory."""
     import viser
 
+    import slidespline as ss
+
+    if isinstance(scene, ss.World):
+        scene = WorldScene(scene)
     if isinstance(scene, Scene):
         sc, label = scene, scene.name
     else:
@@ -74,7 +83,10 @@ def run_viewer(
     shown = f"[{shown}]" if ":" in shown else shown
     url = f"http://{shown}:{server.get_port()}/?token={policy.token}"
     try:
-        viewer = Viewer(server, sc, label, max_substeps=max_substeps, fps=fps, root=root, url=url)
+        viewer = Viewer(
+            server, sc, label, max_substeps=max_substeps, fps=fps, root=root, url=url,
+            on_frame=on_frame,
+        )  # fmt: skip
     except Exception:
         server.stop()
         raise
@@ -99,6 +111,14 @@ def run_viewer(
     finally:
         viewer.stop()
     return viewer
+
+
+def view(world_or_scene=None, *, port: int = 8080, open_browser: bool = True, **kwargs) -> Viewer:
+    """``ss.view(world)``: serve the viewer on a World built in Python (or a Scene, a scene
+    name or file), open a browser tab, serve until Ctrl-C.  ``block=False`` returns the
+    running :class:`Viewer`; other keywords as :func:`run_viewer` (``on_frame``, ``host``,
+    ``root``, ...)."""
+    return run_viewer(world_or_scene, port=port, open_browser=open_browser, **kwargs)
 
 
 def add_view_parser(subparsers) -> argparse.ArgumentParser:

@@ -76,6 +76,8 @@ class SimLoop:
             with st.lock:
                 v.apply_drags()  # the user's hand first: the steps below see it
                 scene = v.scene
+                if v.on_frame is not None:  # the user's kinematics (ss.view(world, on_frame=))
+                    v.on_frame(scene.world, scene.time)
                 dt = scene.world.timestep
                 n = self.steps_this_frame(elapsed, dt, debt)
                 owed = debt + elapsed * (st.time_scale or 0.0)
@@ -117,17 +119,25 @@ class SimLoop:
         return min(want, cap)
 
     def advance(self, n: int) -> None:
-        """n steps (script on: through the scene, which applies it); measures the step time."""
+        """n steps (script on: through the scene, which applies it); measures the step time.
+        While a dragged target is on its way (``state.goals``), one step at a time, the target
+        moved before each (:meth:`Viewer.follow`)."""
         v = self.viewer
         st = v.state
         t0 = time.perf_counter()
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ss.ConflictWarning)
-                if st.script_on:
-                    v.scene.advance(steps=n)
-                else:
-                    v.scene.world.step(n)
+                done = 0
+                while done < n:
+                    k = 1 if st.goals else n - done
+                    if st.goals:
+                        v.follow(v.scene.world.timestep)
+                    if st.script_on:
+                        v.scene.advance(steps=k)
+                    else:
+                        v.scene.world.step(k)
+                    done += k
         except RuntimeError as e:  # non-finite state: the engine rolled back; pause
             st.paused = True
             st.error = str(e)

@@ -15,8 +15,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..geometry import Projection, bounds, frame_points, ring_points
+from ..geometry import Projection, frame_points, ring_points
 from ..style import MARKER_COLORS, readable_on_dark, rgb255
+from . import obstacles as obst
 
 GRAB = "__grab__"  # gizmo name of the user's grab (probe or held control point)
 
@@ -92,14 +93,21 @@ TUBE_SIDES = 10  # vertices around a tube's cross-section
 MIN_TUBE = 0.004  # thinnest tube radius drawn, fraction of the scene size (≈ 3 px at 1.15 sizes)
 PANEL_HEIGHTS = 0.45  # the control panel's width in view heights (340 px of 700-800)
 MIN_MARKER = 0.008  # smallest marker radius scale: a ring of ≈ 7 px radius, easy to press
+FORCE_LENGTH_MIN = 0.01  # a contact's force line is at least this many scene sizes long
 
 
-def tube_frames(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def tube_frames(samples: np.ndarray, closed: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Unit normals and binormals along a polyline by parallel transport (Bishop frame):
     ``n_{k+1} = n_k - (n_k·t_{k+1}) t_{k+1}``, renormalised, so a tube does not twist where a
-    fixed reference axis would flip.  Tangents by central differences."""
+    fixed reference axis would flip.  Tangents by central differences; ``closed``: the last
+    sample repeats the first and the differences wrap round (no one-sided end tangents, which
+    tilted a ring's end cross-sections by half a segment)."""
     p = np.asarray(samples, dtype=float).reshape(-1, 3)
-    t = np.gradient(p, axis=0)
+    if closed:
+        q = p[:-1]
+        t = np.vstack([np.roll(q, -1, axis=0) - np.roll(q, 1, axis=0)] * 2)[: len(p)]
+    else:
+        t = np.gradient(p, axis=0)
     norm = np.linalg.norm(t, axis=1, keepdims=True)
     t = np.where(norm > 0, t / np.maximum(norm, 1e-300), [[1.0, 0.0, 0.0]])
     ref = np.eye(3)[int(np.argmin(np.abs(t[0])))]
@@ -122,11 +130,13 @@ def tube_faces(count: int, sides: int = TUBE_SIDES) -> np.ndarray:
     return np.concatenate([np.stack([a, c, b], 1), np.stack([b, c, d], 1)]).astype(np.uint32)
 
 
-def tube_vertices(samples: np.ndarray, radius: float, sides: int = TUBE_SIDES) -> np.ndarray:
+def tube_vertices(
+    samples: np.ndarray, radius: float, sides: int = TUBE_SIDES, closed: bool = False
+) -> np.ndarray:
     """Vertices of a tube of ``radius`` around a polyline: ring k is
     ``p_k + r (cos θ n_k + sin θ b_k)`` (``count * sides`` rows, ring-major)."""
     p = np.asarray(samples, dtype=float).reshape(-1, 3)
-    n, b = tube_frames(p)
+    n, b = tube_frames(p, closed)
     th = np.linspace(0.0, 2.0 * np.pi, sides, endpoint=False)
     ring = np.cos(th)[None, :, None] * n[:, None, :] + np.sin(th)[None, :, None] * b[:, None, :]
     return np.ascontiguousarray((p[:, None, :] + radius * ring).reshape(-1, 3), dtype=np.float32)
@@ -136,7 +146,7 @@ def torus(major: float, minor: float, k: int = 32, sides: int = 8) -> tuple:
     """A ring (torus) around +z as (vertices, faces): a tube around the circle of ``major``."""
     th = np.linspace(0.0, 2.0 * np.pi, k + 1)
     circle = np.stack([major * np.cos(th), major * np.sin(th), np.zeros(k + 1)], 1)
-    verts = tube_vertices(circle, minor, sides)
+    verts = tube_vertices(circle, minor, sides, closed=True)
     return verts, tube_faces(k + 1, sides)
 
 
@@ -153,9 +163,32 @@ def quat_z_to(axis) -> tuple[float, float, float, float]:
     return tuple(float(x) for x in q)
 
 
+def shown_points(frame: dict) -> np.ndarray:
+    """Every point a frame shows: ``geometry.frame_points`` (curves, surfaces, markers,
+    probes, scenery) and the finite obstacles' mesh vertices (``frame["obstacles"]``)."""
+    extra = obst.obstacle_points(frame.get("obstacles", []))
+    return np.concatenate([frame_points(frame), extra])
+
+
+def scene_bounds(frame: dict) -> tuple[np.ndarray, float]:
+    """Centre and size (largest extent, at least 1 mm) of what a frame shows, obstacles
+    included (as ``geometry.bounds``)."""
+    pts = shown_points(frame)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return 0.5 * (lo + hi), float(max(np.max(hi - lo), 1e-3))
+
+
 def frame_min_z(frame: dict) -> float:
-    """Lowest z of what a frame shows (curves, surfaces, markers, scenery), for the grid."""
-    return float(frame_points(frame)[:, 2].min())
+    """Lowest z of what a frame shows (curves, surfaces, markers, scenery, finite
+    obstacles), for the ground."""
+    return float(shown_points(frame)[:, 2].min())
+
+
+GROUND_DROP = 0.1  # the ground plane lies this many scene sizes below the lowest point shown
+GROUND_RGB = (58, 60, 68)  # the ground plane's colour (a little lighter than the background)
+GROUND_OPACITY = 0.9
+SHADOW_OPACITY = 0.6  # how dark a full shadow makes the ground (viser's grid shadow_opacity)
+CAMERA_NEAR, CAMERA_FAR = 0.01, 10.0  # clipping planes, in scene sizes (see set_camera)
 
 
 # --------------------------------------------------------------------------------------------
@@ -179,6 +212,8 @@ class SceneGraph:
         self.tube_radii: list = []  # drawn radius of each curve's tube, in frame order
         self.marker_radius = 0.0  # radius scale of the constraint markers
         self.generation = 0  # bumped by every build: viser names are never reused
+        self.ground_z = 0.0  # height of the ground plane (the grid, which takes the shadows)
+        self.obstacle_keys: list = []  # shape key of each obstacle's mesh (rebuilt on change)
         # ``drag_handler(key)`` -> the callback of a node's drag gesture; ``key`` says what is
         # dragged: ("curve", body), ("surface", body) or ("marker", constraint name)
         self.drag_handler: Callable[[tuple], Callable] | None = None
@@ -200,6 +235,7 @@ class SceneGraph:
         self.nodes.clear()
         self.gizmos.clear()
         self.dragging.clear()
+        self.obstacle_keys = []
         if self._root is not None:
             self._root.remove()
             self._root = None
@@ -209,7 +245,7 @@ class SceneGraph:
         self.clear()
         self.generation += 1
         self._root = self.server.scene.add_frame(self.path(""), show_axes=False)
-        self.center, self.size = bounds(frame)
+        self.center, self.size = scene_bounds(frame)
         # the frame carries the palette's colour of every body (one order, render's too)
         self.curve_colors = [on_dark(c["color"]) for c in frame["curves"]]
         self.surface_colors = [on_dark(sf["color"]) for sf in frame.get("surfaces", [])]
@@ -231,7 +267,10 @@ class SceneGraph:
         return handle
 
     def add_static(self, frame: dict, *, grid_visible: bool) -> None:
-        """Scenery (rings, spheres, segments, polylines, stakes) and a faint grid."""
+        """Scenery (rings, spheres, segments, polylines, stakes) and the ground: a grid on a
+        plane ``GROUND_DROP`` scene sizes below the lowest point shown (obstacles included),
+        which takes the soft shadows of everything drawn (viser's grid ``shadow_opacity``; the
+        shadow-casting light is the default key light, ``Panel``)."""
         sc = self.server.scene
         nodes = self.nodes
         w = self.size * 0.004
@@ -258,22 +297,26 @@ class SceneGraph:
                     verts,
                     faces,
                     color=color,
-                    cast_shadow=False,
+                    cast_shadow=True,
                     receive_shadow=False,
                 )
             elif "points" in it:
                 pts = segments(np.array(it["points"]), closed=it.get("closed", False))
                 nodes[name] = sc.add_line_segments(self.path(name), pts, color, thickness=w * 0.5)
         cell = 10.0 ** math.floor(math.log10(self.size / 4))
+        self.ground_z = frame_min_z(frame) - GROUND_DROP * self.size
         nodes["/grid"] = sc.add_grid(
             self.path("/grid"),
-            width=self.size * 2,
-            height=self.size * 2,
+            width=self.size * 3,
+            height=self.size * 3,
             cell_size=cell,
             section_size=cell * 5,
-            cell_color=(45, 45, 52),
-            section_color=(70, 70, 80),
-            position=(self.center[0], self.center[1], frame_min_z(frame) - 0.02 * self.size),
+            cell_color=(75, 77, 88),
+            section_color=(95, 97, 110),
+            plane_color=GROUND_RGB,
+            plane_opacity=GROUND_OPACITY,
+            shadow_opacity=SHADOW_OPACITY,
+            position=(self.center[0], self.center[1], self.ground_z),
             visible=grid_visible,
         )
 
@@ -329,10 +372,23 @@ class SceneGraph:
         position = tuple(float(x) for x in self.center + proj.normal * d + shift)
         look_at = tuple(float(x) for x in self.center + shift)
         up = tuple(float(x) for x in proj.up)
+        given = scene.view.get("camera")
+        if given is not None:  # the scene file's camera, as given (docs/scenes.md, [view])
+            position = tuple(float(x) for x in given["position"])
+            look_at = tuple(float(x) for x in given["look_at"])
+            up = tuple(float(x) for x in given.get("up", up))
         self.camera = (position, look_at, up)
+        # clipping planes from the scene's size: the cascaded shadow maps split [near, far]
+        # (viser caps far at 20), so viser's default 0.01 ... 1000 m would spread a 20 cm
+        # scene's shadows over texels of several mm; the orbit stops before far clips it
+        distance = float(np.linalg.norm(np.subtract(position, look_at)))
+        near, far = CAMERA_NEAR * self.size, max(CAMERA_FAR * self.size, 4.0 * distance)
         cam = self.server.initial_camera
         cam.position, cam.look_at, cam.up = position, look_at, up
+        cam.near, cam.far = near, far
+        cam.max_orbit_distance = 0.8 * far
         for client in self.server.get_clients().values():
+            client.camera.near, client.camera.far = near, far
             # look_at first: viser's position setter translates look_at along with it
             client.camera.up_direction = up
             client.camera.look_at = look_at
@@ -357,6 +413,7 @@ class SceneGraph:
                 self._lines(f"/net/{i}", net, POLYGON_RGB, 0.002, show_poly)
                 cp = sf["control"].reshape(-1, 3)
                 self._points(f"/netpoints/{i}", cp, POLYGON_RGB, 0.012, show_poly)
+            self._draw_obstacles(frame.get("obstacles", []))
             self._draw_markers(frame)
             self._draw_arrows(frame)
             self._draw_probes(frame)
@@ -390,7 +447,7 @@ class SceneGraph:
                     verts,
                     tube_faces(len(verts) // TUBE_SIDES),
                     color=color,
-                    cast_shadow=False,
+                    cast_shadow=True,
                     receive_shadow=False,
                 ),
                 key,
@@ -412,7 +469,7 @@ class SceneGraph:
                 grid_faces(m, n),
                 color=color,
                 side="double",
-                cast_shadow=False,
+                cast_shadow=True,
                 receive_shadow=False,
             )
             self.nodes[name] = h if key is None else self.draggable(h, key)
@@ -460,14 +517,15 @@ class SceneGraph:
                 if ring:
                     verts, faces = torus(RING_MAJOR * r, RING_MINOR * r)
                     h = sc.add_mesh_simple(
-                        self.path(name), verts, faces, color=color, cast_shadow=False,
+                        self.path(name), verts, faces, color=color, cast_shadow=True,
                         receive_shadow=False, wxyz=wxyz, position=tuple(m["pos"]),
                     )  # fmt: skip
                 else:
                     k = SPHERE_FIXED if m["style"] == "fixed" else SPHERE_OTHER
                     h = sc.add_icosphere(
-                        self.path(name), k * r, color, subdivisions=2, position=tuple(m["pos"])
-                    )
+                        self.path(name), k * r, color, subdivisions=2, position=tuple(m["pos"]),
+                        receive_shadow=False,
+                    )  # fmt: skip
                 nodes[name] = self.draggable(h, ("marker", m["name"]))
                 continue
             if tuple(h.color) != tuple(color):
@@ -476,6 +534,72 @@ class SceneGraph:
             if ring:
                 h.wxyz = wxyz
         self._draw_names(frame)
+
+    def _draw_obstacles(self, obstacles: list[dict]) -> None:
+        """Each obstacle as a shaded mesh (``obstacles.py``) whose pose follows the obstacle's
+        fields every frame (a kinematic obstacle moves its node; a changed dimension rebuilds
+        the mesh); its live contacts as yellow points at the curve's contact points with an
+        orange line along the obstacle's normal, ``FORCE_SIZES`` scene sizes long for the
+        largest normal force of the frame."""
+        sc, nodes = self.server.scene, self.nodes
+        while len(self.obstacle_keys) > len(obstacles):  # an obstacle removed from the world
+            i = len(self.obstacle_keys) - 1
+            self.obstacle_keys.pop()
+            if f"/obstacle/{i}" in nodes:
+                nodes.pop(f"/obstacle/{i}").remove()
+        points, segs, forces = [], [], []
+        for i, o in enumerate(obstacles):
+            name = f"/obstacle/{i}"
+            h = nodes.get(name)
+            if h is None or self.obstacle_keys[i] != o["key"]:
+                if h is not None:
+                    h.remove()
+                verts, faces = obst.obstacle_mesh(o["key"])
+                plane = o["kind"] == "Plane"
+                nodes[name] = sc.add_mesh_simple(
+                    self.path(name),
+                    verts,
+                    faces,
+                    color=obst.OBSTACLE_RGB,
+                    opacity=0.55 if plane else None,
+                    side="double",
+                    cast_shadow=not plane,
+                    receive_shadow=False,
+                    position=tuple(float(x) for x in o["pos"]),
+                    wxyz=o["wxyz"],
+                )
+                if i < len(self.obstacle_keys):
+                    self.obstacle_keys[i] = o["key"]
+                else:
+                    self.obstacle_keys.append(o["key"])
+            else:
+                pos = tuple(float(x) for x in o["pos"])
+                if tuple(h.position) != pos:
+                    h.position = pos
+                if tuple(h.wxyz) != tuple(o["wxyz"]):
+                    h.wxyz = o["wxyz"]
+            for p, n, f in o["contacts"]:
+                points.append(p)
+                forces.append(f)
+                segs.append((p, n))
+        top = max(forces, default=0.0)
+        lines = [
+            (p, p + FORCE_LENGTH_MIN * self.size * n + obst.FORCE_SIZES * self.size * (f / top) * n)
+            if top > 0
+            else (p, p + FORCE_LENGTH_MIN * self.size * n)
+            for (p, n), f in zip(segs, forces)
+        ]
+        self._contacts(np.array(points).reshape(-1, 3), np.array(lines).reshape(-1, 2, 3))
+
+    def _contacts(self, points: np.ndarray, lines: np.ndarray) -> None:
+        """The frame's contact points and force lines (nodes replaced when the count
+        changes, removed when there are none)."""
+        for key, empty in (("/contacts", len(points) == 0), ("/forces", len(lines) == 0)):
+            if empty and key in self.nodes:
+                self.nodes.pop(key).remove()
+        if len(points):
+            self._points("/contacts", points, obst.CONTACT_RGB, 0.012)
+            self._lines("/forces", lines.astype(np.float32), obst.FORCE_RGB, 0.003)
 
     def _draw_names(self, frame: dict) -> None:
         """Each constraint's name (and kind) beside its marker, when *Names* is ticked."""
