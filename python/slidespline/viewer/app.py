@@ -46,7 +46,7 @@ NOTICES = 50  # notifications remembered (for tests and debugging)
 #: (0.5 sizes/s) made the middle eyelets' s(t) oscillate with period 2 steps (|s'| growing to
 #: 20/s) until the guard stopped it; at 0.15 sizes/s (0.031 m/s), moved every step, the same
 #: 5.4 cm pull keeps every holding eyelet within 8e-7 m (tests/test_viewer_grab.py; World(
-#: newton_iterations=10) survives the 0.1 m/s pull but at 4.7 mm and 2.3 ms a step)
+#: newton_iterations=10) survives a 0.4 m/s pull, but at 4.7 mm and 2.3 ms a step)
 DRAG_SPEED = 0.15
 
 
