@@ -144,6 +144,19 @@ def on_world(viewer, page):
     time.sleep(1.0)
 
 
+def settled(page, tries: int = 20) -> np.ndarray:
+    """A screenshot once the picture has stopped changing (two in a row, 0.5 s apart, equal):
+    the last change sent reached the browser and was drawn, however loaded the machine."""
+    last = screenshot(page)
+    for _ in range(tries):
+        time.sleep(0.5)
+        now = screenshot(page)
+        if np.array_equal(now, last):
+            return now
+        last = now
+    raise AssertionError(f"the picture still changes after {tries} screenshots")
+
+
 # --------------------------------------------------------------------------------------------
 # independent geometry
 
@@ -233,7 +246,7 @@ def test_every_obstacle_is_drawn_at_its_pose(viewer, page, built):
     world_obstacles = viewer.read(lambda sc: sc.world.obstacles)
     assert len(world_obstacles) == len(obstacles)
     cam = Camera(viewer)
-    img = screenshot(page)
+    img = settled(page)
     size = viewer.size
     for i, ob in enumerate(world_obstacles):
         node = viewer.graph.nodes[f"/obstacle/{i}"]
@@ -261,9 +274,8 @@ def test_a_kinematic_obstacle_is_followed_and_reset(viewer, page, built):
     viewer.read(lambda sc: setattr(mover, "center", new))
     node = viewer.graph.nodes[f"/obstacle/{i}"]
     wait_for(lambda: np.allclose(node.position, new, atol=0.0, rtol=1e-7), what="the move")
-    time.sleep(1.0)  # the new pose reaches the browser (drawing only)
     cam = Camera(viewer)
-    img = screenshot(page)
+    img = settled(page)  # the new pose drawn
     at_new, at_old = (img[int(round(y)), int(round(x))] for x, y in map(cam.pixel, (new, old)))
     print(f"moved: pixel at the new centre {at_new}, at the old one {at_old}")
     assert obstacle_coloured(at_new), f"the moved sphere is not drawn where it is: {at_new}"
@@ -331,12 +343,12 @@ def test_the_ground_takes_soft_shadows(viewer, page):
     try:
         page.get_by_label("Grid", exact=True).check()
         page.get_by_label("Shadows", exact=True).check()
-        time.sleep(2.0)
+        time.sleep(1.0)
         cam = Camera(viewer)
-        lit = screenshot(page)
+        lit = settled(page)
         page.get_by_label("Shadows", exact=True).uncheck()
-        time.sleep(2.0)
-        unlit = screenshot(page)
+        time.sleep(1.0)
+        unlit = settled(page)
     finally:
         page.get_by_label("Shadows", exact=True).check()
     left = int(VIEWPORT["width"] * 0.68)  # the canvas left of the panel
