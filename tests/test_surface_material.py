@@ -323,3 +323,13 @@ def test_scene_surface_material_bad_values_name_the_key(old, new, key):
     with pytest.raises(SceneError) as e:
         scene_from_text(SHEET.replace(old, new), "pad.toml")
     assert str(e.value).startswith(f"pad.toml: {key}: "), str(e.value)
+
+
+def test_info_shows_a_surface_material(capsys):
+    """``slidespline info`` prints a surface's material (suture-tissue: the silicone pad)."""
+    from slidespline import cli
+
+    assert cli.main(["info", "suture-tissue"]) == 0
+    out = capsys.readouterr().out
+    assert "mass 0.198 kg" in out  # 0.55 kg/m² × 0.6 m × 0.6 m
+    assert "material density 0.55 kg/m^2, E t 600 N/m, poisson 0.48, D 1.6e-05 N m" in out

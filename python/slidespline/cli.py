@@ -151,10 +151,18 @@ def cmd_info(args) -> int:
             if "cloth" in b:
                 cl = b["cloth"]
                 cloth = f", cloth {cl['stretch']:g}/{cl['shear']:g}/{cl['bend']:g} x{cl['samples']}"
+            sm = c.material  # docs/materials.md "Surfaces": kg/m^2, N/m, -, N m, m
+            smat = (
+                ""
+                if sm is None
+                else f", material density {sm['density']:g} kg/m^2, E t {sm['stretch_stiffness']:g}"
+                f" N/m, poisson {sm['poisson']:g}, D {sm['bend_stiffness']:g} N m, thickness "
+                f"{sm['thickness']:g} m"
+            )
             print(
                 f"  {b['name']:<14} {b['kind']}{deg}, {nu}x{nv} control points "
-                f"({3 * nu * nv} DOFs), mass {b['mass']:g} kg, stretch {b['stretch']:g}, "
-                f"bend {b['bend']:g}, damping {b['damping']:g}{cloth}"
+                f"({3 * nu * nv} DOFs), mass {float(c.mass):g} kg, stretch {b['stretch']:g}, "
+                f"bend {b['bend']:g}, damping {b['damping']:g}{cloth}{smat}"
             )
             continue
         n = int(c.n)
