@@ -75,7 +75,8 @@ def test_uniaxial_stretch_strain_and_poisson_contraction(poisson):
     ``δ/D ≈ 1e-8``). The uniform state lies in the spline space (affine maps are), so the
     only difference from ``F/(Y W)`` is the model's own: SVK is linear in the Green strain
     ``e + e²/2`` and the traction is nominal (``P = F S``), so ``e (1 + 3e/2) ≈ F/(Y W)``:
-    0.15 % at ``e = 1e-3``, inside the 1 % of the brief."""
+    0.15 % at ``e = 1e-3``, inside the 1 % of the brief. Measured: strain −0.150 % from
+    ``F/(Y W)`` (that term), contraction −0.085 % (ν = 0.3) and −0.075 % (ν = 0.5) from ``−ν e``."""
     length, width, y, rho, force = 0.2, 0.1, 1000.0, 0.2, 0.1
     nu_, nv_ = 6, 5
     world = ss.World(timestep=1e-2, gravity=(0.0, 0.0, 0.0))
