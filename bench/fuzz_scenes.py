@@ -11,7 +11,9 @@ or a hostile option) through ``cli.main`` in this process. A case passes when
 * stderr is empty (status 0, warnings apart) or exactly one line ``slidespline: error: ...``
   of at most ``MAX_MESSAGE`` characters (status 2),
 * it is no ``internal error`` (the CLI's one line for an exception it did not expect),
-* it took at most ``CASE_SECONDS`` of wall time (an alarm stops a case stuck in Python code).
+* it took at most ``CASE_SECONDS`` of CPU time (the process's, so that a loaded machine does not
+  fail a case: case 2448 of seed 20261214 took 12.6 s of wall time for 1.2 s of CPU at load 8),
+  and an alarm after ``WALL_SECONDS`` of wall time stops a case stuck in Python code.
 
 After the run the process's peak resident memory must be below ``MEMORY_CAP_MB``. Mutations:
 structural ones on the parsed document (a value replaced by an extreme number, a wrong type, a
@@ -58,8 +60,11 @@ from slidespline import cli
 from slidespline.scene import SCENES_DIR, list_scenes
 
 CASE_SECONDS = 10.0
-"""Wall-time cap of one case (s): the largest scene the limits allow (100 000 control points,
-springs) builds and takes 20 steps in 0.8 s on the 2-core CI machine; 10 s catches a hang."""
+"""CPU-time cap of one case (s): the largest scene the limits allow (100 000 control points,
+springs) builds and takes 20 steps in 0.8 s on the 2-core CI machine; 10 s catches a runaway."""
+WALL_SECONDS = 60.0
+"""Wall-time alarm of one case (s): catches a hang that uses no CPU; six times the CPU cap, so a
+machine loaded eight-fold (the measured worst) does not trip it."""
 MEMORY_CAP_MB = 1000.0
 """Peak resident memory of the fuzzing process (MB): the interpreter with the engine, NumPy and
 Matplotlib takes about 150 MB, the largest allowed scene about 240 MB more; 1000 MB means that
@@ -303,8 +308,8 @@ def run_case(text: str, args: list, tmp: Path) -> dict:
     argv = [args[0], str(path)] + [a.replace("{tmp}", str(tmp)) for a in args[1:]]
     out, err = io.StringIO(), io.StringIO()
     escaped = None
-    t0 = time.perf_counter()
-    signal.setitimer(signal.ITIMER_REAL, CASE_SECONDS)
+    t0 = time.process_time()
+    signal.setitimer(signal.ITIMER_REAL, WALL_SECONDS)
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             with warnings.catch_warnings():
@@ -322,7 +327,7 @@ def run_case(text: str, args: list, tmp: Path) -> dict:
     return {
         "code": code,
         "stderr": err.getvalue(),
-        "seconds": time.perf_counter() - t0,
+        "seconds": time.process_time() - t0,
         "escaped": escaped,
     }
 
