@@ -440,3 +440,13 @@ EDGE_LATE_STEPS = 2_100
 #: Size bound (m) of the rolled-back rope (length 1 m, fixed at one end): the issue's rollback
 #: went to 1e154 m.
 EDGE_ROLLBACK_SIZE = 3.0
+
+# --- issue 14, implicit step speed: the springs' separable bound (tests/test_implicit_springs.py)
+#: A spring thread with both ends fixed, 8 s after release from straight, damping 2/s: its
+#: slowest mode has decayed by exp(-gamma t / 2) = 3e-4 from a sag of ~0.1 m, so the static
+#: force balance |f + L^T lambda| holds to ~1e-5 of the weight (measured 2.1e-6 on the bound's
+#: path, 1.4e-5 with Newton; stiff threads 8e-12).
+SPRING_REST_BALANCE = 1e-4
+#: The same rest shape from the linearly implicit step and from Newton (m): both are the
+#: static equilibrium up to the ~3e-5 m the slowest mode still moves (measured 2.8e-5 m).
+SPRING_REST_SHAPE = 1e-4

@@ -85,6 +85,7 @@ pub fn step(
     // 1. Forces B (and, for the implicit step, its matrix H in the same pass).
     if settings.integrator == Integrator::Implicit {
         let (g, h) = (settings.gravity(), settings.timestep());
+        ws.implicit.exact_springs = settings.newton_iterations() > 1;
         implicit::forces(bodies, probes, set.free(), g, h, &mut ws.forces, &mut ws.implicit);
     } else {
         force::accumulate(bodies, probes, set.free(), settings.gravity(), &mut ws.forces, &mut ws.scratch);

@@ -242,6 +242,60 @@ impl Springs {
         }
     }
 
+    /// Add `scale · K̄` to the `n × n` band `out` (half-bandwidth ≥ [`Springs::reach`]): the
+    /// constant, separable upper bound of the springs' Hessian used by the linearly implicit
+    /// step, `K̄ ⊗ I₃` with `K̄ = Σ_springs k c cᵀ`, `c_i = b_i(s_b) − b_i(s_a)`.
+    ///
+    /// Per spring the projected `∂²E/∂d² = k [d̂d̂ᵀ + τ (I − d̂d̂ᵀ)]` ([`Springs::add_hessian`])
+    /// has `τ = max(1 − l₀/|d|, 0) ∈ [0, 1)`, so `∂²E/∂d² ⪯ k I₃` and
+    /// `K_proj ⪯ K̄ ⊗ I₃`, with equality along `d̂` (the stretch direction) and a surplus
+    /// `k (1 − τ)(I − d̂d̂ᵀ)` (`k min(l₀/|d|, 1)`) transverse to it. `K̄` is the exact Hessian
+    /// of zero-rest-length springs: it depends only on the sample weights, not on the state.
+    pub(crate) fn add_bound(&self, scale: f64, out: &mut crate::math::band::Band) {
+        let p1 = self.support;
+        let nk = self.first.len();
+        let mut c = [0.0; 2 * MAX_SUPPORT];
+        for (gap, k) in [(1, self.params.stretch), (2, self.params.bend)] {
+            if k == 0.0 || nk <= gap {
+                continue;
+            }
+            for a in 0..nk - gap {
+                let b = a + gap;
+                let (fa, fb) = (self.first[a], self.first[b]);
+                let len = fb + p1 - fa;
+                c[..len].iter_mut().for_each(|v| *v = 0.0);
+                for i in 0..p1 {
+                    c[fb - fa + i] += self.weights[b * p1 + i];
+                    c[i] -= self.weights[a * p1 + i];
+                }
+                for i in 0..len {
+                    for j in 0..len {
+                        let v = scale * k * c[i] * c[j];
+                        if v != 0.0 {
+                            out.add(fa + i, fa + j, v);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// `vᵀ K̄ v = Σ_springs k (c · v)²` for one scalar field `v` on the control points (`K̄` of
+    /// [`Springs::add_bound`]): the bound's stiffness on a displacement `v` along any axis.
+    pub(crate) fn bound_quadratic(&self, v: &[f64]) -> f64 {
+        let p1 = self.support;
+        let nk = self.first.len();
+        let at = |k: usize| -> f64 { (0..p1).map(|i| self.weights[k * p1 + i] * v[self.first[k] + i]).sum() };
+        let mut e = 0.0;
+        for (gap, k) in [(1, self.params.stretch), (2, self.params.bend)] {
+            if k == 0.0 || nk <= gap {
+                continue;
+            }
+            e += (0..nk - gap).map(|a| k * (at(a + gap) - at(a)).powi(2)).sum::<f64>();
+        }
+        e
+    }
+
     /// Spring energy of the shape `q`.
     pub fn energy(&self, q: &[[f64; 3]]) -> f64 {
         let mut f = vec![[0.0; 3]; q.len()];
@@ -257,6 +311,8 @@ mod tests {
     /// `δ² f'''` ≈ 1e-10, round-off `u f/δ` ≈ 1e-8; 1e-6 relative to the largest entry.
     const FD_REL: f64 = 1e-6;
     const FD_STEP: f64 = 1e-6;
+    /// Two sums of the same ~10² products of O(1) terms in different orders: round-off.
+    const SUM_REL: f64 = 1e-12;
 
     fn shape(n: usize, stretch: f64, wave: f64) -> Vec<[f64; 3]> {
         (0..n)
@@ -353,5 +409,44 @@ mod tests {
             min_exact = min_exact.min(quad_fd(&v));
         }
         assert!(min_exact < 0.0, "the exact compressive Hessian should be indefinite on some vector");
+    }
+
+    /// The separable bound of the linearly implicit step: `vᵀ (K̄ ⊗ I₃) v` is
+    /// `Σ k |P_v(s_b) − P_v(s_a)|²` of the springs' samples of the displacement `v` (summed
+    /// independently here with [`Springs::sample`]), and `K̄ ⊗ I₃ − K_proj` is positive
+    /// semi-definite in tension and in compression (`K_proj ⪯ K̄ ⊗ I₃`, the springs' doc).
+    #[test]
+    fn spring_bound_is_the_zero_rest_length_hessian_and_dominates_the_projected_one() {
+        use crate::math::band::Band;
+        for (stretch, samples) in [(1.1, 1), (0.9, 2), (1.0, 2)] {
+            let (_, sp) = setup(samples);
+            let q = shape(8, stretch, 0.06);
+            let n = q.len();
+            let mut bound = Band::zeros(n, sp.reach());
+            sp.add_bound(1.0, &mut bound);
+            let proj = hessian(&sp, &q);
+            let scale = (0..3 * n).fold(0.0f64, |a, i| a.max(proj.get(i, i)));
+            for t in 0..50 {
+                let v: Vec<[f64; 3]> =
+                    (0..n).map(|i| [0, 1, 2].map(|a| ((i * 3 + a) as f64 * 0.71 + t as f64 * 1.3).sin())).collect();
+                let quad_bound: f64 = (0..3)
+                    .map(|a| {
+                        (0..n).map(|i| (0..n).map(|j| v[i][a] * bound.get(i, j) * v[j][a]).sum::<f64>()).sum::<f64>()
+                    })
+                    .sum();
+                let mut direct = 0.0;
+                for (gap, k) in [(1, sp.params.stretch), (2, sp.params.bend)] {
+                    for a in 0..sp.sample_params().len() - gap {
+                        let d = sub(sp.sample(&v, a + gap), sp.sample(&v, a));
+                        direct += k * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+                    }
+                }
+                assert!((quad_bound - direct).abs() <= SUM_REL * direct.abs().max(1.0), "{quad_bound} vs {direct}");
+                let flat: Vec<f64> = v.iter().flatten().copied().collect();
+                let quad_proj: f64 =
+                    (0..3 * n).map(|i| (0..3 * n).map(|j| flat[i] * proj.get(i, j) * flat[j]).sum::<f64>()).sum();
+                assert!(quad_bound - quad_proj >= -FD_REL * scale, "bound − projected {}", quad_bound - quad_proj);
+            }
+        }
     }
 }

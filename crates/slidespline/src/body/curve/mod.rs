@@ -257,11 +257,54 @@ impl Curve {
         self.forces_with(gravity, f, scratch, Some((h2, out)));
     }
 
-    /// Whether the implicit step needs a `3n × 3n` `H` for this curve: a material or springs
-    /// (their Hessians couple the axes).
-    pub(crate) fn couples_axes(&self) -> bool {
+    /// Whether the implicit step needs a `3n × 3n` `H` for this curve: a material, or springs
+    /// linearised with their projected Hessian (`exact_springs`: Newton iterations; both couple
+    /// the axes). The linearly implicit step takes the springs' separable bound instead
+    /// ([`Curve::implicit_separable_band`]).
+    pub(crate) fn couples_axes(&self, exact_springs: bool) -> bool {
         self.material.is_some()
-            || self.springs.as_ref().is_some_and(|sp| sp.params.stretch > 0.0 || sp.params.bend > 0.0)
+            || (exact_springs
+                && self.springs.as_ref().is_some_and(|sp| sp.params.stretch > 0.0 || sp.params.bend > 0.0))
+    }
+
+    /// `ω̃₁² = vᵀ K̄ v / vᵀ M v` on the half-sine `v_i = sin(π i/(n − 1))`: the springs'
+    /// separable bound's stiffness over the mass on (an upper estimate of) the slowest
+    /// transverse mode (`None` without springs). The bound adds the damping `h (K̄ − K)` to the
+    /// linearly implicit step, at most `h ω̃₁²` (1/s) on that mode (`integrator::implicit`).
+    pub(crate) fn spring_bound_rate(&self) -> Option<f64> {
+        let sp = self.springs.as_ref().filter(|sp| sp.params.stretch > 0.0 || sp.params.bend > 0.0)?;
+        let n = self.len();
+        let v: Vec<f64> = (0..n).map(|i| (std::f64::consts::PI * i as f64 / (n.max(2) - 1) as f64).sin()).collect();
+        let p = self.basis.degree();
+        let mut vmv = 0.0;
+        for i in 0..n {
+            for j in i.saturating_sub(p)..(i + p + 1).min(n) {
+                vmv += v[i] * self.mass.get(i, j) * v[j];
+            }
+        }
+        Some(sp.bound_quadratic(&v) / vmv)
+    }
+
+    /// `H = (1 + hγ) M + h² (α K1 + β K2 + K̄)`, the `n × n` matrix of the linearly implicit
+    /// step of a curve without material (the same on x, y and z), with `K̄` the springs'
+    /// constant separable bound ([`Springs::add_bound`]; none without springs). Constant while
+    /// `(h, γ, α, β)` and the basis (kinks) do not change: factored once and reused.
+    pub(crate) fn implicit_separable_band(&self, h: f64) -> Band {
+        let cm = 1.0 + h * self.params.damping;
+        match &self.springs {
+            Some(sp) if sp.params.stretch > 0.0 || sp.params.bend > 0.0 => {
+                let (n, p) = (self.len(), self.basis.degree());
+                let mut hb = Band::zeros(n, sp.reach().max(p));
+                for i in 0..n {
+                    for j in i.saturating_sub(p)..(i + p + 1).min(n) {
+                        hb.add(i, j, cm * self.mass.get(i, j) + h * h * self.stiffness.get(i, j));
+                    }
+                }
+                sp.add_bound(h * h, &mut hb);
+                hb
+            }
+            _ => Band::combine(cm, &self.mass, h * h, &self.stiffness),
+        }
     }
 
     fn forces_with(

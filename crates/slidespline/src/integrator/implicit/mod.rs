@@ -48,26 +48,53 @@
 //! force): the paper's `α K1 + β K2` (constant) on curves and surfaces (a surface with
 //! `α, β > 0` then factors its `n × n` band `H` once per `(h, γ, α, β)`,
 //! `Surface::implicit_band`); a curve's material (projected, `force::material`), discrete
-//! springs (projected: a compressed spring's negative transverse term is clamped,
-//! `force::springs`) and probes (exact, `force::probe`). Left explicit inside the implicit
+//! springs (below) and probes (exact, `force::probe`). Left explicit inside the implicit
 //! step: cloth springs, probes on surfaces, and the "wrapped − chord" correction of springs
 //! that straddle a kink ring (issue 15: those springs keep their chord Hessian).
+//!
+//! **Springs: a constant separable bound.** A linearly implicit step may use any `K̃` in
+//! place of `K`: its fixed point is still `f + Lᵀ λ = 0` (at rest `v = 0`, `H v⁺ = h f`), and
+//! it stays stable. With `u = h v` and the undamped linear system, the step is
+//! `M(u⁺ − u) + h²(K̃ − K) u⁺ + h² K x⁺ = 0`; its product with `u⁺ = x⁺ − x` gives
+//!
+//! ```text
+//! E⁺ − E = −h² v⁺ᵀ (K̃ − ½ K) v⁺ − ½ |v⁺ − v|²_M,        E = ½ vᵀ M v + ½ xᵀ K x,
+//! ```
+//!
+//! so energy never rises when `K̃ ⪰ ½ K` (`K̃ = K`: backward Euler, numerical damping `½ h K`).
+//! The springs' projected Hessian `K_proj` (a compressed spring's negative transverse term
+//! clamped, `force::springs`) is bounded by `K̄ ⊗ I₃`, `K̄ = Σ k c cᵀ`
+//! (`Springs::add_bound`: the exact Hessian of zero-rest-length springs), which is the same
+//! on x, y and z and does not depend on the state: `H` is then the `n × n` band of a curve
+//! without material, factored once per `(h, γ, α, β)` and basis, and the Schur solve takes one
+//! column per term (`schur::solve_terms`) instead of one per row on a `3n × 3n` band. The
+//! price is the damping `h (K̄ − K_proj)`, i.e. `h k min(l₀/|d|, 1)` per spring on the
+//! relative transverse velocity of its two samples (zero along the spring), on a mode `v` at
+//! most `h vᵀK̄v / vᵀMv`. It is taken only when that is small: on the half-sine (an upper
+//! estimate of the slowest transverse mode's), `h ω̃₁² ≤ γ`, the curve's own damping rate
+//! (`Curve::spring_bound_rate`); otherwise, and for Newton iterations (which need the exact
+//! Jacobian), the projected Hessian stays. Measured (bench_step): the shoelace-like thread
+//! (`ω̃₁² = 601 s⁻²`, `γ = 2/s`) at 1 ms adds 0.6/s and costs 9 µs per step instead of 36 µs;
+//! at 1/60 s (10/s) it keeps the projected Hessian (a thread of 1e4 N/m springs at 1/60 s
+//! with the bound, 1.1e3/s against 5/s, was still 6 % of its weight out of balance after 8 s).
 
-use crate::arena::Arena;
-use crate::body::{Body, BodySet, Scratch};
-use crate::force::probe::Probe;
-use crate::math::band::{Band, BandCholesky};
+use crate::math::band::BandCholesky;
 use crate::math::block_band::BlockBand;
 use crate::solver::{Rows, Solution, SolverKind};
 use crate::term::{FreeVarId, FreeVars};
 use faer::dyn_stack::MemBuffer;
 
 use super::explicit::BodyState;
-use schur::{add_regularised_d, factor_and_solve, solve_terms};
+use crate::body::{BodySet, Scratch};
 
+mod assemble;
 mod newton;
+mod saddle;
 mod schur;
+pub use assemble::forces;
+use assemble::BoundKey;
 pub use newton::Newton;
+pub use saddle::solve;
 
 /// How `H⁻¹` is applied to one body.
 enum Factor {
@@ -78,7 +105,8 @@ enum Factor {
     Coupled(BlockBand),
     /// `H = ((1 + hγ) M + h² (α K1 + β K2)) ⊗ I₃` (a curve without material): the `n × n`
     /// band, factored once per `(h, γ, α, β)`.
-    Separable { key: [f64; 4], llt: BandCholesky },
+    /// With springs, `K` includes their constant separable bound (module docs).
+    Separable { key: [f64; 4], kinks: Vec<f64>, llt: BandCholesky },
     /// A surface: `H = (1 + hγ) M ⊗ I₃`, solved with the mass matrix's Kronecker factors.
     Surface(f64),
 }
@@ -105,6 +133,9 @@ fn at(coupled: bool, k: usize, i: usize, a: usize, col: usize) -> usize {
 pub struct ImplicitWs {
     /// The Newton iterations' state (fully implicit option).
     pub newton: Newton,
+    /// Linearise the springs with their projected Hessian, never their separable bound (set
+    /// for Newton iterations, which need the exact Jacobian).
+    pub exact_springs: bool,
     factors: Vec<Factor>,
     /// Per body: `H` assembled by [`forces`] (coupled bodies), factored in place by [`solve`].
     hbands: Vec<Option<BlockBand>>,
@@ -122,6 +153,8 @@ pub struct ImplicitWs {
     tmp_rows: Vec<(usize, usize)>,
     /// Per body: whether `H` couples the axes (set by [`forces`]).
     coupled: Vec<bool>,
+    /// Per body: whether its springs take the separable bound ([`spring_bound_ok`]).
+    bound_ok: Vec<Option<BoundKey>>,
     gram: Vec<f64>,
     y: Vec<f64>,
     lam: Vec<f64>,
@@ -132,55 +165,6 @@ pub struct ImplicitWs {
     s: Vec<f64>,
     rhs: Vec<f64>,
     mem: Option<MemBuffer>,
-}
-
-/// Stage 1 of the implicit step: `B` of every body and probe as [`crate::force::accumulate`]
-/// and, in the same pass, `H = (1 + hγ) M ⊗ I₃ + h² K` of every coupled body (its lower
-/// triangle; factored by [`solve`]). A curve is coupled when a material, springs or an enabled
-/// probe act on it: a probe `½ k |P(s) − target|²` adds `h² k w wᵀ ⊗ I₃` (`w_i = b_i(s)`, its
-/// exact, constant Hessian). Probes on surfaces stay explicit.
-pub fn forces(
-    bodies: &BodySet,
-    probes: &Arena<Probe>,
-    free: &FreeVars,
-    gravity: [f64; 3],
-    h: f64,
-    forces: &mut Vec<Vec<[f64; 3]>>,
-    ws: &mut ImplicitWs,
-) {
-    let nb = bodies.len();
-    forces.resize_with(nb, Vec::new);
-    ws.hbands.resize_with(nb, || None);
-    ws.factors.resize_with(nb, || Factor::None);
-    ws.coupled.clear();
-    ws.coupled.extend(bodies.as_slice().iter().map(|b| matches!(b, Body::Curve(c) if c.couples_axes())));
-    for p in probes.values() {
-        if p.enabled && p.stiffness > 0.0 && matches!(bodies[p.body], Body::Curve(_)) {
-            ws.coupled[p.body.index()] = true;
-        }
-    }
-    for (b, (body, f)) in bodies.as_slice().iter().zip(forces.iter_mut()).enumerate() {
-        f.resize(body.len(), [0.0; 3]);
-        // Take back the storage of last step's factor.
-        if ws.factors[b].coupled() {
-            if let Factor::Coupled(band) = std::mem::replace(&mut ws.factors[b], Factor::None) {
-                ws.hbands[b] = Some(band);
-            }
-        }
-        if ws.coupled[b] {
-            let band = ws.hbands[b].get_or_insert_with(BlockBand::default);
-            body.forces_and_implicit_matrix(gravity, f, &mut ws.scratch, h, band);
-        } else {
-            body.forces(gravity, f, &mut ws.scratch);
-        }
-    }
-    for p in probes.values() {
-        p.add_force(bodies, free, forces);
-        let b = p.body.index();
-        if let (true, Some(band)) = (ws.coupled[b], ws.hbands[b].as_mut()) {
-            p.add_hessian(bodies, free, h * h, band);
-        }
-    }
 }
 
 /// Replace the explicit step's right-hand side `E` (eq. 10) by the implicit step's `e`
@@ -198,296 +182,6 @@ pub fn prepare(rows: &mut Rows, free: &FreeVars, solver: SolverKind, h: f64, bet
             }
             g.e_raw[r] = e;
             g.accel_raw[r] *= h;
-        }
-    }
-}
-
-/// Solve the saddle-point system for `v⁺` (into `sol.acc`, as velocities) and `Λ` (into
-/// `sol.lambda`). A matrix that is not positive definite leaves NaN (the step is then refused).
-///
-/// A coupled body (`H = L Lᵀ` in a block band) needs only the forward substitution of its
-/// columns `[M v + h f, C_bᵀ]`: with `Y = L⁻¹ C_bᵀ` and `y₀ = L⁻¹ (M v + h f)`, its share of
-/// `S = C H⁻¹ Cᵀ` is `Yᵀ Y` and of `C H⁻¹ (M v + h f)` is `Yᵀ y₀`; then one backward
-/// substitution gives `v⁺ = L⁻ᵀ (y₀ + Y Λ)`.
-pub fn solve(
-    bodies: &BodySet,
-    forces: &[Vec<[f64; 3]>],
-    rows: &mut Rows,
-    h: f64,
-    sol: &mut Solution,
-    ws: &mut ImplicitWs,
-) {
-    let bodies = bodies.as_slice();
-    let nb = bodies.len();
-    let c = rows.nrows;
-    ws.cols.resize_with(nb, Vec::new);
-    ws.col_of.resize_with(nb, Vec::new);
-    ws.row_of.resize_with(nb, Vec::new);
-    ws.hbands.resize_with(nb, || None);
-    ws.width.clear();
-    // 1. Which rows touch which body: one column each.
-    for (co, ro) in ws.col_of.iter_mut().zip(ws.row_of.iter_mut()) {
-        co.clear();
-        co.resize(c, usize::MAX);
-        ro.clear();
-        ro.push(usize::MAX);
-    }
-    ws.count.clear();
-    ws.count.resize(nb, 1);
-    for g in &rows.groups {
-        for &t in &g.terms {
-            let b = rows.terms[t].body.index();
-            for r in 0..g.nrows {
-                if ws.col_of[b][g.row0 + r] == usize::MAX {
-                    ws.col_of[b][g.row0 + r] = ws.count[b];
-                    ws.row_of[b].push(g.row0 + r);
-                    ws.count[b] += 1;
-                }
-            }
-        }
-    }
-    // Columns in order of their first non-zero unknown (`3 ×` the first control point their
-    // terms touch): a coupled body's forward substitution and `Yᵀ Y` then skip the zero
-    // leading rows of each column (the active columns at unknown `i` are a prefix).
-    ws.starts.resize_with(nb, Vec::new);
-    for (b, st) in ws.starts.iter_mut().enumerate() {
-        st.clear();
-        st.resize(ws.count[b], usize::MAX);
-        st[0] = 0;
-    }
-    for g in &rows.groups {
-        for &t in &g.terms {
-            let td = &rows.terms[t];
-            let b = td.body.index();
-            let lo = 3 * td.idx[..td.len].iter().copied().min().unwrap_or(0);
-            for r in 0..g.nrows {
-                let col = ws.col_of[b][g.row0 + r];
-                ws.starts[b][col] = ws.starts[b][col].min(lo);
-            }
-        }
-    }
-    for b in 0..nb {
-        let (st, ro, co) = (&mut ws.starts[b], &mut ws.row_of[b], &mut ws.col_of[b]);
-        ws.perm.clear();
-        ws.perm.extend(0..st.len());
-        ws.perm[1..].sort_by_key(|&j| st[j]);
-        ws.tmp_rows.clear();
-        ws.tmp_rows.extend(ws.perm.iter().map(|&j| (ro[j], st[j])));
-        for (new, &(row, start)) in ws.tmp_rows.iter().enumerate() {
-            ro[new] = row;
-            st[new] = start;
-            if row != usize::MAX {
-                co[row] = new;
-            }
-        }
-    }
-    sol.acc.resize_with(nb, Vec::new);
-    ws.factors.resize_with(nb, || Factor::None);
-    // 2. H and its Cholesky factor, per body.
-    for (b, body) in bodies.iter().enumerate() {
-        let f = &mut ws.factors[b];
-        match body {
-            Body::Curve(cv) if !ws.coupled.get(b).copied().unwrap_or(false) => {
-                let p = cv.params;
-                let key = [h, p.damping, p.stretch, p.bend];
-                if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
-                    let hb = Band::combine(1.0 + h * p.damping, &cv.mass, h * h, &cv.stiffness);
-                    *f = BandCholesky::new(&hb).map_or(Factor::None, |llt| Factor::Separable { key, llt });
-                }
-            }
-            // Factored by an earlier solve of this step (contact's active set solves again with
-            // more rows; `H` is the same): `forces` takes the storage back at the next step.
-            Body::Curve(_) if ws.hbands[b].is_none() && f.coupled() => {}
-            Body::Curve(_) => {
-                *f = match ws.hbands[b].take() {
-                    Some(mut band) if band.n() == 3 * body.len() => {
-                        if band.factor() {
-                            Factor::Coupled(band)
-                        } else {
-                            ws.hbands[b] = Some(band);
-                            Factor::None
-                        }
-                    }
-                    // Not assembled by `forces` (the world's integrator changed mid-step).
-                    other => {
-                        ws.hbands[b] = other;
-                        Factor::None
-                    }
-                };
-            }
-            Body::Surface(sf) if sf.params.stretch > 0.0 || sf.params.bend > 0.0 => {
-                // K constant (membrane, thin plate): H factored once per (h, γ, α, β).
-                let p = sf.params;
-                let key = [h, p.damping, p.stretch, p.bend];
-                if !matches!(f, Factor::Separable { key: k0, .. } if *k0 == key) {
-                    let hb = sf.implicit_band(h);
-                    *f = BandCholesky::new(&hb).map_or(Factor::None, |llt| Factor::Separable { key, llt });
-                }
-            }
-            Body::Surface(sf) => *f = Factor::Surface(1.0 + h * sf.params.damping),
-        }
-    }
-    let ok = !ws.factors.iter().any(|f| matches!(f, Factor::None));
-    if ok && !ws.factors.iter().any(Factor::coupled) {
-        solve_terms(bodies, forces, rows, h, sol, ws);
-        return;
-    }
-    for (b, body) in bodies.iter().enumerate() {
-        let (n, k) = (body.len(), ws.count[b]);
-        ws.width.push(k);
-        let f = &ws.factors[b];
-        if matches!(f, Factor::None) {
-            continue;
-        }
-        let cp = f.coupled();
-        // 3. Columns: M v + h f, then Cᵀ restricted to the body.
-        ws.mv.resize(n, [0.0; 3]);
-        body.mass_mul3(body.qd(), &mut ws.mv, &mut ws.scratch);
-        let buf = &mut ws.cols[b];
-        buf.clear();
-        buf.resize(3 * n * k, 0.0);
-        for i in 0..n {
-            for a in 0..3 {
-                buf[at(cp, k, i, a, 0)] = ws.mv[i][a] + h * forces[b][i][a];
-            }
-        }
-        for g in &rows.groups {
-            let w3 = 3 * g.terms.len();
-            for (kt, &t) in g.terms.iter().enumerate() {
-                let td = &rows.terms[t];
-                if td.body.index() != b {
-                    continue;
-                }
-                for r in 0..g.nrows {
-                    let col = ws.col_of[b][g.row0 + r];
-                    for i in 0..td.len {
-                        for a in 0..3 {
-                            buf[at(cp, k, td.idx[i], a, col)] += g.c[r * w3 + 3 * kt + a] * td.w[i];
-                        }
-                    }
-                }
-            }
-        }
-        match f {
-            Factor::Coupled(llt) => llt.forward_rows_from(buf, k, &ws.starts[b]),
-            Factor::Separable { llt, .. } => llt.solve_rows_in_place(buf, 3 * k),
-            Factor::Surface(cm) => {
-                body.mass_solve_rows(buf, 3 * k);
-                let inv = 1.0 / *cm;
-                buf.iter_mut().for_each(|x| *x *= inv);
-            }
-            Factor::None => unreachable!("checked above"),
-        }
-    }
-    sol.lambda.clear();
-    sol.lambda.resize(c, 0.0);
-    if !ok {
-        for (b, body) in bodies.iter().enumerate() {
-            sol.acc[b].clear();
-            sol.acc[b].resize(body.len(), [f64::NAN; 3]);
-        }
-        return;
-    }
-    // 4. S = C H⁻¹ Cᵀ + D and e − C H⁻¹ (M v + h f): term by term on the separable bodies,
-    //    Yᵀ Y on the coupled ones.
-    if c > 0 {
-        ws.s.clear();
-        ws.s.resize(c * c, 0.0);
-        ws.rhs.clear();
-        ws.rhs.resize(c, 0.0);
-        for g in &rows.groups {
-            let w3 = 3 * g.terms.len();
-            for r in 0..g.nrows {
-                let row = g.row0 + r;
-                ws.rhs[row] += g.e[r];
-                for (kt, &t) in g.terms.iter().enumerate() {
-                    let td = &rows.terms[t];
-                    let b = td.body.index();
-                    if ws.factors[b].coupled() {
-                        continue;
-                    }
-                    let (k, buf, cof) = (ws.width[b], &ws.cols[b], &ws.col_of[b]);
-                    let coef = &g.c[r * w3 + 3 * kt..r * w3 + 3 * kt + 3];
-                    // Row r of C on this term, applied to every column of the body.
-                    for i in 0..td.len {
-                        for (a, ca) in coef.iter().enumerate() {
-                            let cw = ca * td.w[i];
-                            if cw == 0.0 {
-                                continue;
-                            }
-                            ws.rhs[row] -= cw * buf[at(false, k, td.idx[i], a, 0)];
-                            for (r2, &col) in cof.iter().enumerate() {
-                                if col != usize::MAX {
-                                    ws.s[r2 * c + row] += cw * buf[at(false, k, td.idx[i], a, col)];
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        for b in 0..nb {
-            if !ws.factors[b].coupled() || ws.count[b] == 1 {
-                continue;
-            }
-            let k = ws.count[b];
-            ws.gram.clear();
-            ws.gram.resize(k * k, 0.0);
-            let st = &ws.starts[b];
-            let mut m = 0;
-            for (i, yr) in ws.cols[b].chunks_exact(k).enumerate() {
-                while m < k && st[m] <= i {
-                    m += 1;
-                }
-                for c1 in 0..m {
-                    let v = yr[c1];
-                    for (gv, y2) in ws.gram[c1 * k + c1..c1 * k + m].iter_mut().zip(&yr[c1..m]) {
-                        *gv += v * y2;
-                    }
-                }
-            }
-            let ro = &ws.row_of[b];
-            for c1 in 1..k {
-                ws.rhs[ro[c1]] -= ws.gram[c1];
-                for c2 in c1..k {
-                    let v = ws.gram[c1 * k + c2];
-                    ws.s[ro[c1] * c + ro[c2]] += v;
-                    if c2 != c1 {
-                        ws.s[ro[c2] * c + ro[c1]] += v;
-                    }
-                }
-            }
-        }
-        add_regularised_d(rows, c, &mut ws.s);
-        factor_and_solve(c, ws);
-        sol.lambda.copy_from_slice(&ws.rhs);
-    }
-    // 6. v⁺ = H⁻¹ (M v + h f) + Σ_r (H⁻¹ C_rᵀ) Λ_r (coupled: L⁻ᵀ (y₀ + Σ_r Y_r Λ_r)).
-    for (b, body) in bodies.iter().enumerate() {
-        let (k, buf, cof) = (ws.width[b], &ws.cols[b], &ws.col_of[b]);
-        let out = &mut sol.acc[b];
-        out.clear();
-        if let Factor::Coupled(llt) = &ws.factors[b] {
-            ws.lam.clear();
-            ws.lam.extend(ws.row_of[b][1..].iter().map(|&r| sol.lambda[r]));
-            let lam = &ws.lam;
-            ws.y.clear();
-            ws.y.extend(buf.chunks_exact(k).map(|yr| yr[0] + yr[1..].iter().zip(lam).map(|(a, l)| a * l).sum::<f64>()));
-            llt.backward(&mut ws.y);
-            out.extend(ws.y.chunks_exact(3).map(|v| [v[0], v[1], v[2]]));
-            continue;
-        }
-        for i in 0..body.len() {
-            let mut v = [0.0; 3];
-            for (a, va) in v.iter_mut().enumerate() {
-                *va = buf[at(false, k, i, a, 0)];
-                for (r, &col) in cof.iter().enumerate() {
-                    if col != usize::MAX {
-                        *va += buf[at(false, k, i, a, col)] * sol.lambda[r];
-                    }
-                }
-            }
-            out.push(v);
         }
     }
 }
