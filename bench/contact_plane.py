@@ -13,7 +13,7 @@ import slidespline as ss
 
 
 def measure(n, steps=50):
-    w = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    w = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81), integrator="explicit")
     w.linear_solver = "kkt"
     length = n * 0.01
     pts = np.array([(length * i / (n - 1), 0.0, 0.0101) for i in range(n)])

@@ -123,8 +123,7 @@ impl World {
     }
     #[setter]
     fn set_linear_solver(&mut self, s: &str) -> PyResult<()> {
-        self.inner.settings_mut().linear = parse(s)?;
-        Ok(())
+        self.inner.set_linear_solver(parse(s)?).map_err(py_err)
     }
     #[getter]
     fn integrator(&self) -> &'static str {

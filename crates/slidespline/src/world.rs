@@ -14,6 +14,7 @@ use crate::guard::{self, Guard};
 use crate::integrator::Integrator;
 use crate::pipeline::{self, Workspace};
 use crate::settings::Settings;
+use crate::solver::LinearSolver;
 use crate::term::{BodyId, ConstraintId, FreeVar, FreeVars, ProbeId};
 use crate::ClothParams;
 
@@ -92,9 +93,26 @@ impl World {
     /// Change the integrator; a time step that cannot be stable with it for the bodies gives
     /// a warning naming `timestep`.
     pub fn set_integrator(&mut self, integrator: Integrator) -> Result<()> {
+        if check_linear_solver(integrator, self.settings.linear).is_err() {
+            return Err(Error::arg(
+                "integrator",
+                format!(
+                    "'{}' cannot use linear_solver='{}' (set linear_solver to 'auto' or 'schur' first)",
+                    integrator.name(),
+                    self.settings.linear.name()
+                ),
+            ));
+        }
         self.warn_timestep(self.settings.timestep(), integrator);
         self.guard.reset();
         self.settings.integrator = integrator;
+        Ok(())
+    }
+    /// Change how system (*) is factored; refused (world unchanged) for a value the world's
+    /// integrator cannot use ([`check_linear_solver`]).
+    pub fn set_linear_solver(&mut self, linear: LinearSolver) -> Result<()> {
+        check_linear_solver(self.settings.integrator, linear)?;
+        self.settings.linear = linear;
         Ok(())
     }
     /// Warnings given since the last call (a time step beyond the bodies' stability limit:
@@ -460,6 +478,8 @@ impl World {
     }
 
     fn step_n(&mut self, n: usize) -> Result<()> {
+        // Settings changed through `settings_mut` are checked here, before anything moves.
+        check_linear_solver(self.settings.integrator, self.settings.linear)?;
         let h = self.settings.timestep();
         if let Some(before) = self.guard.probe_before.take() {
             let w = self.probe_energy() - before;
@@ -589,4 +609,23 @@ fn check_body_timestep(h: f64, integrator: Integrator, body: &mut Body, k: usize
 
 fn unknown_probe(id: ProbeId) -> Error {
     Error::UnknownHandle(format!("no probe {id} in this world"))
+}
+
+/// The `linear_solver` values an integrator can use. The implicit step solves its own
+/// saddle-point system (`integrator/implicit/`: `H = (1 + hγ) M + h² K` per body, then the
+/// Schur complement `S = C H⁻¹ Cᵀ + D`), so it takes `auto` and `schur`; the sparse KKT and
+/// the condensed profile paths (`solver/`) factor the explicit system (*) with `M` only.
+pub fn check_linear_solver(integrator: Integrator, linear: LinearSolver) -> Result<()> {
+    if integrator == Integrator::Implicit && matches!(linear, LinearSolver::Kkt | LinearSolver::Band) {
+        return Err(Error::arg(
+            "linear_solver",
+            format!(
+                "'{}' is not available with integrator='implicit' (the implicit step solves its \
+                 saddle-point system by its own Schur complement with H = (1 + h gamma) M + h^2 K); \
+                 use 'auto' or 'schur', or integrator='explicit'",
+                linear.name()
+            ),
+        ));
+    }
+    Ok(())
 }
