@@ -497,7 +497,7 @@ ONE_STEP_SCENES = {
 @pytest.mark.parametrize("scene", list(ONE_STEP_SCENES))
 def test_one_step_acceleration_both_factorisations(scene, solver, linear):
     """The accelerations of one step, with the Schur path, the sparse KKT path or the
-    condensed profile path (issue 14, solver/band.rs) forced (``world.linear_solver``), against
+    condensed profile path (issue 14, solver/band/) forced (``world.linear_solver``), against
     the reference's dense solve of the same system (*) (solver/mod.rs: every path factors the
     same quasi-definite matrix).
 

@@ -1,5 +1,5 @@
 """The factorisations of the constraint system from Python: Schur complement vs sparse KKT vs
-the condensed profile LDL^T ordered by parameter (issue 14, solver/band.rs).
+the condensed profile LDL^T ordered by parameter (issue 14, solver/band/).
 
 ``world.linear_solver`` = "schur" | "kkt" | "band" forces one path (docs/python-api.md;
 "auto" picks by a cost model). All solve the same quasi-definite system (*) of

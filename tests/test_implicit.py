@@ -2,7 +2,7 @@
 
 Analytic references in tests/analytic.py (Irvine's elastic catenary, the cantilever, the taut
 string); the explicit dense reference of tests/dense_dynamics.py for convergence as h -> 0.
-Engine: crates/slidespline/src/force/material.rs (material), integrator/implicit.rs (step).
+Engine: crates/slidespline/src/force/material.rs (material), integrator/implicit/ (step).
 """
 
 from __future__ import annotations
@@ -364,7 +364,7 @@ def test_newton_settings_errors():
 
 def test_drift_correction_error_map_of_a_linear_constraint():
     """A fixed point 1 mm off its target at h = 1/60 s: each step leaves (1 - drift) of the
-    residual (integrator/implicit.rs, error map), for drift = 0.5 and the default 1."""
+    residual (integrator/implicit/mod.rs, error map), for drift = 0.5 and the default 1."""
     for beta in (0.5, 1.0):
         w = ss.World(timestep=1 / 60, gravity=(0.0, 0.0, 0.0), integrator="implicit")
         w.drift = beta

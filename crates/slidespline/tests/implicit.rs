@@ -1,4 +1,4 @@
-//! The linearly implicit step (`integrator/implicit.rs`): its drift-correction error map
+//! The linearly implicit step (`integrator/implicit/`): its drift-correction error map
 //! `g⁺ = (1 − β) g − h δ Λ + ½ h² wᵀ ∇²g w`, for both resolutions of the free variables.
 
 use slidespline::{
