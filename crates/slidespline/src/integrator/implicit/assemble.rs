@@ -30,9 +30,11 @@ pub(super) type BoundKey = ([f64; 4], Vec<f64>, bool);
 
 /// Stage 1 of the implicit step: `B` of every body and probe as [`crate::force::accumulate`]
 /// and, in the same pass, `H = (1 + hγ) M ⊗ I₃ + h² K` of every coupled body (its lower
-/// triangle; factored by [`solve`]). A curve is coupled when a material, springs or an enabled
-/// probe act on it: a probe `½ k |P(s) − target|²` adds `h² k w wᵀ ⊗ I₃` (`w_i = b_i(s)`, its
-/// exact, constant Hessian). Probes on surfaces stay explicit.
+/// triangle; factored by [`super::solve`]). A curve is coupled when a material or an enabled
+/// probe acts on it, or springs whose separable bound is not taken (`spring_bound_ok`, and
+/// always with Newton iterations: `ws.exact_springs`): a probe `½ k |P(s) − target|²` adds
+/// `h² k w wᵀ ⊗ I₃` (`w_i = b_i(s)`, its exact, constant Hessian). Probes on surfaces stay
+/// explicit.
 pub fn forces(
     bodies: &BodySet,
     probes: &Arena<Probe>,
