@@ -484,3 +484,13 @@ SURF_INTEGRATORS_REL = 1e-4
 #: A patch at rest after 200 steps: its rest force is round-off (1e-13 of forces of order
 #: Y × size = 1e2 N), integrated over 200 steps of 1e-4 s by a mass of 0.02 kg.
 SURF_REST_DRIFT = 1e-10
+
+# --- issue 14, implicit step speed: the springs' separable bound (tests/test_implicit_springs.py)
+#: A spring thread with both ends fixed, 8 s after release from straight, damping 2/s: its
+#: slowest mode has decayed by exp(-gamma t / 2) = 3e-4 from a sag of ~0.1 m, so the static
+#: force balance |f + L^T lambda| holds to ~1e-5 of the weight (measured 2.1e-6 on the bound's
+#: path, 1.4e-5 with Newton; stiff threads 8e-12).
+SPRING_REST_BALANCE = 1e-4
+#: The same rest shape from the linearly implicit step and from Newton (m): both are the
+#: static equilibrium up to the ~3e-5 m the slowest mode still moves (measured 2.8e-5 m).
+SPRING_REST_SHAPE = 1e-4

@@ -150,14 +150,6 @@ impl Body {
             Body::Surface(s) => s.forces_and_implicit_matrix(gravity, f, &mut scratch.flat, h, out),
         }
     }
-    /// Whether the implicit step assembles a `3n × 3n` `H` for this body (a material curve or
-    /// surface, or a curve with springs).
-    pub(crate) fn couples_axes(&self) -> bool {
-        match self {
-            Body::Curve(c) => c.couples_axes(),
-            Body::Surface(s) => s.couples_axes(),
-        }
-    }
     /// `out = K x` for the paper's constant stiffness (`α K1 + β K2` of a curve, the membrane
     /// and thin plate of a surface), the same on x, y and z.
     pub(crate) fn stiffness_mul3(&self, x: &[[f64; 3]], out: &mut [[f64; 3]], scratch: &mut Scratch) {
