@@ -267,9 +267,7 @@ def test_kink_argument_errors():
 
 def test_kink_key_in_scene_files(tmp_path):
     """``kink = true`` on a SlidingPoint and a FixedPoint survives save and load; a non-bool
-    ``kink`` is refused naming the key. (The saved control points belong to the kinked basis
-    and are read on the curve's base knots: the reloaded shape is off by 18 mm here until the
-    file also records the kink knots: not done, see bench/RESULTS.md.)"""
+    ``kink`` is refused naming the key. (The kinked state itself: the next test.)"""
     w, c, ring = thread(21)
     w.add(ss.FixedPoint(c, s=0.8, target=c.evaluate(0.8), kink=True))
     w.step(200)
@@ -285,3 +283,42 @@ def test_kink_key_in_scene_files(tmp_path):
     bad.write_text(text.replace("kink = true", 'kink = "yes"', 1))
     with pytest.raises(ValueError, match=r"kink"):
         ss.load_scene(bad)
+
+
+def test_kinked_state_round_trip(tmp_path):
+    """A kinked state saved and loaded is the same state: the file records the kink knots
+    (``state.kinks``) that the saved control points belong to. Before, they were read on the
+    base knots: the reloaded curve was off by 18 mm. Checked: the knots, the control points
+    and velocities (exactly: TOML floats are written with ``repr``), the curve at 401
+    parameters, and the next 200 steps of both worlds (to round-off). Bad ``kinks`` are refused
+    naming the key."""
+    w, c, ring = thread(21)
+    w.add(ss.FixedPoint(c, s=0.8, target=c.evaluate(0.8), kink=True))
+    w.step(300)
+    assert len(c.kinks) == 2, c.kinks
+    path = ss.save_scene(w, tmp_path / "kinked.toml")
+    w2 = ss.load_scene(path).world
+    c2 = w2.curves[0]
+    assert c2.kinks == c.kinks
+    assert np.array_equal(c2.control_points, c.control_points)
+    assert np.array_equal(c2.velocities, c.velocities)
+    s = np.linspace(0.0, 1.0, 401)
+    assert_close(c2.evaluate(s), c.evaluate(s), ROUNDOFF, "reloaded kinked curve (m)")
+    ring2 = next(h for h in w2.constraints if isinstance(h, ss.SlidingPoint))
+    for _ in range(200):
+        w.step(1)
+        w2.step(1)
+    assert_close(c2.control_points, c.control_points, ROUNDOFF, "200 steps after reload (m)")
+    assert_close(ring2.s, ring.s, ROUNDOFF, "ring parameter 200 steps after reload")
+    text = path.read_text()
+    for bad, match in (("[0.9, 0.2]", "increasing"), ("[1.5]", r"\(0, 1\)"), ('"x"', "kinks")):
+        p = tmp_path / "bad.toml"
+        start = text.index("kinks = [")
+        p.write_text(text[:start] + f"kinks = {bad}" + text[text.index("]", start) + 1 :])
+        with pytest.raises(ValueError, match=match):
+            ss.load_scene(p)
+    # The property: the same validation, the state unchanged.
+    before = c.kinks
+    with pytest.raises(ValueError, match="kinks"):
+        c.kinks = [0.5, 0.5]
+    assert c.kinks == before

@@ -91,6 +91,18 @@ class Curve(_Body):
         """Velocities ``q̇``, shape ``(n, 3)``."""
         return self._world._core.curve_velocities(self._id)
 
+    @property
+    def kinks(self) -> list[float]:
+        """Parameters of the kink knots now (knots of multiplicity p that follow the rings with
+        ``kink=True``, issue 15). The control points and velocities belong to the basis with
+        these knots; assigning puts the knots there without moving the state (what a saved
+        kinked state needs before its control points are read)."""
+        return list(self._world._core.curve_kinks(self._id))
+
+    @kinks.setter
+    def kinks(self, value) -> None:
+        self._world._core.set_curve_kinks(self._id, [float(v) for v in value])
+
     @velocities.setter
     def velocities(self, value: ArrayLike) -> None:
         arr = _array("velocities", value, (None, 3))

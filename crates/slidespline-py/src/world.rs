@@ -285,6 +285,12 @@ impl World {
     fn curve_velocities<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_array(py, self.inner.curve(body(id)).map_err(py_err)?.velocities())
     }
+    fn curve_kinks(&self, id: usize) -> PyResult<Vec<f64>> {
+        Ok(self.inner.curve(body(id)).map_err(py_err)?.kinks().to_vec())
+    }
+    fn set_curve_kinks(&mut self, id: usize, kinks: Vec<f64>) -> PyResult<()> {
+        self.inner.curve_mut(body(id)).map_err(py_err)?.set_kink_knots(&kinks).map_err(py_err)
+    }
     fn set_curve_state(&mut self, id: usize, which: &str, x: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
         let v = crate::convert::points_of(which, &x)?;
         self.inner.curve_mut(body(id)).map_err(py_err)?.set_state(which, &v).map_err(py_err)

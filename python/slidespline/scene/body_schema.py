@@ -46,6 +46,8 @@ _STATE_KEYS = {
     "velocities": "an array of [x, y, z] vectors",
 }
 
+_CURVE_STATE_KEYS = {"kinks": "an array of increasing numbers in (0, 1) (the kink knots, issue 15)"}
+
 
 def _validate_body(b, path, ck: _Checker, body_n: dict, budget: int = L.MAX_CONTROL_POINTS) -> dict:
     """One [[bodies]] table; ``budget``: control points the scene's earlier bodies left over."""
@@ -144,8 +146,12 @@ def _validate_body(b, path, ck: _Checker, body_n: dict, budget: int = L.MAX_CONT
     if "color" in b:
         out["color"] = ck.string(b["color"], path + ".color")
     if "state" in b:
-        st = ck.table(b["state"], path + ".state", _STATE_KEYS)
+        st = ck.table(b["state"], path + ".state", {**_STATE_KEYS, **_CURVE_STATE_KEYS})
         state = {}
+        if "kinks" in st:
+            # The kink knots the saved control points belong to (issue 15); the engine checks
+            # that they can be made (increasing, in (0, 1), apart) when the curve gets them.
+            state["kinks"] = ck.numbers(st["kinks"], f"{path}.state.kinks", max_count=n)
         for k in _STATE_KEYS:
             if k in st:
                 arr = ck.points(

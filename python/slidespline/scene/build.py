@@ -82,6 +82,9 @@ def _build(spec: dict, source: str):
             springs=springs,
         )
         st = b.get("state", {})
+        if "kinks" in st:
+            kinks = [float(k) for k in st["kinks"]]
+            call(path + ".state.kinks", setattr, curve, "kinks", kinks)
         if "control_points" in st:
             cp = np.asarray(st["control_points"], dtype=float)
             call(path + ".state.control_points", setattr, curve, "control_points", cp)

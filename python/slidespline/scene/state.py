@@ -65,6 +65,10 @@ def _body_spec(body, name: str) -> dict:
         "control_points": _floats(body.control_points),
         "velocities": _floats(body.velocities),
     }
+    # The control points belong to the basis with the kink knots (issue 15).
+    kinks = getattr(body, "kinks", [])
+    if kinks:
+        b["state"]["kinks"] = [float(k) for k in kinks]
     return b
 
 

@@ -392,4 +392,7 @@ impl Curve {
 
 mod factor;
 mod kink;
+mod kink_move;
+#[cfg(test)]
+mod kink_tests;
 pub(crate) use kink::KINK_SNAP;
