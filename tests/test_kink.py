@@ -265,6 +265,31 @@ def test_kink_argument_errors():
     assert ring.kink is True
 
 
+def test_kink_on_a_material_curve_is_refused_and_changes_nothing():
+    """A curve with a physical material cannot kink yet (its rest shape and quadrature belong to
+    its knots): ``kink=True`` there is an error naming ``kink``, not a silent no-op, and the
+    world is left as it was (no constraint, the same state)."""
+    w = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+    c = w.add_curve(
+        ss.bspline(np.linspace([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 21)),
+        density=0.1,
+        stretch_stiffness=100.0,
+        bend_stiffness=1e-7,
+    )
+    w.step(3)
+    before, n0 = c.control_points.copy(), len(w.constraints)
+    for make in (
+        lambda: ss.SlidingPoint(c, target=(0.5, 0.0, 0.0), s=0.5, kink=True),
+        lambda: ss.FixedPoint(c, s=0.3, kink=True),
+    ):
+        with pytest.raises(ValueError, match="kink: a curve with a physical material"):
+            w.add(make())
+        assert len(w.constraints) == n0
+        assert np.array_equal(c.control_points, before)
+    w.step(1)  # the world still steps
+    assert w.add(ss.SlidingPoint(c, target=(0.5, 0.0, 0.0), s=0.5)).kink is False
+
+
 def test_kink_key_in_scene_files(tmp_path):
     """``kink = true`` on a SlidingPoint and a FixedPoint survives save and load; a non-bool
     ``kink`` is refused naming the key. (The kinked state itself: the next test.)"""

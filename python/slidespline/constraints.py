@@ -185,6 +185,16 @@ def _axes(axes: Any) -> str:
     return axes
 
 
+def _set_kink(core: Any, ident: int) -> None:
+    """Turn the kink on for a constraint just added; if the engine refuses (a material curve),
+    take the constraint out again so the world is unchanged, and raise its error."""
+    try:
+        core.set_kink(ident, True)
+    except Exception:
+        core.remove_constraint(ident)
+        raise
+
+
 def _kink(value: Any) -> bool:
     """``kink`` must be a bool (checked before the constraint joins a world)."""
     if not isinstance(value, (bool, np.bool_)):
@@ -233,7 +243,7 @@ class FixedPoint(_Targeted):
             )
         ident = core.add_fixed_point(self.curve._id, self.s_fixed, self._target, self.axes)
         if self.kink:
-            core.set_kink(ident, True)
+            _set_kink(core, ident)
         return ident
 
     @property
@@ -315,7 +325,7 @@ class SlidingPoint(_Targeted, _Sliding):
         s = self._initial[0] if self._initial else None
         ident = core.add_sliding_point(self.curve._id, s, self._target, self._on_exit)
         if self.kink:
-            core.set_kink(ident, True)
+            _set_kink(core, ident)
         return ident
 
     @property
