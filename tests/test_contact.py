@@ -302,14 +302,3 @@ def test_capstan_rope_over_a_drum_slips_at_e_mu_theta(mu):
     assert_less(held, CAPSTAN_CREEP, f"travel at 0.98 e^(μθ), μ = {mu}")
     ran = _capstan_travel(math.pi, mu, 1.0 + CAPSTAN_BRACKET)
     assert_less(CAPSTAN_RUN, ran, f"travel at 1.02 e^(μθ), μ = {mu}")
-
-
-def test_save_scene_refuses_obstacles(tmp_path):
-    """Obstacles are not in the scene-file format yet: saving refuses (no file) instead of
-    writing a world without them."""
-    world = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -G))
-    _rope(world, [(-0.5 + i / 9, 0.0, RADIUS) for i in range(10)])
-    world.add(ss.Plane(point=(0, 0, 0), normal=(0, 0, 1)))
-    with pytest.raises(ValueError, match="obstacles"):
-        ss.save_scene(world, tmp_path / "x.toml")
-    assert not (tmp_path / "x.toml").exists()

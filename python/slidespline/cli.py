@@ -201,6 +201,21 @@ def cmd_info(args) -> int:
                 + (f"uv = {tuple(p['uv'])}" if "uv" in p else f"s = {p['s']:g}")
                 + f", stiffness {p['stiffness']:g}"
             )
+    if spec.get("obstacles"):
+        from .scene.obstacle_schema import OBSTACLE_FIELDS
+
+        print(
+            f"obstacles   {len(spec['obstacles'])} (contact pieces per span "
+            f"{world.contact_subdivisions})"
+        )
+        for o in spec["obstacles"]:
+            h = sc.obstacles[o["name"]]
+            fields = ", ".join(
+                f"{f} {_fmt(getattr(h, f))}"
+                for f, _ in OBSTACLE_FIELDS[o["type"]]
+                if getattr(h, f) is not None
+            )
+            print(f"  {o['name']:<14} {o['type']:<9} {fields}, friction {h.friction:g}")
     print(f"total       {dofs} DOFs, {nfree} free variables, {nact} active constraints")
     scr = spec["script"]
     if scr["paths"] or scr["events"]:
@@ -218,6 +233,18 @@ def cmd_info(args) -> int:
             kinds[it["type"]] = kinds.get(it["type"], 0) + 1
         print("scenery     " + ", ".join(f"{v} {k}" for k, v in kinds.items()))
     return 0
+
+
+def _fmt(v) -> str:
+    """A number or a vector (or a 3x3 matrix) for ``info``, 4 significant digits."""
+    import numpy as np
+
+    a = np.asarray(v, dtype=float)
+    if a.ndim == 0:
+        return f"{float(a):.4g}"
+    if a.ndim == 2:
+        return "[" + ", ".join(_fmt(r) for r in a) + "]"
+    return "(" + ", ".join(f"{x:.4g}" for x in a) + ")"
 
 
 def _parse_times(text) -> list:

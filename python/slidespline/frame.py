@@ -12,6 +12,7 @@ made after it has finished and a GUI thread can draw while the engine steps:
 ``arrows``    [{pos, dir, actual, active}] — tangent and normal constraints
 ``probes``    [{from, to, active}]
 ``scenery``   the scene's [[scenery]] items, ``attach``-ed ones moved to their constraint
+``obstacles`` [{type, name, color, <its fields at their current values>, contacts (k, 3)}]
 
 Colours come from ``slidespline.style`` (one palette, one order); no physics here.
 """
@@ -94,6 +95,7 @@ def capture(scene) -> dict:
                 "active": bool(h.active),
             }
         )
+    frame["obstacles"] = _capture_obstacles(scene)
     for item in scene.spec["scenery"]:
         it = dict(item)
         if it["type"] == "stake":
@@ -104,6 +106,24 @@ def capture(scene) -> dict:
                 continue
         frame["scenery"].append(it)
     return frame
+
+
+def _capture_obstacles(scene) -> list:
+    """The obstacles at their current pose, with their live contact points."""
+    colors = {o["name"]: o.get("color") for o in scene.spec.get("obstacles", [])}
+    out = []
+    for name, h in getattr(scene, "obstacles", {}).items():
+        o = {"type": h.kind, "name": name, "color": colors.get(name)}
+        for k, v in h._values.items():
+            o[k] = None if v is None else (np.asarray(v, dtype=float) if k != "radius" else v)
+        for k in ("radius", "length", "tube_radius"):
+            if k in o:
+                o[k] = float(o[k])
+        pts = [c.point for c in h.contacts]
+        o["contacts"] = np.asarray(pts, dtype=float).reshape(-1, 3)
+        o["friction"] = float(h.friction)
+        out.append(o)
+    return out
 
 
 def _capture_surface(scene, name: str, surface, color: str) -> dict:

@@ -9,6 +9,8 @@ __all__ = [
     "Projection",
     "ring_points",
     "scenery_points",
+    "obstacle_points",
+    "convex_hull",
     "frame_points",
     "bounds",
 ]
@@ -47,6 +49,89 @@ def scenery_points(it: dict) -> np.ndarray:
     return np.asarray(it["points"], dtype=float)
 
 
+def _frame_of(axis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A unit ``axis`` and two unit vectors perpendicular to it and to each other."""
+    n = np.asarray(axis, dtype=float)
+    n = n / np.linalg.norm(n)
+    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = a - n * (a @ n)
+    u /= np.linalg.norm(u)
+    return n, u, np.cross(n, u)
+
+
+def obstacle_points(o: dict, k: int = 48) -> np.ndarray:
+    """Points on the surface of an obstacle (a captured ``frame["obstacles"]`` item), enough
+    that the convex hull of their projection is its outline (a Plane has none: it is
+    unbounded)."""
+    t = o["type"]
+    if t == "Plane":
+        return np.zeros((0, 3))
+    ang = np.linspace(0.0, 2.0 * np.pi, k, endpoint=False)
+    if t in ("Sphere", "Capsule"):
+        # three great circles per ball: the outline of a ball seen from any axis direction is
+        # within 1 - cos(pi / k) of their hull
+        ends = [o["center"]] if t == "Sphere" else [o["a"], o["b"]]
+        r = o["radius"]
+        pts = []
+        for c in ends:
+            for ax in np.eye(3):
+                pts.append(ring_points(c, r, ax, k, closed=False))
+            pts.append(np.asarray(c, dtype=float) + r * _fibonacci(4 * k))
+        return np.concatenate(pts)
+    if t == "Cylinder":
+        n, _, _ = _frame_of(o["axis"])
+        c = np.asarray(o["center"], dtype=float)
+        h = 0.5 * o["length"] * n
+        return np.concatenate(
+            [ring_points(c + h, o["radius"], n, k), ring_points(c - h, o["radius"], n, k)]
+        )
+    if t == "Box":
+        rot = np.eye(3) if o.get("rotation") is None else np.asarray(o["rotation"], dtype=float)
+        he = np.asarray(o["half_extents"], dtype=float)
+        corners = np.array([[i, j, m] for i in (-1, 1) for j in (-1, 1) for m in (-1, 1)])
+        return np.asarray(o["center"], dtype=float) + (corners * he) @ rot.T
+    if t == "Torus":
+        n, u, v = _frame_of(o["axis"])
+        c = np.asarray(o["center"], dtype=float)
+        pts = []
+        for a in ang:
+            radial = np.cos(a) * u + np.sin(a) * v
+            ring = c + o["radius"] * radial
+            for ax in (n, radial, np.cross(n, radial)):
+                pts.append(ring_points(ring, o["tube_radius"], ax, k // 2, closed=False))
+        return np.concatenate(pts)
+    raise ValueError(f"obstacle_points: unknown obstacle type {t!r}")
+
+
+def _fibonacci(m: int) -> np.ndarray:
+    """``m`` unit vectors spread evenly over the sphere (Fibonacci lattice)."""
+    i = np.arange(m) + 0.5
+    z = 1.0 - 2.0 * i / m
+    phi = np.pi * (1.0 + 5.0**0.5) * i
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def convex_hull(xy: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
+    pts = sorted(set(map(tuple, np.round(np.asarray(xy, dtype=float), 12))))
+    if len(pts) < 3:
+        return np.asarray(pts, dtype=float).reshape(-1, 2)
+
+    def half(seq):
+        out: list = []
+        for p in seq:
+            while len(out) >= 2:
+                (ax, ay), (bx, by) = out[-2], out[-1]
+                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 0:
+                    break
+                out.pop()
+            out.append(p)
+        return out[:-1]
+
+    return np.asarray(half(pts) + half(pts[::-1]), dtype=float)
+
+
 def frame_points(frame: dict) -> np.ndarray:
     """Every point a captured frame shows, ``(k, 3)``: curve samples and control points, surface
     meshes and control nets, markers, probes and scenery."""
@@ -61,6 +146,8 @@ def frame_points(frame: dict) -> np.ndarray:
         pts += [p["from"][None], p["to"][None]]
     for it in frame["scenery"]:
         pts.append(scenery_points(it))
+    for o in frame.get("obstacles", []):
+        pts.append(obstacle_points(o))
     return np.concatenate(pts) if pts else np.zeros((1, 3))
 
 

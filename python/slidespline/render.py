@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .frame import capture
-from .geometry import Projection, frame_points, scenery_points
+from .geometry import Projection, convex_hull, frame_points, obstacle_points, scenery_points
 from .style import MARKER_COLORS
 
 __all__ = [
@@ -37,6 +37,7 @@ HOLE_FACE, HOLE_EDGE = _C["hole"]
 INACTIVE_EDGE, RING_COLOR, SCENERY_COLOR = _C["inactive"], _C["ring"], _C["scenery"]
 PROBE_COLOR, TANGENT_COLOR, WIRE_COLOR = _C["probe"], _C["arrow"], _C["wire"]
 LINK_COLOR, STAKE_COLOR = _C["link"], _C["stake"]
+OBSTACLE_COLOR, CONTACT_COLOR = _C["obstacle"], _C["contact"]
 
 
 def _mpl():
@@ -121,6 +122,9 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
             pts = np.vstack([pts, pts[:1]])
         lw = it.get("width", 2.6 if t == "ring" else 3.0)
         ax.plot(pts[:, 0], pts[:, 1], color=color, lw=lw, solid_capstyle="round", zorder=1)
+
+    for o in frame.get("obstacles", []):
+        _draw_obstacle(ax, o, proj, xlim, ylim)
 
     for sf in frame.get("surfaces", []):
         _draw_surface(ax, sf, proj, view)
@@ -254,6 +258,43 @@ def _draw_surface(ax, sf, proj: Projection, view: dict):
             color=CROSS_COLOR,
             zorder=4,
         )
+
+
+def _draw_obstacle(ax, o, proj: Projection, xlim, ylim):
+    """An obstacle: the filled outline of its projection (a Plane: its trace across the
+    picture, shaded on the inside), its live contact points as small dots."""
+    import matplotlib.patches as mpatches
+
+    face = o.get("color") or OBSTACLE_COLOR
+    if o["type"] == "Plane":
+        n2 = proj(o["normal"]) - proj(np.zeros(3))
+        ln = np.linalg.norm(n2)
+        if ln > 0.2 * np.linalg.norm(o["normal"]):  # seen edge-on enough to draw as a line
+            n2 = n2 / ln
+            p0 = proj(o["point"])
+            t = np.array([-n2[1], n2[0]])
+            big = 4.0 * max(xlim[1] - xlim[0], ylim[1] - ylim[0])
+            c = np.array([0.5 * (xlim[0] + xlim[1]), 0.5 * (ylim[0] + ylim[1])])
+            p0 = p0 + t * ((c - p0) @ t)
+            quad = [p0 - big * t, p0 + big * t, p0 + big * t - big * n2, p0 - big * t - big * n2]
+            ax.add_patch(mpatches.Polygon(quad, closed=True, fc=face, ec="none", zorder=0.9))
+            ax.plot(*np.array([p0 - big * t, p0 + big * t]).T, color="0.35", lw=1.0, zorder=0.95)
+    else:
+        hull = convex_hull(proj(obstacle_points(o)))
+        ax.add_patch(mpatches.Polygon(hull, closed=True, fc=face, ec="0.35", lw=0.9, zorder=0.9))
+        if o["type"] == "Torus":
+            n = np.asarray(o["axis"], dtype=float)
+            n = n / np.linalg.norm(n)
+            if abs(n @ proj.normal) > 0.5:  # the hole shows
+                from .geometry import ring_points
+
+                hole = proj(ring_points(o["center"], o["radius"] - o["tube_radius"], n))
+                ax.add_patch(
+                    mpatches.Polygon(hole, closed=True, fc="white", ec="0.35", lw=0.9, zorder=0.92)
+                )
+    if len(o.get("contacts", ())):
+        xy = proj(o["contacts"])
+        ax.plot(xy[:, 0], xy[:, 1], ls="none", marker=".", ms=2.5, color=CONTACT_COLOR, zorder=3.5)
 
 
 def _draw_stake(ax, it, proj: Projection, span):

@@ -38,6 +38,8 @@ MARKER_COLORS = {
     "arrow": "#f4a261",
     "wire": "#33414f",
     "stake": "#9c6b3c",
+    "obstacle": "#d9d4cc",  # fill of obstacles (issue 10), unless the scene gives color
+    "contact": "#e63946",  # live contact points on an obstacle
 }
 
 

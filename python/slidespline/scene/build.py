@@ -178,3 +178,32 @@ def _build_surface(world, b, path, call):
             arr = np.asarray(st[k], dtype=float)
             call(f"{path}.state.{k}", setattr, surface, k, arr)
     return surface
+
+
+def _build_obstacles(world, spec: dict, source: str) -> dict:
+    """Add the spec's ``[[obstacles]]`` (and ``world.contact_subdivisions``) to a built world;
+    returns name -> obstacle handle. Engine errors name the key (``obstacles[0].radius``)."""
+    from .obstacle_schema import build_obstacle
+
+    ss = _api()
+    ck = _Checker(source)
+
+    def call(path, fn, *args, _entry=None):
+        try:
+            return fn(*args)
+        except (ValueError, TypeError, OverflowError) as e:
+            m = _ARGUMENT.match(str(e))
+            if m and _entry is not None and re.split(r"[.\[]", m[1])[0] in _entry:
+                ck.fail(f"{path}.{m[1]}", m[2])
+            ck.fail(path, f"rejected by the engine: {e}")
+
+    w = spec["world"]
+    if "contact_subdivisions" in w:
+        n = w["contact_subdivisions"]
+        call("world", setattr, world, "contact_subdivisions", n, _entry=w)
+    out = {}
+    for i, o in enumerate(spec.get("obstacles", [])):
+        path = f"obstacles[{i}]"
+        ob = call(path, build_obstacle, ss, o, _entry=o)
+        out[o["name"]] = call(path, world.add, ob, _entry=o)
+    return out

@@ -145,11 +145,6 @@ def save_scene(scene_or_world, path) -> Path:
     """
     import tomli_w
 
-    world = scene_or_world.world if isinstance(scene_or_world, Scene) else scene_or_world
-    if getattr(world, "obstacles", None):
-        # Obstacles (issue 10) are not in the scene-file format yet: refuse rather than write
-        # a different world.
-        raise ValueError("save_scene: obstacles are not in the scene-file format yet")
     if isinstance(scene_or_world, Scene):
         spec = scene_or_world.current_spec()
     else:
@@ -185,6 +180,8 @@ def _spec_to_toml(spec: dict) -> dict:
     for k in ("constraints", "probes"):
         if spec[k]:
             doc[k] = [_ordered(c, _CONSTRAINT_ORDER) for c in spec[k]]
+    if spec.get("obstacles"):
+        doc["obstacles"] = spec["obstacles"]  # obstacle_spec writes them in canonical order
     script = {"duration": spec["script"]["duration"]}
     for k in ("paths", "events"):
         if spec["script"][k]:

@@ -69,6 +69,10 @@ curve, 256 per span pair of a surface (``crates/slidespline/src/body``, closest_
 Measured 0.19 us per sample: at most ~4 s. Without it 10 000 eyelets on a 100 000-point lace
 would take ~1.5 h to build; the shipped scenes need at most 46 000."""
 MAX_PROBES = 1_000
+MAX_OBSTACLES = 1_000
+"""``[[obstacles]]`` tables. Contact detection visits every (knot span, obstacle) pair each
+step (a broad phase of one distance per pair), so 1 000 obstacles and a 1 000-point curve cost
+about 10^6 distances per step (milliseconds); the shipped scenes have at most 5."""
 MAX_SCENERY = 10_000
 MAX_PATHS = 1_000
 MAX_KEYS = 100_000

@@ -31,6 +31,7 @@ from .constraint_schema import (
     _where,
 )
 from .limits import echo
+from .obstacle_schema import PATH_FIELDS, validate_obstacle
 
 SOLVERS = ("epsilon", "exact")
 INTEGRATORS = ("explicit", "implicit")
@@ -38,6 +39,7 @@ LINEAR_SOLVERS = ("auto", "schur", "kkt", "band")
 # properties a script path may drive, per object type
 PATH_PROPERTIES = {k.name: (k.path_property,) for k in KINDS.values() if k.path_property}
 PATH_PROPERTIES["Probe"] = ("target",)
+PATH_PROPERTIES.update(PATH_FIELDS)  # an obstacle's pose (obstacle_schema)
 SCENERY_TYPES = ("ring", "sphere", "segment", "polyline", "stake")
 
 
@@ -47,6 +49,7 @@ _TOP_KEYS = {
     "bodies": "an array of tables [[bodies]]",
     "constraints": "an array of tables [[constraints]]",
     "probes": "an array of tables [[probes]]",
+    "obstacles": "an array of tables [[obstacles]]",
     "script": "a table",
     "scenery": "an array of tables [[scenery]]",
     "view": "a table",
@@ -67,6 +70,7 @@ _WORLD_KEYS = {
     "epsilon": "a number > 0",
     "tau": "a number > 0 (seconds)",
     "time": "a number >= 0 (seconds)",
+    "contact_subdivisions": "an integer in 1..=64 (contact pieces per knot span)",
 }
 _PROBE_KEYS = {
     "name": "a name",
@@ -83,7 +87,7 @@ _SCRIPT_KEYS = {
     "events": "an array of tables [[script.events]]",
 }
 _PATH_KEYS = {
-    "object": "the name of a constraint or probe",
+    "object": "the name of a constraint, probe or obstacle",
     "property": "the driven property (default 'target')",
     "times": "an increasing array of times (seconds)",
     "points": "an array of [x, y, z] key positions, one per time",
@@ -213,6 +217,10 @@ def _validate(data: dict, ck: _Checker) -> dict:
             ck.fail("world.tau", f"expected a time >= {L.MIN_TIMESTEP:g} s, got {world['tau']!r}")
     if "time" in w:
         world["time"] = ck.number(w["time"], "world.time", ge=0.0, limit=L.MAX_TIME)
+    if "contact_subdivisions" in w:
+        world["contact_subdivisions"] = ck.integer(
+            w["contact_subdivisions"], "world.contact_subdivisions", what="pieces per span"
+        )
     spec["world"] = world
 
     # [[bodies]]
@@ -280,6 +288,23 @@ def _validate(data: dict, ck: _Checker) -> dict:
         probes.append(pr)
     spec["probes"] = probes
 
+    # [[obstacles]] (their names share the namespace: a script path can move them)
+    obstacles = []
+    items = _tables(data.get("obstacles", []), "obstacles", ck, L.MAX_OBSTACLES, "obstacles")
+    for i, o in enumerate(items):
+        path = f"obstacles[{i}]"
+        ob = validate_obstacle(o, path, ck, i)
+        if ob["name"] in names:
+            ck.fail(
+                path + ".name",
+                f"duplicate name {ob['name']!r} (constraints, probes and obstacles share one "
+                "namespace)",
+            )
+        names[ob["name"]] = ob["type"]
+        obstacles.append(ob)
+    spec["obstacles"] = obstacles
+    obstacle_names = {ob["name"] for ob in obstacles}
+
     # [script]
     s = ck.table(data.get("script", {}), "script", _SCRIPT_KEYS)
     script: dict = {
@@ -293,7 +318,8 @@ def _validate(data: dict, ck: _Checker) -> dict:
         if obj not in names:
             ck.fail(
                 path + ".object",
-                f"expected the name of a constraint or probe, got {echo(obj)}" + _known(names),
+                f"expected the name of a constraint or probe (or an obstacle), got {echo(obj)}"
+                + _known(names),
             )
         allowed = PATH_PROPERTIES.get(names[obj], ())
         if not allowed:
@@ -334,6 +360,12 @@ def _validate(data: dict, ck: _Checker) -> dict:
             ck.fail(
                 path + ".object",
                 f"expected the name of a constraint or probe, got {echo(obj)}" + _known(names),
+            )
+        if obj in obstacle_names:
+            ck.fail(
+                path + ".object",
+                f"{obj!r} is a {names[obj]} obstacle; events enable or disable constraints and "
+                "probes (move an obstacle away with a [[script.paths]])",
             )
         events.append(
             {
@@ -376,7 +408,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
                 out[k] = ck.string(v, kp, max_len=L.MAX_NAME)
             elif k == "attach":
                 ref = ck.name(v, kp)
-                if names.get(ref) is None or names[ref] == "Probe":
+                if names.get(ref) is None or names[ref] == "Probe" or ref in obstacle_names:
                     ck.fail(kp, f"expected the name of a constraint, got {echo(ref)}")
                 out[k] = ref
         if t in ("ring", "sphere") and "center" not in out and "attach" not in out:

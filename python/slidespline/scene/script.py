@@ -12,15 +12,16 @@ import numpy as np
 
 from ..registry import free_names
 from .body_schema import SURFACE_KINDS
-from .build import _build
+from .build import _build, _build_obstacles
 from .state import world_spec
 
 
 class Scene:
     """A world plus its script, scenery and metadata.
 
-    ``scene.world`` is the :class:`slidespline.World`; ``scene.bodies`` / ``scene.objects`` map
-    names to curve / constraint-or-probe handles; ``scene.advance(duration)`` or
+    ``scene.world`` is the :class:`slidespline.World`; ``scene.bodies`` / ``scene.objects`` /
+    ``scene.obstacles`` map names to curve / constraint-or-probe / obstacle handles (a script
+    path may move an obstacle's pose); ``scene.advance(duration)`` or
     ``scene.advance(steps=n)`` steps the world while applying the script.
     """
 
@@ -28,6 +29,9 @@ class Scene:
         self.spec = copy.deepcopy(spec)
         self.source = source
         self.world, self.bodies, self.objects, self._time_offset = _build(self.spec, source)
+        self.spec.setdefault("obstacles", [])
+        # name -> obstacle handle (kept apart from ``objects``: obstacles have no ``active``)
+        self.obstacles = _build_obstacles(self.world, self.spec, source)
         self._fired = set()
         t = self.time
         dt = self.world.timestep
@@ -91,7 +95,7 @@ class Scene:
         return {p["name"]: self.objects[p["name"]] for p in self.spec["probes"]}
 
     def object_type(self, name: str) -> str:
-        for c in self.spec["constraints"]:
+        for c in self.spec["constraints"] + self.spec["obstacles"]:
             if c["name"] == name:
                 return c["type"]
         return "Probe"
@@ -113,7 +117,9 @@ class Scene:
         for p, times, pts in self._paths:
             if tn >= times[0] - 1e-12 and t <= times[-1] + 1e-12:
                 value = np.array([np.interp(tn, times, pts[:, k]) for k in range(3)])
-                set_property(self.objects[p["object"]], p["property"], value)
+                n = p["object"]
+                h = self.objects[n] if n in self.objects else self.obstacles[n]
+                set_property(h, p["property"], value)
 
     def _quiet_steps(self, t: float, dt: float) -> int:
         """Number of steps from t during which the script does nothing (>= 1 if none)."""
@@ -193,7 +199,8 @@ class Scene:
     def current_spec(self) -> dict:
         """The scene spec with every state field replaced by the current state."""
         spec = copy.deepcopy(self.spec)
-        names = {id(h): n for n, h in {**self.bodies, **self.objects}.items()}
+        named = {**self.bodies, **self.objects, **self.obstacles}
+        names = {id(h): n for n, h in named.items()}
         live = world_spec(self.world, names)
         spec["world"] = live["world"]
         spec["world"]["time"] = self.time
@@ -206,6 +213,10 @@ class Scene:
         by_name = {c["name"]: c for c in live["constraints"] + live["probes"]}
         spec["constraints"] = [by_name[c["name"]] for c in spec["constraints"]]
         spec["probes"] = [by_name[p["name"]] for p in spec["probes"]]
+        # the world's obstacles at their current pose and friction (a script may have moved
+        # them), with the file's names and colours
+        colors = {o["name"]: o["color"] for o in spec["obstacles"] if "color" in o}
+        spec["obstacles"] = [{**o, **_color(colors, o["name"])} for o in live["obstacles"]]
         return spec
 
 
@@ -222,6 +233,10 @@ _LIVE_BODY_KEYS = (
     "damping",
     "state",
 )
+
+
+def _color(colors: dict, name: str) -> dict:
+    return {"color": colors[name]} if name in colors else {}
 
 
 def get_property(handle, prop: str):

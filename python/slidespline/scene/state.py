@@ -1,5 +1,5 @@
 """A live world as scene-file sections: settings, bodies (construction and current state),
-constraints (their registry entry's ``save``) and probes."""
+constraints (their registry entry's ``save``), probes and obstacles (their current pose)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import numpy as np
 
 from ..registry import kind_of
 from .checker import SceneError
+from .obstacle_schema import obstacle_spec
 
 # a body's energies as saved from the live body (a material curve: density instead of mass)
 _BODY_PHYSICS = ("mass", "stretch", "bend", "damping")
@@ -121,6 +122,8 @@ def world_spec(world, names: dict | None = None) -> dict:
     if not world.tau_follows_timestep:
         w["tau"] = float(world.tau)
     w["time"] = float(world.time)
+    if world.obstacles:  # only then: files without obstacles keep their text
+        w["contact_subdivisions"] = int(world.contact_subdivisions)
     bodies = []
     for i, b in enumerate(world.bodies):
         kind = "surface" if isinstance(b, ss.Surface) else "curve"
@@ -130,7 +133,16 @@ def world_spec(world, names: dict | None = None) -> dict:
         for i, h in enumerate(world.constraints)
     ]
     probes = [_probe_spec(h, name(h, f"probe{i}"), name_of) for i, h in enumerate(world.probes)]
-    return {"world": w, "bodies": bodies, "constraints": constraints, "probes": probes}
+    obstacles = [
+        obstacle_spec(h, name(h, f"{h.kind.lower()}{i}")) for i, h in enumerate(world.obstacles)
+    ]
+    return {
+        "world": w,
+        "bodies": bodies,
+        "constraints": constraints,
+        "probes": probes,
+        "obstacles": obstacles,
+    }
 
 
 def _spec_from_world(world) -> dict:
