@@ -6,12 +6,23 @@ same world built through the API.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import slidespline as ss
 from slidespline.cli import main
 from slidespline.scene import scene_from_text
-from tolerance import ROUNDOFF, assert_close
+from tolerance import (
+    CAPSTAN_SCENE_CREEP,
+    CAPSTAN_SCENE_SLIP,
+    CONTACT_FORCE_SUM_REL,
+    CONTACT_PENETRATION_REL,
+    REST_SPEED,
+    ROUNDOFF,
+    assert_close,
+    assert_less,
+)
 
 ROPE = """
 [scene]
@@ -252,3 +263,56 @@ def test_info_lists_the_obstacles(tmp_path, capsys):
     assert "ball           Sphere    center (0, 0, 0), radius 0.08, friction 0.5" in out
     assert "box4           Box       center (3, 0, 0), half_extents (0.1, 0.2, 0.3)" in out
     assert "path   ball.center: 2 keys" in out
+
+
+# --------------------------------------------------------------------------------------------
+# the shipped contact scenes
+
+
+def test_rope_drape_comes_to_rest_on_the_ball_and_the_table():
+    """``rope-drape``: a 0.6 m rope (0.05 kg/m, radius 4 mm) falls onto a ball of radius
+    0.1 m standing on a table. At the end it is at rest, no sample of it is deeper than 1 % of
+    its radius in either (closed-form distances, 4001 samples), and the forces of both
+    obstacles (normal + friction, as vectors) sum to its weight ρ L g within 0.5 %."""
+    sc = ss.load_scene("rope-drape")
+    sc.run()
+    rope = sc.bodies["rope"]
+    assert_less(float(np.abs(rope.velocities).max()), REST_SPEED, "rope speed at rest (m/s)")
+    r = 0.004
+    p = rope.evaluate(np.linspace(0.0, 1.0, 4001))
+    ball = np.linalg.norm(p - [0.0, 0.0, 0.1], axis=1) - 0.1 - r
+    table = p[:, 2] - r
+    for gap, what in ((ball, "ball"), (table, "table")):
+        pen = max(0.0, -float(gap.min())) / r
+        assert_less(pen, CONTACT_PENETRATION_REL, f"penetration / radius into the {what}")
+    contacts = sc.obstacles["ball"].contacts + sc.obstacles["table"].contacts
+    assert len(sc.obstacles["ball"].contacts) > 0 and len(sc.obstacles["table"].contacts) > 0
+    total = sum(c.normal_force * c.normal + c.friction_force for c in contacts)
+    weight = 0.05 * 0.6 * 9.81
+    assert_close(
+        total, [0.0, 0.0, weight], CONTACT_FORCE_SUM_REL * weight, "Σ contact forces vs weight"
+    )
+
+
+def test_capstan_scene_holds_below_e_mu_theta_and_slips_above():
+    """``capstan``: θ = π, μ = 0.3. The load ratio T_hi / T_lo is read from the probes
+    (k |target − P|) every 0.1 s; while it is below 0.95 e^{μθ} the low end has moved less
+    than CAPSTAN_SCENE_CREEP; at the end (1.15 e^{μθ}) it has slipped by more than
+    CAPSTAN_SCENE_SLIP toward the drum."""
+    sc = ss.load_scene("capstan")
+    rope, lo, hi = sc.bodies["rope"], sc.probes["low"], sc.probes["high"]
+    bound = math.exp(0.3 * math.pi)
+    start = rope.evaluate(0.0).copy()
+    held = []
+    while sc.time < sc.duration - 1e-9:
+        sc.advance(0.1)
+        t_lo = lo.stiffness * np.linalg.norm(np.asarray(lo.target) - rope.evaluate(0.0))
+        t_hi = hi.stiffness * np.linalg.norm(np.asarray(hi.target) - rope.evaluate(1.0))
+        if t_hi / t_lo < 0.95 * bound:
+            held.append(float(np.linalg.norm(rope.evaluate(0.0) - start)))
+    assert len(held) >= 10, "the ramp should spend at least 1 s below 0.95 e^(μθ)"
+    assert_less(max(held), CAPSTAN_SCENE_CREEP, "low-end travel below 0.95 e^(μθ) (m)")
+    assert_less(t_hi / t_lo, 1.2 * bound, "final load ratio")
+    assert_less(1.1 * bound, t_hi / t_lo, "final load ratio")
+    ran = float(rope.evaluate(0.0)[2] - start[2])  # the low end rises toward the drum
+    assert_less(CAPSTAN_SCENE_SLIP, ran, "low-end travel at the end (m)")

@@ -400,6 +400,18 @@ CAPSTAN_BRACKET = 2e-2
 CAPSTAN_CREEP = 5e-2
 #: ... and "runs off" a travel above this (m): the drum's half circumference is 16 cm.
 CAPSTAN_RUN = 1e-1
+#: Shipped `capstan` scene (tests/test_contact_scenes.py): while its load ratio is below
+#: 0.95 e^{μθ} the low end moves less than this (m); measured 2.6 mm at 0.96 e^{μθ} (the
+#: creep of the stick contacts near the cone, as in bench/capstan.py), against 0.3 m once it
+#: slips.
+CAPSTAN_SCENE_CREEP = 5e-3
+#: ... and by the end (ratio 1.15 e^{μθ}, held 0.3 s) it has slipped further than this (m):
+#: measured 0.30 m.
+CAPSTAN_SCENE_SLIP = 5e-2
+#: A rope at rest: its fastest control point is below this (m/s). The shipped `rope-drape`
+#: comes to 2.3e-6 m/s after 1 s (the contacts' compliance and the implicit step's
+#: linearisation leave a creep of that order, as STICK_CREEP says); falling it moves at 1 m/s.
+REST_SPEED = 1e-4
 
 
 # --- issue 9 §2: divergence guard (tests/test_divergence.py) --------------------------------

@@ -523,6 +523,47 @@ impl World {
     fn set_contact_subdivisions(&mut self, m: usize) -> PyResult<()> {
         self.inner.contacts_mut().set_subdivisions(m).map_err(py_err)
     }
+    /// The contacts' warm start for the next step: one dict per candidate (obstacle, curve,
+    /// piece, s, mode, slip_dir, slip_normal).
+    fn contact_warm_start<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let mut out = Vec::new();
+        for w in self.inner.contacts().warm_start() {
+            let d = PyDict::new(py);
+            d.set_item("obstacle", w.obstacle.to_raw() as usize)?;
+            d.set_item("curve", w.body.index())?;
+            d.set_item("piece", w.piece)?;
+            d.set_item("s", w.s)?;
+            d.set_item("mode", w.mode.name())?;
+            d.set_item("slip_dir", w.slip_dir)?;
+            d.set_item("slip_normal", w.slip_normal)?;
+            out.push(d);
+        }
+        Ok(out)
+    }
+    /// Set the warm start: tuples (obstacle, curve, piece, s, mode, slip_dir, slip_normal).
+    #[allow(clippy::type_complexity)]
+    fn set_contact_warm_start(
+        &mut self,
+        items: Vec<(usize, usize, usize, f64, String, [f64; 3], f64)>,
+    ) -> PyResult<()> {
+        let mut ws = Vec::with_capacity(items.len());
+        for (o, b, piece, s, mode, slip_dir, slip_normal) in items {
+            let mode = slidespline::contact::Mode::from_name(&mode).map_err(py_err)?;
+            if b >= self.inner.bodies().len() {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!("curve: no body {b} in this world")));
+            }
+            ws.push(slidespline::contact::WarmStart {
+                body: crate::convert::body(b),
+                obstacle: crate::obstacles::oid(o),
+                piece,
+                s,
+                mode,
+                slip_dir,
+                slip_normal,
+            });
+        }
+        self.inner.contacts_mut().set_warm_start(&ws).map_err(py_err)
+    }
     #[getter]
     fn contact_iterations(&self) -> usize {
         self.inner.contacts().iterations()

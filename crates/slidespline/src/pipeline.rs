@@ -130,6 +130,7 @@ pub fn step(
     explicit::commit(bodies, &mut ws.spare);
     ws.steps += 1;
     ws.work = guard::target_work(set, &ws.rows, &ws.sol.lambda, 1.0, inv_tau * inv_tau, &mut ws.targets, ws.steps);
+    ws.work += contacts.work(bodies);
     // 6. Domain exit (paper §8).
     integrator::exit(set.free_mut(), &ws.free_out);
     Some(std::mem::take(&mut ws.sol.conflicts))
@@ -185,6 +186,7 @@ fn implicit_stages(
     explicit::commit(bodies, &mut ws.spare);
     ws.steps += 1;
     ws.work = guard::target_work(set, &ws.rows, &ws.sol.lambda, 1.0 / h, (beta / h).powi(2), &mut ws.targets, ws.steps);
+    ws.work += contacts.work(bodies);
     integrator::exit(set.free_mut(), &ws.free_out);
     Some(std::mem::take(&mut ws.sol.conflicts))
 }

@@ -180,10 +180,11 @@ def _build_surface(world, b, path, call):
     return surface
 
 
-def _build_obstacles(world, spec: dict, source: str) -> dict:
-    """Add the spec's ``[[obstacles]]`` (and ``world.contact_subdivisions``) to a built world;
-    returns name -> obstacle handle. Engine errors name the key (``obstacles[0].radius``)."""
-    from .obstacle_schema import build_obstacle
+def _build_obstacles(world, spec: dict, source: str, bodies: dict) -> dict:
+    """Add the spec's ``[[obstacles]]`` (and ``world.contact_subdivisions``, and the saved
+    contacts' warm start) to a built world; returns name -> obstacle handle. Engine errors
+    name the key (``obstacles[0].radius``)."""
+    from .obstacle_schema import build_obstacle, warm_entries
 
     ss = _api()
     ck = _Checker(source)
@@ -202,8 +203,12 @@ def _build_obstacles(world, spec: dict, source: str) -> dict:
         n = w["contact_subdivisions"]
         call("world", setattr, world, "contact_subdivisions", n, _entry=w)
     out = {}
+    warm = []
     for i, o in enumerate(spec.get("obstacles", [])):
         path = f"obstacles[{i}]"
         ob = call(path, build_obstacle, ss, o, _entry=o)
         out[o["name"]] = call(path, world.add, ob, _entry=o)
+        warm += warm_entries(o, out[o["name"]]._id, lambda name: bodies[name]._id)
+    if warm:
+        call("obstacles", world._core.set_contact_warm_start, warm)
     return out

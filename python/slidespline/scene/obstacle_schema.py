@@ -67,7 +67,20 @@ _COMMON = {
     "name": "a name",
     "friction": "a number >= 0 (Coulomb mu)",
     "color": "a colour",
+    "state": "the contacts' warm start (written by save_scene)",
 }
+# ``state`` (saved files): one entry per contact candidate of the last step, column by column;
+# what the next step's active set starts from (docs/contact.md, "Solve"), so that a reloaded
+# world continues exactly as the saved one would have
+_STATE_KEYS = {
+    "curve": "an array of body names",
+    "piece": "an array of integers (span x subdivisions + k)",
+    "s": "an array of curve parameters",
+    "mode": "an array of 'off', 'normal', 'stick' or 'slip'",
+    "slip_dir": "an array of [x, y, z]",
+    "slip_normal": "an array of numbers (N)",
+}
+MODES = ("off", "normal", "stick", "slip")
 
 
 def obstacle_keys(kind: str) -> dict[str, str]:
@@ -75,7 +88,46 @@ def obstacle_keys(kind: str) -> dict[str, str]:
     return {**_COMMON, **{f: _DESCRIBE[f] for f, _ in OBSTACLE_FIELDS[kind]}}
 
 
-def validate_obstacle(o, path: str, ck: _Checker, index: int) -> dict:
+def _validate_state(st, path: str, ck: _Checker, bodies) -> dict:
+    from . import limits as L
+
+    ck.table(st, path, _STATE_KEYS, tuple(_STATE_KEYS))
+    curves = st["curve"]
+    if not isinstance(curves, list):
+        ck.fail(path + ".curve", "expected an array of body names")
+    if len(curves) > L.MAX_ARRAY:
+        ck.fail(path + ".curve", f"at most {L.MAX_ARRAY} contacts, got {len(curves)}")
+    out: dict = {"curve": []}
+    for i, c in enumerate(curves):
+        name = ck.name(c, f"{path}.curve[{i}]")
+        if name not in bodies:
+            ck.fail(f"{path}.curve[{i}]", f"expected a body name, got {echo(name)}")
+        out["curve"].append(name)
+    n = len(curves)
+    out["piece"] = [
+        ck.integer(v, f"{path}.piece[{i}]", ge=0)
+        for i, v in enumerate(_list(st, "piece", n, ck, path))
+    ]
+    out["s"] = [ck.param(v, f"{path}.s[{i}]") for i, v in enumerate(_list(st, "s", n, ck, path))]
+    out["mode"] = [
+        ck.string(v, f"{path}.mode[{i}]", MODES)
+        for i, v in enumerate(_list(st, "mode", n, ck, path))
+    ]
+    dirs = _list(st, "slip_dir", n, ck, path)
+    out["slip_dir"] = [ck.vector(v, f"{path}.slip_dir[{i}]") for i, v in enumerate(dirs)]
+    fns = _list(st, "slip_normal", n, ck, path)
+    out["slip_normal"] = [ck.number(v, f"{path}.slip_normal[{i}]") for i, v in enumerate(fns)]
+    return out
+
+
+def _list(st: dict, key: str, n: int, ck: _Checker, path: str) -> list:
+    v = st[key]
+    if not isinstance(v, list) or len(v) != n:
+        ck.fail(f"{path}.{key}", f"expected an array of {n} entries (one per curve), got {echo(v)}")
+    return v
+
+
+def validate_obstacle(o, path: str, ck: _Checker, index: int, bodies=()) -> dict:
     """One ``[[obstacles]]`` table -> a normalised spec (keys and types; ranges: the engine)."""
     if not isinstance(o, dict):
         ck.fail(path, "expected a table")
@@ -105,6 +157,8 @@ def validate_obstacle(o, path: str, ck: _Checker, index: int) -> dict:
         from . import limits as L
 
         out["color"] = ck.string(o["color"], path + ".color", max_len=L.MAX_NAME)
+    if "state" in o:
+        out["state"] = _validate_state(o["state"], path + ".state", ck, bodies)
     return out
 
 
@@ -115,8 +169,37 @@ def build_obstacle(ss, o: dict):
     return cls(**kw, friction=o["friction"])
 
 
-def obstacle_spec(h, name: str, color: str | None = None) -> dict:
-    """A scene-file ``[[obstacles]]`` table from a live obstacle (its current pose)."""
+def warm_entries(o: dict, ident: int, curve_id) -> list:
+    """The engine's warm-start tuples of a validated obstacle spec with ``state`` (``ident``
+    its engine id, ``curve_id(name)`` a body's engine index)."""
+    st = o.get("state")
+    if not st:
+        return []
+    return [
+        (ident, curve_id(c), p, s, m, tuple(d), f)
+        for c, p, s, m, d, f in zip(
+            st["curve"], st["piece"], st["s"], st["mode"], st["slip_dir"], st["slip_normal"]
+        )
+    ]
+
+
+def obstacle_state(entries: list, curve_name) -> dict | None:
+    """``state`` of one obstacle from the engine's warm-start dicts of its contacts."""
+    if not entries:
+        return None
+    return {
+        "curve": [curve_name(e["curve"]) for e in entries],
+        "piece": [int(e["piece"]) for e in entries],
+        "s": [float(e["s"]) for e in entries],
+        "mode": [str(e["mode"]) for e in entries],
+        "slip_dir": [[float(x) for x in e["slip_dir"]] for e in entries],
+        "slip_normal": [float(e["slip_normal"]) for e in entries],
+    }
+
+
+def obstacle_spec(h, name: str, color: str | None = None, state: dict | None = None) -> dict:
+    """A scene-file ``[[obstacles]]`` table from a live obstacle (its current pose; ``state``:
+    its contacts' warm start, :func:`obstacle_state`)."""
     out: dict = {"type": h.kind, "name": name}
     for f, k in OBSTACLE_FIELDS[h.kind]:
         v = h._values[f]
@@ -126,6 +209,8 @@ def obstacle_spec(h, name: str, color: str | None = None) -> dict:
     out["friction"] = float(h.friction)
     if color is not None:
         out["color"] = color
+    if state is not None:
+        out["state"] = state
     return out
 
 

@@ -293,7 +293,7 @@ def _validate(data: dict, ck: _Checker) -> dict:
     items = _tables(data.get("obstacles", []), "obstacles", ck, L.MAX_OBSTACLES, "obstacles")
     for i, o in enumerate(items):
         path = f"obstacles[{i}]"
-        ob = validate_obstacle(o, path, ck, i)
+        ob = validate_obstacle(o, path, ck, i, body_n)
         if ob["name"] in names:
             ck.fail(
                 path + ".name",

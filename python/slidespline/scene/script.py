@@ -31,7 +31,7 @@ class Scene:
         self.world, self.bodies, self.objects, self._time_offset = _build(self.spec, source)
         self.spec.setdefault("obstacles", [])
         # name -> obstacle handle (kept apart from ``objects``: obstacles have no ``active``)
-        self.obstacles = _build_obstacles(self.world, self.spec, source)
+        self.obstacles = _build_obstacles(self.world, self.spec, source, self.bodies)
         self._fired = set()
         t = self.time
         dt = self.world.timestep

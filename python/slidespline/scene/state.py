@@ -7,7 +7,7 @@ import numpy as np
 
 from ..registry import kind_of
 from .checker import SceneError
-from .obstacle_schema import obstacle_spec
+from .obstacle_schema import obstacle_spec, obstacle_state
 
 # a body's energies as saved from the live body (a material curve: density instead of mass)
 _BODY_PHYSICS = ("mass", "stretch", "bend", "damping")
@@ -133,8 +133,18 @@ def world_spec(world, names: dict | None = None) -> dict:
         for i, h in enumerate(world.constraints)
     ]
     probes = [_probe_spec(h, name(h, f"probe{i}"), name_of) for i, h in enumerate(world.probes)]
+    # the contacts' warm start, per obstacle, so that a reloaded world continues exactly
+    warm: dict = {}
+    for e in world._core.contact_warm_start():
+        warm.setdefault(e["obstacle"], []).append(e)
+    curves = world._curve_handles()
     obstacles = [
-        obstacle_spec(h, name(h, f"{h.kind.lower()}{i}")) for i, h in enumerate(world.obstacles)
+        obstacle_spec(
+            h,
+            name(h, f"{h.kind.lower()}{i}"),
+            state=obstacle_state(warm.get(h._id, []), lambda b: name_of(curves[b])),
+        )
+        for i, h in enumerate(world.obstacles)
     ]
     return {
         "world": w,

@@ -68,22 +68,32 @@ pub(crate) fn closest_in_piece(curve: &Curve, shape: &Shape, a: f64, b: f64, sta
     s
 }
 
+impl Contact {
+    /// What the next step remembers of it: a slipping contact's friction opposes its last
+    /// slip velocity.
+    pub(crate) fn memory(&self) -> Memory {
+        let speed = norm(self.slip_velocity);
+        let slip_dir = if self.mode == Mode::Slip && speed > 0.0 {
+            [-self.slip_velocity[0] / speed, -self.slip_velocity[1] / speed, -self.slip_velocity[2] / speed]
+        } else {
+            self.slip_dir
+        };
+        Memory { s: self.s, mode: self.mode, slip_dir, slip_normal: self.slip_normal }
+    }
+}
+
 impl ContactSet {
     /// Find this step's candidates (into `self.contacts`), warm-started from the last step's
     /// contacts; `h` is the time step. Returns whether there is any.
     pub(crate) fn detect(&mut self, bodies: &BodySet, h: f64) -> bool {
         std::mem::swap(&mut self.memory, &mut self.memory_next);
         self.memory.clear();
-        for c in &self.contacts {
-            // A slipping contact's friction opposes its last slip velocity.
-            let speed = norm(c.slip_velocity);
-            let slip_dir = if c.mode == Mode::Slip && speed > 0.0 {
-                [-c.slip_velocity[0] / speed, -c.slip_velocity[1] / speed, -c.slip_velocity[2] / speed]
-            } else {
-                c.slip_dir
-            };
-            let m = Memory { s: c.s, mode: c.mode, slip_dir, slip_normal: c.slip_normal };
-            self.memory.insert((c.body.index(), c.obstacle.to_raw(), c.piece), m);
+        if let Some(restored) = self.restored.take() {
+            self.memory = restored;
+        } else {
+            for c in &self.contacts {
+                self.memory.insert((c.body.index(), c.obstacle.to_raw(), c.piece), c.memory());
+            }
         }
         self.memory_next.clear();
         self.contacts.clear();

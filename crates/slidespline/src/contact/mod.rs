@@ -171,11 +171,44 @@ pub struct Contact {
 
 /// What a contact remembers from the last step (warm start).
 #[derive(Clone, Copy, Debug)]
-struct Memory {
+pub(crate) struct Memory {
     s: f64,
     mode: Mode,
     slip_dir: [f64; 3],
     slip_normal: f64,
+}
+
+/// One contact's warm start: what the next step's active set starts from (module docs,
+/// "Solve"), for saving a world and restoring it so that a continued run equals an
+/// uninterrupted one ([`ContactSet::warm_start`], [`ContactSet::set_warm_start`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WarmStart {
+    /// The curve.
+    pub body: BodyId,
+    /// The obstacle.
+    pub obstacle: ObstacleId,
+    /// The piece along the curve (span · subdivisions + k).
+    pub piece: usize,
+    /// The closest point's parameter (the start of the next search).
+    pub s: f64,
+    /// Its mode.
+    pub mode: Mode,
+    /// Direction of the friction force of a slipping contact.
+    pub slip_dir: [f64; 3],
+    /// The normal force its slip force starts from (N).
+    pub slip_normal: f64,
+}
+
+impl Mode {
+    /// From its [`Mode::name`].
+    pub fn from_name(name: &str) -> Result<Self> {
+        crate::term::parse_one_of(
+            "mode",
+            name,
+            &["off", "normal", "stick", "slip"],
+            &[Mode::Off, Mode::Normal, Mode::Stick, Mode::Slip],
+        )
+    }
 }
 
 /// The obstacles and the contacts of the last step.
@@ -191,6 +224,9 @@ pub struct ContactSet {
     /// Solves of the last step's active set.
     iterations: usize,
     base_forces: Vec<Vec<[f64; 3]>>,
+    /// A warm start set by [`ContactSet::set_warm_start`], read by the next step instead of
+    /// the last step's contacts.
+    restored: Option<HashMap<(usize, u64, usize), Memory>>,
 }
 
 impl Default for ContactSet {
@@ -204,6 +240,7 @@ impl Default for ContactSet {
             constraint_forces: Vec::new(),
             iterations: 0,
             base_forces: Vec::new(),
+            restored: None,
         }
     }
 }
@@ -270,6 +307,41 @@ impl ContactSet {
     /// Solves of the last step's active-set iteration (1 when the warm start was right).
     pub fn iterations(&self) -> usize {
         self.iterations
+    }
+    /// What the next step starts from, one entry per candidate (live or `Off`) of the last
+    /// step (or the warm start set since).
+    pub fn warm_start(&self) -> Vec<WarmStart> {
+        let entry = |(b, o, piece): (usize, u64, usize), m: &Memory| WarmStart {
+            body: BodyId::new(b),
+            obstacle: ObstacleId::from_raw(o),
+            piece,
+            s: m.s,
+            mode: m.mode,
+            slip_dir: m.slip_dir,
+            slip_normal: m.slip_normal,
+        };
+        if let Some(r) = &self.restored {
+            let mut out: Vec<WarmStart> = r.iter().map(|(k, m)| entry(*k, m)).collect();
+            out.sort_by_key(|w| (w.body.index(), w.obstacle.to_raw(), w.piece));
+            return out;
+        }
+        self.contacts.iter().map(|c| entry((c.body.index(), c.obstacle.to_raw(), c.piece), &c.memory())).collect()
+    }
+    /// Set what the next step starts from (replacing the last step's contacts as its warm
+    /// start). Every obstacle must exist; `s`, `slip_dir`, `slip_normal` must be finite.
+    pub fn set_warm_start(&mut self, items: &[WarmStart]) -> Result<()> {
+        let mut map = HashMap::new();
+        for w in items {
+            self.get(w.obstacle)?;
+            let finite = w.s.is_finite() && w.slip_normal.is_finite() && w.slip_dir.iter().all(|x| x.is_finite());
+            if !finite {
+                return Err(Error::arg("warm_start", "s, slip_dir and slip_normal must be finite"));
+            }
+            let m = Memory { s: w.s, mode: w.mode, slip_dir: w.slip_dir, slip_normal: w.slip_normal };
+            map.insert((w.body.index(), w.obstacle.to_raw(), w.piece), m);
+        }
+        self.restored = Some(map);
+        Ok(())
     }
     /// The force a constraint applied to its (first) body in the last step, N; zero when it
     /// was inactive or is new.

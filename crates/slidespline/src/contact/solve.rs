@@ -259,6 +259,34 @@ impl ContactSet {
         settled
     }
 
+    /// Positive work (J) the contact forces of the last step did on the curves over it,
+    /// `Σ_c max(0, (f_n n + f_t) · (P⁺(s_c) − P(s_c)))` with the step's constant contact forces
+    /// and the contact points' displacement (`P⁺` from the committed control points). The
+    /// normal force's is positive only where it pushes a penetration out (the drift correction
+    /// `β`) or through the contacts' compliance. The divergence guard counts it with the
+    /// targets' work ([`crate::guard`]): a rope dropped onto a table is not a blow-up (it was
+    /// flagged: 5.9e-12 J over a tolerance of 5.1e-12 J). Only the positive part: the guard
+    /// lets the energy fall anyway, and friction's negative work, computed from the
+    /// iteration's forces, exceeded the energy the step actually lost by round-off (a sliding
+    /// rope on an incline was then flagged by 3.6e-11 J over 5e-14 J).
+    pub fn work(&self, bodies: &BodySet) -> f64 {
+        let mut w = 0.0;
+        for c in &self.contacts {
+            if c.mode == Mode::Off {
+                continue;
+            }
+            let q = bodies[c.data.body].q();
+            let mut p = [0.0; 3];
+            for i in 0..c.data.len {
+                p = axpy(c.data.w[i], q[c.data.idx[i]], p);
+            }
+            let f = axpy(c.normal_force, c.normal, c.friction_force);
+            let d = [p[0] - c.point[0], p[1] - c.point[1], p[2] - c.point[2]];
+            w += dot(f, d).max(0.0);
+        }
+        w
+    }
+
     /// `.force` of every active constraint: `sign₀ Σ_r λ_r d_r` on its first term's body (N).
     fn read_constraint_forces(&mut self, set: &ConstraintSet, rows: &Rows, sol: &Solution, kind: StepKind) {
         let scale = if kind.implicit { 1.0 / kind.h } else { 1.0 };

@@ -523,7 +523,9 @@ impl Structure {
                 y[(i - start) * nb + k] = m.get(i, u);
             }
         }
-        llt.solve_rows_in_place(&mut y, nb);
+        if nb > 0 {
+            llt.solve_rows_in_place(&mut y, nb);
+        }
         let mut schur = vec![0.0; nb * nb];
         for (k1, &u) in bnd.iter().enumerate() {
             for i in u.saturating_sub(r).max(start)..(u + r + 1).min(end) {
@@ -694,6 +696,9 @@ impl Structure {
         for run in &self.runs {
             let o = self.offsets[run.body];
             let nb = run.bnd.len();
+            if nb == 0 {
+                continue; // a body no row touches: x_R = z_R
+            }
             xb.clear();
             for &u in &run.bnd {
                 xb.extend_from_slice(&b[(o + u) * w..(o + u + 1) * w]);
