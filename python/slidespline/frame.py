@@ -12,7 +12,7 @@ made after it has finished and a GUI thread can draw while the engine steps:
 ``arrows``    [{pos, dir, actual, active}] — tangent and normal constraints
 ``probes``    [{from, to, active}]
 ``scenery``   the scene's [[scenery]] items, ``attach``-ed ones moved to their constraint
-``obstacles`` [{type, name, color, <its fields at their current values>, contacts (k, 3)}]
+``obstacle_shapes`` [{type, name, color, <its fields at their current values>, contacts (k, 3)}]
 
 Colours come from ``slidespline.style`` (one palette, one order); no physics here.
 """
@@ -95,7 +95,7 @@ def capture(scene) -> dict:
                 "active": bool(h.active),
             }
         )
-    frame["obstacles"] = _capture_obstacles(scene)
+    frame["obstacle_shapes"] = _capture_obstacles(scene)
     for item in scene.spec["scenery"]:
         it = dict(item)
         if it["type"] == "stake":

@@ -60,7 +60,8 @@ def _frame_of(axis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def obstacle_points(o: dict, k: int = 48) -> np.ndarray:
-    """Points on the surface of an obstacle (a captured ``frame["obstacles"]`` item), enough
+    """Points on the surface of an obstacle (a captured ``frame["obstacle_shapes"]`` item; the
+    viewer keeps its own ``frame["obstacles"]``), enough
     that the convex hull of their projection is its outline (a Plane has none: it is
     unbounded)."""
     t = o["type"]
@@ -146,7 +147,7 @@ def frame_points(frame: dict) -> np.ndarray:
         pts += [p["from"][None], p["to"][None]]
     for it in frame["scenery"]:
         pts.append(scenery_points(it))
-    for o in frame.get("obstacles", []):
+    for o in frame.get("obstacle_shapes", []):
         pts.append(obstacle_points(o))
     return np.concatenate(pts) if pts else np.zeros((1, 3))
 

@@ -123,7 +123,7 @@ def draw_frame(ax, frame, proj: Projection, view: dict, xlim, ylim, *, title=Non
         lw = it.get("width", 2.6 if t == "ring" else 3.0)
         ax.plot(pts[:, 0], pts[:, 1], color=color, lw=lw, solid_capstyle="round", zorder=1)
 
-    for o in frame.get("obstacles", []):
+    for o in frame.get("obstacle_shapes", []):
         _draw_obstacle(ax, o, proj, xlim, ylim)
 
     for sf in frame.get("surfaces", []):

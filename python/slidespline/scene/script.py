@@ -94,8 +94,12 @@ class Scene:
     def probes(self) -> dict:
         return {p["name"]: self.objects[p["name"]] for p in self.spec["probes"]}
 
+    def _named_obstacles(self) -> dict:
+        """``self.obstacles`` (a subclass that wraps a World, the viewer's, may have none)."""
+        return getattr(self, "obstacles", {})
+
     def object_type(self, name: str) -> str:
-        for c in self.spec["constraints"] + self.spec["obstacles"]:
+        for c in self.spec["constraints"] + self.spec.get("obstacles", []):
             if c["name"] == name:
                 return c["type"]
         return "Probe"
@@ -118,7 +122,7 @@ class Scene:
             if tn >= times[0] - 1e-12 and t <= times[-1] + 1e-12:
                 value = np.array([np.interp(tn, times, pts[:, k]) for k in range(3)])
                 n = p["object"]
-                h = self.objects[n] if n in self.objects else self.obstacles[n]
+                h = self.objects[n] if n in self.objects else self._named_obstacles()[n]
                 set_property(h, p["property"], value)
 
     def _quiet_steps(self, t: float, dt: float) -> int:
@@ -199,7 +203,7 @@ class Scene:
     def current_spec(self) -> dict:
         """The scene spec with every state field replaced by the current state."""
         spec = copy.deepcopy(self.spec)
-        named = {**self.bodies, **self.objects, **self.obstacles}
+        named = {**self.bodies, **self.objects, **self._named_obstacles()}
         names = {id(h): n for n, h in named.items()}
         live = world_spec(self.world, names)
         spec["world"] = live["world"]
@@ -215,7 +219,7 @@ class Scene:
         spec["probes"] = [by_name[p["name"]] for p in spec["probes"]]
         # the world's obstacles at their current pose and friction (a script may have moved
         # them), with the file's names and colours
-        colors = {o["name"]: o["color"] for o in spec["obstacles"] if "color" in o}
+        colors = {o["name"]: o["color"] for o in spec.get("obstacles", []) if "color" in o}
         spec["obstacles"] = [{**o, **_color(colors, o["name"])} for o in live["obstacles"]]
         return spec
 
