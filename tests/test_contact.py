@@ -18,6 +18,7 @@ import slidespline as ss
 from tolerance import (
     CAPSTAN_BRACKET,
     CAPSTAN_CREEP,
+    CAPSTAN_CREEP_FINE,
     CAPSTAN_RUN,
     CONSTRAINT_FORCE_REL,
     CONTACT_FORCE_SUM_REL,
@@ -302,3 +303,14 @@ def test_capstan_rope_over_a_drum_slips_at_e_mu_theta(mu):
     assert_less(held, CAPSTAN_CREEP, f"travel at 0.98 e^(μθ), μ = {mu}")
     ran = _capstan_travel(math.pi, mu, 1.0 + CAPSTAN_BRACKET)
     assert_less(CAPSTAN_RUN, ran, f"travel at 1.02 e^(μθ), μ = {mu}")
+
+
+def test_capstan_at_half_the_spacing_sticks_below_and_slips_above():
+    """θ = π, μ = 0.3 at 2.5 mm control spacing (twice the resolution of the test above): the
+    rope now truly sticks at 0.98 e^{μθ} (travel < 5 mm, CAPSTAN_CREEP_FINE) and still runs off
+    at 1.02 e^{μθ}: the creep of the coarser rope is a resolution effect (convergence table in
+    bench/RESULTS.md)."""
+    held = _capstan_travel(math.pi, 0.3, 1.0 - CAPSTAN_BRACKET, ds=0.0025)
+    assert_less(held, CAPSTAN_CREEP_FINE, "travel at 0.98 e^(μθ), 2.5 mm")
+    ran = _capstan_travel(math.pi, 0.3, 1.0 + CAPSTAN_BRACKET, ds=0.0025)
+    assert_less(CAPSTAN_RUN, ran, "travel at 1.02 e^(μθ), 2.5 mm")

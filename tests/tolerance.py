@@ -400,6 +400,11 @@ CAPSTAN_BRACKET = 2e-2
 CAPSTAN_CREEP = 5e-2
 #: ... and "runs off" a travel above this (m): the drum's half circumference is 16 cm.
 CAPSTAN_RUN = 1e-1
+#: Capstan at half the spacing (2.5 mm, tests/test_contact.py): the creep at 0.98 e^{μθ}
+#: falls with the resolution (θ = π, μ = 0.3, bench/capstan.py: 7.9 cm at 10 mm, 3.1 cm at
+#: 5 mm, 1.7 mm at 2.5 mm; this test's set-up 0.4 mm), so at 2.5 mm "holds" is a travel below
+#: 5 mm in 0.5 s, a real stick, against 0.66 m when it slips at 1.02 e^{μθ}.
+CAPSTAN_CREEP_FINE = 5e-3
 #: Shipped `capstan` scene (tests/test_contact_scenes.py): while its load ratio is below
 #: 0.95 e^{μθ} the low end moves less than this (m); measured 2.6 mm at 0.96 e^{μθ} (the
 #: creep of the stick contacts near the cone, as in bench/capstan.py), against 0.3 m once it
