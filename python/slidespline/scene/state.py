@@ -1,5 +1,5 @@
 """A live world as scene-file sections: settings, bodies (construction and current state),
-constraints (their registry entry's ``save``) and probes."""
+constraints (their registry entry's ``save``), probes and obstacles (their current pose)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import numpy as np
 
 from ..registry import kind_of
 from .checker import SceneError
+from .obstacle_schema import obstacle_spec, obstacle_state
 
 # a body's energies as saved from the live body (a material curve: density instead of mass)
 _BODY_PHYSICS = ("mass", "stretch", "bend", "damping")
@@ -129,6 +130,8 @@ def world_spec(world, names: dict | None = None) -> dict:
     if not world.tau_follows_timestep:
         w["tau"] = float(world.tau)
     w["time"] = float(world.time)
+    if world.obstacles:  # only then: files without obstacles keep their text
+        w["contact_subdivisions"] = int(world.contact_subdivisions)
     bodies = []
     for i, b in enumerate(world.bodies):
         kind = "surface" if isinstance(b, ss.Surface) else "curve"
@@ -138,7 +141,26 @@ def world_spec(world, names: dict | None = None) -> dict:
         for i, h in enumerate(world.constraints)
     ]
     probes = [_probe_spec(h, name(h, f"probe{i}"), name_of) for i, h in enumerate(world.probes)]
-    return {"world": w, "bodies": bodies, "constraints": constraints, "probes": probes}
+    # the contacts' warm start, per obstacle, so that a reloaded world continues exactly
+    warm: dict = {}
+    for e in world._core.contact_warm_start():
+        warm.setdefault(e["obstacle"], []).append(e)
+    curves = world._curve_handles()
+    obstacles = [
+        obstacle_spec(
+            h,
+            name(h, f"{h.kind.lower()}{i}"),
+            state=obstacle_state(warm.get(h._id, []), lambda b: name_of(curves[b])),
+        )
+        for i, h in enumerate(world.obstacles)
+    ]
+    return {
+        "world": w,
+        "bodies": bodies,
+        "constraints": constraints,
+        "probes": probes,
+        "obstacles": obstacles,
+    }
 
 
 def _spec_from_world(world) -> dict:

@@ -100,6 +100,9 @@ impl Structure {
         for run in &self.runs {
             let o = self.offsets[run.body];
             let nb = run.bnd.len();
+            if nb == 0 {
+                continue; // a body no row touches: x_R = z_R
+            }
             xb.clear();
             for &u in &run.bnd {
                 xb.extend_from_slice(&b[(o + u) * w..(o + u + 1) * w]);

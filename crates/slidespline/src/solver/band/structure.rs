@@ -242,7 +242,9 @@ impl Structure {
                 y[(i - start) * nb + k] = m.get(i, u);
             }
         }
-        llt.solve_rows_in_place(&mut y, nb);
+        if nb > 0 {
+            llt.solve_rows_in_place(&mut y, nb);
+        }
         let mut schur = vec![0.0; nb * nb];
         for (k1, &u) in bnd.iter().enumerate() {
             for i in u.saturating_sub(r).max(start)..(u + r + 1).min(end) {
