@@ -440,3 +440,25 @@ EDGE_LATE_STEPS = 2_100
 #: Size bound (m) of the rolled-back rope (length 1 m, fixed at one end): the issue's rollback
 #: went to 1e154 m.
 EDGE_ROLLBACK_SIZE = 3.0
+
+# --- issue 10: friction and drive at sliding points (tests/test_friction.py) ---------------
+#: The issue's target for the eyelet: the pull at the onset of slip vs the force balance
+#: (measured 0.01-0.03 % with both integrators and resolutions, at 1 ms / 20 µs steps).
+EYELET_SLIP_FORCE = 2e-2
+#: The issue's target for the winch: the free part shrinks at the drive speed within 1 %
+#: (measured 0.09 % explicit, 0.37 % implicit: the free part's strain changes as the load's
+#: spring relaxes while it is reeled in).
+WINCH_RATE = 1e-2
+#: A force drive against a spring load: the load at rest equals the drive force. 1 % as the
+#: winch (measured below 0.1 % after 4 s of damped settling).
+DRIVE_FORCE_BALANCE = 1e-2
+#: Stuck: |f_t| <= μ f_n times this (the engine's STICK_REL = 1e-9 in constraint/slide.rs,
+#: the round-off of the stick test).
+STICK_BOUND = 1.0 + 1e-9
+#: Sliding after the onset vs the quasi-static share Δ / (1 + T₁/T₂) of the pull, an estimate
+#: that takes the strands' angles and the eyelet's tangent constant (they turn as the lace
+#: slides): measured 0.99 (α = 30°, μ = 0.3), 0.71 (45°, 0.5) and 0.44 (60°, 0.1) of it;
+#: asserted between a quarter of it and 10 % above (a ring that did not slide, or slid
+#: freely, fails). A rough check of "slides above"; the onset is the quantitative one.
+SLIDE_SHARE_LOW = 0.25
+SLIDE_SHARE_HIGH = 1.1

@@ -123,7 +123,120 @@ class _Targeted(Constraint):
 
 
 class _Sliding(Constraint):
-    """A constraint with free parameters."""
+    """A constraint with free parameters.
+
+    **Friction and drive** (issue 10, ``crates/slidespline/src/constraint/slide.rs``,
+    docs/contact.md): with ``friction=μ`` the force the constraint applies along the curve at a
+    free parameter, ``f_t = Λ·t`` (``t = P'/|P'|``), is bounded by ``μ f_n``, ``f_n`` the
+    constraint force's part perpendicular to ``t``. *Stick*: the parameter follows the material
+    point (``ṡ = 0``) and the ring pushes as hard along the curve as needed; when that exceeds
+    ``μ f_n`` it *slips*: ``ṡ`` is free again and the ring applies the Coulomb force
+    ``μ f_n`` against the sliding, with ``f_n`` from the previous step's multipliers; when
+    ``ṡ`` stops or reverses the ring catches the lace again. ``speed=v`` (m/s) moves the
+    parameter at ``ṡ = v/|P'(s)|`` (the material passes the point at ``v``, towards ``s = 0``
+    for ``v > 0``: a winch reeling in the part ``s > s(t)``); ``force=F`` (N) pushes the material
+    along ``+P'`` with ``F`` (plus friction). Both integrators, both resolutions; with
+    ``friction=0`` and no drive the step is exactly the frictionless one. Curves only.
+    """
+
+    def _init_slide(self, friction: Any, speed: Any, force: Any) -> None:
+        self._friction = _friction(friction)
+        self._speed = None if speed is None else _number("speed", speed)
+        self._drive_force = None if force is None else _number("force", force)
+        if speed is not None and force is not None:
+            raise ValueError("force: give speed or force, not both")
+        if self._friction or speed is not None or force is not None:
+            for body in self._slide_bodies():
+                if isinstance(body, Surface):
+                    raise ValueError(
+                        "friction: only free parameters on a curve have friction or a drive"
+                        " (not on a surface)"
+                    )
+
+    def _slide_bodies(self) -> list[Any]:
+        return self._bodies()
+
+    def _attach_slide(self, core: Any, ident: int) -> int:
+        """Configure friction and drive of a just-created constraint (removed again on error,
+        so a refused value leaves the world as it was)."""
+        try:
+            if getattr(self, "_friction", 0.0):
+                core.set_friction(ident, self._friction)
+            speed, force = getattr(self, "_speed", None), getattr(self, "_drive_force", None)
+            if speed is not None or force is not None:
+                core.set_drive(ident, speed, force)
+        except Exception:
+            core.remove_constraint(ident)
+            raise
+        return ident
+
+    @property
+    def friction(self) -> float:
+        """Coulomb friction μ ≥ 0 at the free parameters (0: frictionless). Assignable."""
+        if self._world is None:
+            return float(getattr(self, "_friction", 0.0))
+        return float(self._info().get("friction", 0.0))
+
+    @friction.setter
+    def friction(self, value: float) -> None:
+        mu = _friction(value)
+        if self._world is not None:
+            self._world._core.set_friction(self._id, mu)
+        self._friction = mu
+
+    @property
+    def speed(self) -> float | None:
+        """The drive speed (m/s along the curve, ``ṡ = speed/|P'(s)|``), or None. Assigning a
+        number replaces a force drive; None switches the speed drive off."""
+        if self._world is None:
+            return getattr(self, "_speed", None)
+        v = self._info().get("speed")
+        return None if v is None else float(v)
+
+    @speed.setter
+    def speed(self, value: float | None) -> None:
+        v = None if value is None else _number("speed", value)
+        if self._world is not None:
+            force = None if v is not None else self.drive_force
+            self._world._core.set_drive(self._id, v, force)
+        self._speed = v
+        if v is not None:
+            self._drive_force = None
+
+    @property
+    def drive_force(self) -> float | None:
+        """The drive force (N, pushing the material along ``+P'``), or None (the ``force=``
+        argument; ``.force`` is the constraint force read-out). Assigning a number replaces a
+        speed drive; None switches the force drive off."""
+        if self._world is None:
+            return getattr(self, "_drive_force", None)
+        f = self._info().get("drive_force")
+        return None if f is None else float(f)
+
+    @drive_force.setter
+    def drive_force(self, value: float | None) -> None:
+        f = None if value is None else _number("force", value)
+        if self._world is not None:
+            speed = None if f is not None else self.speed
+            self._world._core.set_drive(self._id, speed, f)
+        self._drive_force = f
+        if f is not None:
+            self._speed = None
+
+    @property
+    def stuck(self) -> list[bool]:
+        """Per free parameter: held by friction now (empty without friction or drive)."""
+        return [bool(x) for x in self._info().get("stuck", [])]
+
+    @property
+    def normal_force(self) -> list[float]:
+        """Per free parameter: ``f_n`` (N) of the last step (friction only)."""
+        return [float(x) for x in self._info().get("normal_force", [])]
+
+    @property
+    def tangential_force(self) -> list[float]:
+        """Per free parameter: ``f_t`` (N, along ``+P'``) the ring applied in the last step."""
+        return [float(x) for x in self._info().get("tangential_force", [])]
 
     @property
     def on_exit(self) -> str:
@@ -190,6 +303,14 @@ def _kink(value: Any) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise TypeError(f"kink: expected True or False, got {type(value).__name__}")
     return bool(value)
+
+
+def _friction(value: Any) -> float:
+    """``friction``: a finite number ≥ 0."""
+    mu = _number("friction", value)
+    if not np.isfinite(mu) or mu < 0.0:
+        raise ValueError(f"friction: expected a finite number >= 0, got {mu!r}")
+    return mu
 
 
 def _on_exit(value: Any) -> str:
@@ -289,10 +410,14 @@ class SlidingPoint(_Targeted, _Sliding):
         on_exit: str = "release",
         uv: ArrayLike | None = None,
         kink: bool = False,
+        friction: float = 0.0,
+        speed: float | None = None,
+        force: float | None = None,
     ):
         super().__init__()
         self.curve = _body("curve", curve)
         self._target = _vec3("target", target)
+        self._init_slide(friction, speed, force)
         start = _uv(self.curve, s, uv, required=False)
         if isinstance(self.curve, Surface):
             self._initial = [] if start is None else list(start)
@@ -316,7 +441,7 @@ class SlidingPoint(_Targeted, _Sliding):
         ident = core.add_sliding_point(self.curve._id, s, self._target, self._on_exit)
         if self.kink:
             core.set_kink(ident, True)
-        return ident
+        return self._attach_slide(core, ident)
 
     @property
     def uv(self) -> tuple[float, float] | None:
@@ -341,18 +466,29 @@ class SlidingPoint(_Targeted, _Sliding):
 class RunningKnot(_Sliding):
     """Slipknot (paper §6, fig. 3): ``P(s(t)) = P(anchor)``; ``s`` is free, ``anchor`` fixed."""
 
-    def __init__(self, curve: Curve, s: float, anchor: float, on_exit: str = "release"):
+    def __init__(
+        self,
+        curve: Curve,
+        s: float,
+        anchor: float,
+        on_exit: str = "release",
+        friction: float = 0.0,
+        speed: float | None = None,
+        force: float | None = None,
+    ):
         super().__init__()
         self.curve = _curve("curve", curve)
         self._initial = [_number("s", s)]
         self.anchor = _number("anchor", anchor)
         self._on_exit = _on_exit(on_exit)
+        self._init_slide(friction, speed, force)
 
     def _bodies(self) -> list[Curve]:
         return [self.curve]
 
     def _attach(self, core: Any) -> int:
-        return core.add_running_knot(self.curve._id, self._initial[0], self.anchor, self._on_exit)
+        ident = core.add_running_knot(self.curve._id, self._initial[0], self.anchor, self._on_exit)
+        return self._attach_slide(core, ident)
 
     @property
     def s(self) -> float:
@@ -363,17 +499,28 @@ class RunningKnot(_Sliding):
 class DoubleSliding(_Sliding):
     """``P(s1(t)) = P(s2(t))`` with both parameters free (paper §6)."""
 
-    def __init__(self, curve: Curve, s1: float, s2: float, on_exit: str = "release"):
+    def __init__(
+        self,
+        curve: Curve,
+        s1: float,
+        s2: float,
+        on_exit: str = "release",
+        friction: float = 0.0,
+        speed: float | None = None,
+        force: float | None = None,
+    ):
         super().__init__()
         self.curve = _curve("curve", curve)
         self._initial = [_number("s1", s1), _number("s2", s2)]
         self._on_exit = _on_exit(on_exit)
+        self._init_slide(friction, speed, force)
 
     def _bodies(self) -> list[Curve]:
         return [self.curve]
 
     def _attach(self, core: Any) -> int:
-        return core.add_double_sliding(self.curve._id, *self._initial, self._on_exit)
+        ident = core.add_double_sliding(self.curve._id, *self._initial, self._on_exit)
+        return self._attach_slide(core, ident)
 
     s1 = property(lambda self: self._free()[0], doc="First free parameter.")
     s2 = property(lambda self: self._free()[1], doc="Second free parameter.")
@@ -461,12 +608,16 @@ class Link(_Sliding):
         slide_a: bool = False,
         slide_b: bool = False,
         on_exit: str = "release",
+        friction: float = 0.0,
+        speed: float | None = None,
+        force: float | None = None,
     ):
         super().__init__()
         self.a, self.b = _body("a", a), _body("b", b)
         self.at_a, self.at_b = _at("at_a", self.a, at_a), _at("at_b", self.b, at_b)
         self.slide = (bool(slide_a), bool(slide_b))
         self._on_exit = _on_exit(on_exit)
+        self._init_slide(friction, speed, force)
         self._initial = []
         for body, at, free in ((self.a, self.at_a, slide_a), (self.b, self.at_b, slide_b)):
             if free:
@@ -475,8 +626,11 @@ class Link(_Sliding):
     def _bodies(self) -> list[Any]:
         return [self.a, self.b]
 
+    def _slide_bodies(self) -> list[Any]:
+        return [b for b, free in zip((self.a, self.b), self.slide) if free]
+
     def _attach(self, core: Any) -> int:
-        return core.add_link(
+        ident = core.add_link(
             self.a._id,
             self.at_a,
             self.slide[0],
@@ -485,6 +639,7 @@ class Link(_Sliding):
             self.slide[1],
             self._on_exit,
         )
+        return self._attach_slide(core, ident)
 
 
 class Suture(Link):
@@ -499,6 +654,9 @@ class Suture(Link):
         uv: ArrayLike,
         s: float | None = None,
         on_exit: str = "release",
+        friction: float = 0.0,
+        speed: float | None = None,
+        force: float | None = None,
     ):
         if not isinstance(thread, Curve):
             raise TypeError(f"thread: expected a Curve, got {type(thread).__name__}")
@@ -512,7 +670,17 @@ class Suture(Link):
             p = tissue.evaluate(hole)
             ss_ = np.linspace(0.0, 1.0, 2001)
             s = float(ss_[np.argmin(np.linalg.norm(thread.evaluate(ss_) - p, axis=1))])
-        super().__init__(thread, tissue, s, hole, slide_a=True, on_exit=on_exit)
+        super().__init__(
+            thread,
+            tissue,
+            s,
+            hole,
+            slide_a=True,
+            on_exit=on_exit,
+            friction=friction,
+            speed=speed,
+            force=force,
+        )
 
     @property
     def s(self) -> float:

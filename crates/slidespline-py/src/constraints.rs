@@ -49,6 +49,15 @@ pub fn info<'py>(py: Python<'py>, w: &World, id: usize) -> PyResult<Bound<'py, P
         Kind::SlidingPoint | Kind::DoubleSliding | Kind::SurfaceSlidingPoint => {}
     }
     free_dict(&d, &w.constraint_free_vars(id).map_err(py_err)?)?;
+    // Friction and drive at the free parameters (issue 10, `constraint/slide.rs`).
+    use slidespline::constraint::slide::Drive;
+    let sl = &c.slide;
+    d.set_item("friction", sl.friction)?;
+    d.set_item("speed", if let Drive::Speed(v) = sl.drive { Some(v) } else { None })?;
+    d.set_item("drive_force", if let Drive::Force(f) = sl.drive { Some(f) } else { None })?;
+    d.set_item("stuck", sl.vars.iter().map(|v| v.stuck).collect::<Vec<_>>())?;
+    d.set_item("normal_force", sl.vars.iter().map(|v| v.normal).collect::<Vec<_>>())?;
+    d.set_item("tangential_force", sl.vars.iter().map(|v| v.tangential).collect::<Vec<_>>())?;
     Ok(d)
 }
 

@@ -454,6 +454,16 @@ impl World {
     fn set_kink(&mut self, id: usize, on: bool) -> PyResult<()> {
         self.inner.set_kink(cid(id), on).map_err(py_err)
     }
+    /// Friction μ at a constraint's free parameters (issue 10).
+    fn set_friction(&mut self, id: usize, mu: f64) -> PyResult<()> {
+        self.inner.set_friction(cid(id), mu).map_err(py_err)
+    }
+    /// Drive a constraint's free parameters: `speed` (m/s) or `force` (N), or neither (off).
+    #[pyo3(signature = (id, speed=None, force=None))]
+    fn set_drive(&mut self, id: usize, speed: Option<f64>, force: Option<f64>) -> PyResult<()> {
+        let drive = slidespline::constraint::slide::drive_of(speed, force).map_err(py_err)?;
+        self.inner.set_drive(cid(id), drive).map_err(py_err)
+    }
     fn kink(&self, id: usize) -> PyResult<bool> {
         self.inner.kink(cid(id)).map_err(py_err)
     }
@@ -512,8 +522,7 @@ impl World {
         list.into_iter().map(|c| crate::obstacles::contact_dict(py, c)).collect()
     }
     fn constraint_force(&self, id: usize) -> PyResult<[f64; 3]> {
-        self.inner.constraint(cid(id)).map_err(py_err)?;
-        Ok(self.inner.contacts().constraint_force(cid(id)))
+        self.inner.constraint_force(cid(id)).map_err(py_err)
     }
     #[getter]
     fn contact_subdivisions(&self) -> usize {

@@ -16,7 +16,7 @@
 
 use crate::arena::Arena;
 use crate::body::{BodySet, Scratch};
-use crate::constraint::ConstraintSet;
+use crate::constraint::{slide, ConstraintSet};
 use crate::contact::ContactSet;
 use crate::force::{self, probe::Probe};
 use crate::guard;
@@ -75,7 +75,10 @@ pub fn step(
     ws: &mut Workspace,
 ) -> Option<Vec<ConstraintId>> {
     let inv_tau = 1.0 / settings.tau();
-    // 0. Kink knots follow the rings (issue 15).
+    // 0. Friction and drive at sliding points (issue 10): stuck and speed-driven parameters
+    // are held at their rates.
+    slide::before_step(set, bodies);
+    // Kink knots follow the rings (issue 15).
     set.kink_wraps(&mut ws.wraps);
     if !ws.wraps.is_empty()
         || bodies.as_slice().iter().any(|b| matches!(b, crate::body::Body::Curve(c) if !c.kinks().is_empty()))
@@ -96,6 +99,8 @@ pub fn step(
     // 2. Constraint rows (eq. 8–10); frames that follow a surface are re-read first.
     set.update_moving_frames(bodies);
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
+    // The rings' known tangential forces (force drive, sliding friction) join B.
+    slide::apply_forces(set, &ws.rows, &mut ws.forces);
     if settings.integrator == Integrator::Implicit {
         return implicit_stages(bodies, set, probes, contacts, settings, ws);
     }
@@ -122,6 +127,7 @@ pub fn step(
     );
     let inv_tau2 = 1.0 / (settings.tau() * settings.tau());
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), inv_tau2);
+    slide::after_solve(set, &ws.rows, &ws.sol, 1.0);
     // 5. Integrate into spare buffers; commit only if finite.
     let h = settings.timestep();
     if !explicit::advance(bodies, set.free(), &ws.sol, h, &mut ws.spare, &mut ws.free_out) {
@@ -130,8 +136,9 @@ pub fn step(
     explicit::commit(bodies, &mut ws.spare);
     ws.steps += 1;
     ws.work = guard::target_work(set, &ws.rows, &ws.sol.lambda, 1.0, inv_tau * inv_tau, &mut ws.targets, ws.steps);
-    // 6. Domain exit (paper §8).
+    // 6. Domain exit (paper §8); a slipping ring whose lace stopped catches it.
     integrator::exit(set.free_mut(), &ws.free_out);
+    slide::after_step(set);
     Some(std::mem::take(&mut ws.sol.conflicts))
 }
 
@@ -152,6 +159,7 @@ fn implicit_stages(
     if iterations == 1 {
         ws.implicit.newton.history.clear();
         implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
+        slide::implicit_rhs(&mut ws.rows, set.free());
         implicit_solve(bodies, set, contacts, settings, ws);
     } else {
         // Newton on backward Euler (integrator/implicit/newton.rs): iteration 0 is the
@@ -169,8 +177,12 @@ fn implicit_stages(
                 ws.implicit.newton = newton;
                 set.update_moving_frames(bodies);
                 rows::assemble(bodies, set, &ws.forces, 1.0 / settings.tau(), &mut ws.rows, &mut ws.asm);
+                slide::apply_forces(set, &ws.rows, &mut ws.forces);
             }
             ws.implicit.newton.prepare(&mut ws.rows, set.free(), settings.solver, h, beta, k == 0);
+            if k == 0 {
+                slide::implicit_rhs(&mut ws.rows, set.free());
+            }
             implicit_solve(bodies, set, contacts, settings, ws);
             let norm = ws.implicit.newton.record(&ws.sol, set.free(), settings.solver, h);
             if !norm.is_finite() || norm < settings.newton_tolerance() {
@@ -179,6 +191,7 @@ fn implicit_stages(
         }
         ws.implicit.newton.end(bodies, set.free_mut());
     }
+    slide::after_solve(set, &ws.rows, &ws.sol, 1.0 / h);
     if !implicit::advance(bodies, set.free(), &ws.sol, settings.solver, h, &mut ws.spare, &mut ws.free_out) {
         return None;
     }
@@ -186,6 +199,7 @@ fn implicit_stages(
     ws.steps += 1;
     ws.work = guard::target_work(set, &ws.rows, &ws.sol.lambda, 1.0 / h, (beta / h).powi(2), &mut ws.targets, ws.steps);
     integrator::exit(set.free_mut(), &ws.free_out);
+    slide::after_step(set);
     Some(std::mem::take(&mut ws.sol.conflicts))
 }
 

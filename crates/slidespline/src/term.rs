@@ -123,12 +123,16 @@ pub struct FreeVar {
     /// True while it is held at an end under [`OnExit::Clamp`]: it then acts as a fixed
     /// parameter, until the constraint force on it points back into `[0, 1]`.
     pub pinned: bool,
+    /// True while friction holds it (stuck: `σ̇ = 0`) or a speed drive prescribes `σ̇`
+    /// ([`crate::constraint::slide`]): like a pinned one it has no `Ls` column, but it moves
+    /// at its rate `σ̇`.
+    pub held: bool,
 }
 
 impl FreeVar {
     /// A free variable at rest at `value` on `body`.
     pub fn new(body: BodyId, value: f64, on_exit: OnExit) -> Self {
-        FreeVar { body, value, velocity: 0.0, on_exit, exited: false, pinned: false }
+        FreeVar { body, value, velocity: 0.0, on_exit, exited: false, pinned: false, held: false }
     }
 }
 

@@ -288,6 +288,25 @@ impl World {
         self.guard.reset();
         self.constraints.set_kink(id, on)
     }
+    /// Friction `μ` at the free parameters of a constraint ([`crate::constraint::slide`]).
+    pub fn set_friction(&mut self, id: ConstraintId, mu: f64) -> Result<()> {
+        self.guard.reset();
+        self.constraints.set_friction(id, &self.bodies, mu)
+    }
+    /// Drive the free parameters of a constraint: a speed (m/s) or a force (N) along the curve
+    /// ([`crate::constraint::slide`]).
+    pub fn set_drive(&mut self, id: ConstraintId, drive: crate::constraint::slide::Drive) -> Result<()> {
+        self.guard.reset();
+        self.constraints.set_drive(id, &self.bodies, drive)
+    }
+    /// The force (N) a constraint applied to its first body in the last step: the solved
+    /// multiplier's part and the known part of friction and drive ([`crate::constraint::slide`]).
+    pub fn constraint_force(&self, id: ConstraintId) -> Result<[f64; 3]> {
+        let c = self.constraints.get(id)?;
+        let f = self.contacts.constraint_force(id);
+        let a = c.slide.applied;
+        Ok([f[0] + a[0], f[1] + a[1], f[2] + a[2]])
+    }
     /// Whether the curve may kink at this constraint.
     pub fn kink(&self, id: ConstraintId) -> Result<bool> {
         Ok(self.constraints.get(id)?.kink)

@@ -29,6 +29,7 @@ pub mod fixed_control_point;
 pub mod fixed_point;
 pub mod link;
 pub mod running_knot;
+pub mod slide;
 pub mod sliding_point;
 pub mod tangent_sliding;
 
@@ -143,6 +144,8 @@ pub struct Constraint {
     /// The curve may kink here: springs that straddle the point are measured through it
     /// ([`crate::force::kink`]); curve sliding and fixed points only.
     pub kink: bool,
+    /// Friction and drive of its free parameters ([`slide`]).
+    pub slide: slide::Slide,
 }
 
 impl Constraint {

@@ -71,6 +71,7 @@ impl ConstraintSet {
             enabled: true,
             owns: ids,
             kink: false,
+            slide: Default::default(),
         }))
     }
 
@@ -199,6 +200,31 @@ impl ConstraintSet {
             return Err(Error::arg("kink", "a point that kinks must hold all three axes (axes = \"xyz\")"));
         }
         c.kink = on;
+        Ok(())
+    }
+    /// The constraints and the free variables, both mutable ([`super::slide`]).
+    pub(crate) fn parts_mut(&mut self) -> (&mut Arena<Constraint>, &mut FreeVars) {
+        (&mut self.constraints, &mut self.free)
+    }
+    /// Friction `μ` at the free parameters of a constraint (issue 10, [`super::slide`]).
+    pub fn set_friction(&mut self, id: ConstraintId, bodies: &BodySet, mu: f64) -> Result<()> {
+        let mu = super::slide::check_friction(mu)?;
+        super::slide::check_curve_free(self.get(id)?, &self.free, bodies, "friction")?;
+        let c = self.constraints.get_mut(id.0).expect("live");
+        c.slide.friction = mu;
+        super::slide::reconfigure(c, &mut self.free);
+        Ok(())
+    }
+    /// The drive of the free parameters of a constraint ([`super::slide`]).
+    pub fn set_drive(&mut self, id: ConstraintId, bodies: &BodySet, drive: super::slide::Drive) -> Result<()> {
+        let arg = match drive {
+            super::slide::Drive::Force(_) => "force",
+            _ => "speed",
+        };
+        super::slide::check_curve_free(self.get(id)?, &self.free, bodies, arg)?;
+        let c = self.constraints.get_mut(id.0).expect("live");
+        c.slide.drive = drive;
+        super::slide::reconfigure(c, &mut self.free);
         Ok(())
     }
     /// The rings of the active constraints with `kink` on: curve, parameter, target (O(c)).

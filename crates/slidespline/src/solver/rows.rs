@@ -221,9 +221,10 @@ pub fn assemble(
                 g.accel_raw.push(accel);
             }
         }
-        // A pinned parameter acts as a fixed one: no Ls column, no σ̈.
+        // A pinned parameter acts as a fixed one: no Ls column, no σ̈ (so does one held by
+        // friction or driven at a prescribed rate, `crate::constraint::slide`).
         for (j, &f) in g.free.iter().enumerate() {
-            if free.get(f.0).is_some_and(|v| v.pinned) {
+            if free.get(f.0).is_some_and(|v| v.pinned || v.held) {
                 let col: Vec<f64> = (0..g.raw).map(|r| g.ls[r * nf + j]).collect();
                 for r in 0..g.raw {
                     g.ls[r * nf + j] = 0.0;

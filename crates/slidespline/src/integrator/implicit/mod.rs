@@ -521,6 +521,8 @@ pub fn advance(
         let f = free.get(id.0).expect("live free variable");
         let v = match solver {
             SolverKind::Epsilon => f.velocity + val,
+            // A held parameter (no Ls column) keeps its prescribed rate.
+            SolverKind::Exact if f.held => f.velocity,
             SolverKind::Exact => val,
         };
         let x = f.value + h * v;

@@ -188,8 +188,10 @@ impl Newton {
             }
         }
         for &(id, val) in &sol.sigma_acc {
+            let f = free.get(id.0).expect("live free variable");
             let rate = match solver {
-                SolverKind::Epsilon => free.get(id.0).expect("live free variable").velocity + val,
+                SolverKind::Epsilon => f.velocity + val,
+                SolverKind::Exact if f.held => f.velocity,
                 SolverKind::Exact => val,
             };
             step = step.max((rate - self.sigma_rate(id)).abs());

@@ -1,0 +1,367 @@
+//! Friction and drive at sliding points (issue 10): a [`Slide`] on any constraint whose free
+//! parameters are on curves (a sliding point, a running knot, a double sliding point, a link or
+//! suture with a sliding thread).
+//!
+//! **Forces.** The constraint force on the curve is the multiplier `Λ` of the constraint's rows
+//! (`Σ_r Λ_r d_r`, the force [`crate::contact::ContactSet::constraint_force`] reports). For a
+//! free parameter `σ_j` with column `c_j = ∂g/∂σ_j = D · (±P'(σ_j))` (eq. 9) write
+//! `t_j = c_j / |c_j|` (the unit tangent in the rows' frame) and split
+//!
+//! ```text
+//! f_t = Λ · t_j          (along the curve, N)        f_n = |Λ − f_t t_j|   (normal, N)
+//! ```
+//!
+//! A frictionless ring has `f_t = 0` (system 12: `Lsᵀ Λ = 0`; eq. 13: `ε σ̈ = Lsᵀ Λ`). With
+//! `friction = μ` the ring may push along the curve, `|f_t| ≤ μ f_n` (Coulomb):
+//!
+//! * **stick**: the free parameter follows the material point, `σ̇_j = 0` (held: the column
+//!   `c_j` is dropped from the rows as for a parameter clamped at an end, so `Λ` gets a
+//!   tangential part). After the solve, `|f_t| > μ f_n` breaks it loose; the slip direction is
+//!   `sign f_t` (the way `σ` would go if released).
+//! * **slip**: the column is back, and the ring applies the Coulomb force along the curve,
+//!   `f_t = μ f_n · sign σ̇_j` (first step: the stick direction), as a known part
+//!   `Λ_f = f_t t_j` of the multiplier added to the bodies' forces `B += Lᵀ Λ_f`; the solve then
+//!   keeps `Lsᵀ Λ = 0` for the rest (`ε σ̈ = Lsᵀ Λ` with `epsilon`), so the total
+//!   `Λ + Λ_f` has exactly the tangential part `f_t`. `f_n` is the **previous step's** (the
+//!   friction force is explicit in the normal force, as for the obstacles' slipping contacts).
+//!   When `σ̇_j` turns against (or to) zero from its slip direction at the end of a step, the
+//!   ring catches the lace: `σ̇_j = 0`, stick.
+//!
+//! `σ̇ > 0` means the material passes the ring towards `s = 0` (the ring moves towards
+//! `s = 1`), so friction on the material is `+μ f_n t` then: it opposes the material's motion.
+//!
+//! **Drive.** `speed = v` (m/s): the parameter is held at the prescribed rate
+//! `σ̇ = v / |P'(σ)|` (the material passes the ring at `v`, towards `s = 0` for `v > 0`; the
+//! explicit rows' `E` carries the `σ̇` terms of eq. 10, the implicit ones' `e` gets
+//! `− c_j σ̇_j`); friction has nothing to do then. `force = F` (N): the ring pushes the
+//! material with `F t_j` (a known `Λ_f`, as for slip), with friction on top when `μ > 0`.
+//!
+//! Works the same for both integrators (the implicit step's `Λ` are impulses: `f = Λ / h`) and
+//! both resolutions. With `friction = 0` and no drive nothing here runs: the step is the
+//! frictionless one bit for bit.
+
+use super::{Constraint, ConstraintSet};
+use crate::body::{Body, BodySet};
+use crate::error::{self, Error, Result};
+use crate::solver::{Group, Rows, Solution};
+use crate::term::FreeVars;
+
+/// `|f_t| ≤ μ f_n (1 + STICK_REL)` sticks (round-off of the solve).
+pub const STICK_REL: f64 = 1e-9;
+
+/// A drive of the free parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Drive {
+    /// None.
+    #[default]
+    None,
+    /// The material passes the ring at this speed (m/s), towards `s = 0` when positive.
+    Speed(f64),
+    /// The ring pushes the material along `+P'` with this force (N).
+    Force(f64),
+}
+
+/// The stick/slip state of one free parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct VarSlide {
+    /// Held by friction (`σ̇ = 0`).
+    pub stuck: bool,
+    /// While slipping: the sign of `σ̇` friction opposes.
+    pub dir: f64,
+    /// `f_n` of the last step (N).
+    pub normal: f64,
+    /// `f_t` of the last step (N, along `t_j`).
+    pub tangential: f64,
+    /// Broke loose in this step's solve (it slips from the next step on).
+    pub broke: bool,
+}
+
+/// Friction and drive of one constraint's free parameters.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Slide {
+    /// `μ ≥ 0`.
+    pub friction: f64,
+    /// The drive.
+    pub drive: Drive,
+    /// One per owned free variable (empty while off).
+    pub vars: Vec<VarSlide>,
+    /// The known part `Σ_r Λ_f,r d_r` of the constraint force applied in the last step (N).
+    pub applied: [f64; 3],
+}
+
+impl Slide {
+    /// Whether anything here acts.
+    pub fn is_on(&self) -> bool {
+        self.friction > 0.0 || self.drive != Drive::None
+    }
+    fn speed(&self) -> Option<f64> {
+        match self.drive {
+            Drive::Speed(v) => Some(v),
+            _ => None,
+        }
+    }
+    fn push(&self) -> f64 {
+        match self.drive {
+            Drive::Force(f) => f,
+            _ => 0.0,
+        }
+    }
+}
+
+/// Refuse friction or a drive (`arg`) on a constraint without free parameters of its own on a
+/// curve.
+pub(crate) fn check_curve_free(c: &Constraint, free: &FreeVars, bodies: &BodySet, arg: &str) -> Result<()> {
+    if c.owns.is_empty() {
+        return Err(Error::arg(arg, format!("a {} has no free parameter of its own", c.kind.name())));
+    }
+    for f in &c.owns {
+        let v = free.get(f.0).expect("live free variable");
+        if !matches!(bodies.get(v.body), Ok(Body::Curve(_))) {
+            return Err(Error::arg(arg, "only free parameters on a curve have friction or a drive (not on a surface)"));
+        }
+    }
+    Ok(())
+}
+
+/// `μ`, checked.
+pub(crate) fn check_friction(mu: f64) -> Result<f64> {
+    error::non_negative("friction", mu)
+}
+
+/// A drive, checked: `speed` and `force` finite, not both.
+pub fn drive_of(speed: Option<f64>, force: Option<f64>) -> Result<Drive> {
+    match (speed, force) {
+        (Some(_), Some(_)) => Err(Error::arg("force", "give speed or force, not both")),
+        (Some(v), None) => Ok(Drive::Speed(error::finite("speed", v)?)),
+        (None, Some(f)) => Ok(Drive::Force(error::finite("force", f)?)),
+        (None, None) => Ok(Drive::None),
+    }
+}
+
+/// Put the per-variable state in line with a new configuration: a parameter at rest starts
+/// stuck, a moving one slipping; nothing is held without friction or a speed drive.
+pub(crate) fn reconfigure(c: &mut Constraint, free: &mut FreeVars) {
+    let on = c.slide.is_on();
+    c.slide.vars.resize(if on { c.owns.len() } else { 0 }, VarSlide::default());
+    for (k, f) in c.owns.iter().enumerate() {
+        let v = free.get_mut(f.0).expect("live free variable");
+        v.held = false;
+        if let Some(s) = c.slide.vars.get_mut(k) {
+            s.stuck = v.velocity == 0.0;
+            s.dir = v.velocity.signum();
+        }
+    }
+    if !on {
+        c.slide.applied = [0.0; 3];
+    }
+}
+
+/// Stage 0: mark the held parameters and set their rates (stuck: 0; speed drive: `v/|P'|`).
+pub(crate) fn before_step(set: &mut ConstraintSet, bodies: &BodySet) {
+    let active: Vec<_> = set.iter().filter(|(_, c)| c.slide.is_on()).map(|(id, _)| id).collect();
+    for id in active {
+        let on = set.is_active(id).unwrap_or(false);
+        let (cons, free) = set.parts_mut();
+        let c = cons.get_mut(id.0).expect("live");
+        for (k, f) in c.owns.iter().enumerate() {
+            let v = free.get_mut(f.0).expect("live free variable");
+            v.held = false;
+            if !on || v.pinned || v.exited {
+                continue;
+            }
+            if let Some(speed) = c.slide.speed() {
+                let Ok(Body::Curve(curve)) = bodies.get(v.body) else { continue };
+                let d = curve.eval(v.value, 1);
+                let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                v.held = true;
+                v.velocity = if norm > 0.0 { speed / norm } else { 0.0 };
+            } else if c.slide.friction > 0.0 && c.slide.vars[k].stuck {
+                v.held = true;
+                v.velocity = 0.0;
+            }
+        }
+    }
+}
+
+/// The column `c_j` on rows `r0..r0 + n` of a group (from `Ls`, or the kept column of a held
+/// or pinned parameter), its norm.
+fn column(g: &Group, j: usize, r0: usize, n: usize, out: &mut [f64; 3]) -> f64 {
+    let nf = g.free.len();
+    let kept = g.pinned.iter().find(|(k, _)| *k == j).map(|(_, col)| col);
+    for (r, o) in out.iter_mut().enumerate().take(n) {
+        *o = match kept {
+            Some(col) => col[r0 + r],
+            None => g.ls[(r0 + r) * nf + j],
+        };
+    }
+    out[..n].iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// After the rows: the known tangential forces (force drive, sliding friction) into `B`
+/// (`B += Lᵀ Λ_f`), and into each constraint's `slide.applied`.
+pub(crate) fn apply_forces(set: &mut ConstraintSet, rows: &Rows, forces: &mut [Vec<[f64; 3]>]) {
+    let mut applied = Vec::new();
+    for g in &rows.groups {
+        let w3 = 3 * g.terms.len();
+        let (mut r0, mut t0) = (0, 0);
+        for &id in &g.constraints {
+            let Ok(c) = set.get(id) else { continue };
+            let n = c.dirs.len();
+            if c.slide.is_on() && c.slide.speed().is_none() && n <= 3 {
+                let mut lam_f = [0.0; 3];
+                for (k, f) in c.owns.iter().enumerate() {
+                    let Some(j) = g.free.iter().position(|x| x == f) else { continue };
+                    let v = set.free().get(f.0).expect("live free variable");
+                    if v.pinned || v.exited {
+                        continue;
+                    }
+                    let s = &c.slide.vars[k];
+                    let mut alpha = c.slide.push();
+                    if c.slide.friction > 0.0 && !s.stuck {
+                        alpha += c.slide.friction * s.normal * s.dir;
+                    }
+                    let mut col = [0.0; 3];
+                    let norm = column(g, j, r0, n, &mut col);
+                    if alpha == 0.0 || norm == 0.0 {
+                        continue;
+                    }
+                    for r in 0..n {
+                        lam_f[r] += alpha * col[r] / norm;
+                    }
+                }
+                // B += C_rawᵀ Λ_f on the constraint's own terms.
+                for (k, _) in c.terms.iter().enumerate() {
+                    let td = &rows.terms[g.terms[t0 + k]];
+                    let fb = &mut forces[td.body.index()];
+                    let mut fx = [0.0; 3];
+                    for (r, l) in lam_f.iter().enumerate().take(n) {
+                        for (a, x) in fx.iter_mut().enumerate() {
+                            *x += l * g.c_raw[(r0 + r) * w3 + 3 * (t0 + k) + a];
+                        }
+                    }
+                    for i in 0..td.len {
+                        for a in 0..3 {
+                            fb[td.idx[i]][a] += td.w[i] * fx[a];
+                        }
+                    }
+                }
+                let sign = c.terms.first().map_or(1.0, |t| t.sign);
+                let mut out = [0.0; 3];
+                for (r, d) in c.dirs.iter().enumerate() {
+                    for a in 0..3 {
+                        out[a] += sign * lam_f[r] * d[a];
+                    }
+                }
+                applied.push((id, out));
+            }
+            r0 += n;
+            t0 += c.terms.len();
+        }
+    }
+    let ids: Vec<_> = set.iter().filter(|(_, c)| c.slide.is_on()).map(|(id, _)| id).collect();
+    let (cons, _) = set.parts_mut();
+    for id in ids {
+        let c = cons.get_mut(id.0).expect("live");
+        c.slide.applied = applied.iter().find(|(k, _)| *k == id).map_or([0.0; 3], |(_, f)| *f);
+    }
+}
+
+/// The implicit step's first right-hand side: a held parameter's rate enters the position-level
+/// row `L v⁺ + c_j σ̇_j = −β g/h` as `e −= c_j σ̇_j` (its column is not in `Ls`).
+pub(crate) fn implicit_rhs(rows: &mut Rows, free: &FreeVars) {
+    for g in &mut rows.groups {
+        for (j, col) in &g.pinned {
+            let v = free.get(g.free[*j].0).expect("live free variable");
+            if v.held && v.velocity != 0.0 {
+                for (e, c) in g.e_raw.iter_mut().zip(col) {
+                    *e -= c * v.velocity;
+                }
+            }
+        }
+    }
+}
+
+/// After the solve: `f_n`, `f_t` of every parameter with friction or a drive, and the stick
+/// test (`scale` turns `λ` into N: 1, or `1/h` for the implicit step's impulses).
+pub(crate) fn after_solve(set: &mut ConstraintSet, rows: &Rows, sol: &Solution, scale: f64) {
+    let mut updates = Vec::new();
+    for g in &rows.groups {
+        let any = g.constraints.iter().any(|id| set.get(*id).is_ok_and(|c| c.slide.is_on()));
+        if !any {
+            continue;
+        }
+        let lam = g.raw_lambda(&sol.lambda[g.row0..g.row0 + g.nrows]);
+        let mut r0 = 0;
+        for &id in &g.constraints {
+            let Ok(c) = set.get(id) else { continue };
+            let n = c.dirs.len();
+            if c.slide.is_on() && n <= 3 {
+                for (k, f) in c.owns.iter().enumerate() {
+                    let Some(j) = g.free.iter().position(|x| x == f) else { continue };
+                    let mut col = [0.0; 3];
+                    let norm = column(g, j, r0, n, &mut col);
+                    if norm == 0.0 {
+                        continue;
+                    }
+                    let mut l = [0.0; 3];
+                    for r in 0..n {
+                        l[r] = scale * lam[r0 + r];
+                    }
+                    let ft: f64 = (0..n).map(|r| l[r] * col[r] / norm).sum();
+                    let fn2: f64 = (0..n).map(|r| (l[r] - ft * col[r] / norm).powi(2)).sum();
+                    updates.push((id, k, ft, fn2.sqrt()));
+                }
+            }
+            r0 += n;
+        }
+    }
+    let (cons, free) = set.parts_mut();
+    for (id, k, ft, fnorm) in updates {
+        let c = cons.get_mut(id.0).expect("live");
+        let (mu, push, driven) = (c.slide.friction, c.slide.push(), c.slide.speed().is_some());
+        let held = free.get(c.owns[k].0).is_some_and(|v| v.held || v.pinned);
+        let s = &mut c.slide.vars[k];
+        s.normal = fnorm;
+        if driven || mu == 0.0 {
+            // The winch's pull (speed drive), or the force drive alone.
+            s.tangential = ft + push;
+        } else if s.stuck {
+            s.tangential = ft + push;
+            if held && ft.abs() > mu * fnorm * (1.0 + STICK_REL) {
+                s.stuck = false;
+                s.broke = true;
+                s.dir = ft.signum();
+            }
+        } else {
+            s.tangential = ft + push + mu * fnorm * s.dir;
+        }
+    }
+}
+
+/// After the step: a slipping parameter whose rate is no longer along its slip direction is
+/// caught by the ring (`σ̇ = 0`, stuck); a slipping one keeps `dir = sign σ̇`.
+pub(crate) fn after_step(set: &mut ConstraintSet) {
+    let ids: Vec<_> = set.iter().filter(|(_, c)| c.slide.friction > 0.0).map(|(id, _)| id).collect();
+    let (cons, free) = set.parts_mut();
+    for id in ids {
+        let c = cons.get_mut(id.0).expect("live");
+        if c.slide.speed().is_some() {
+            continue;
+        }
+        for (k, f) in c.owns.iter().enumerate() {
+            let v = free.get_mut(f.0).expect("live free variable");
+            let s = &mut c.slide.vars[k];
+            if s.broke {
+                s.broke = false;
+                continue;
+            }
+            if s.stuck || v.pinned || v.exited {
+                continue;
+            }
+            if v.velocity * s.dir <= 0.0 {
+                s.stuck = true;
+                v.velocity = 0.0;
+            }
+        }
+    }
+}
