@@ -31,8 +31,11 @@ from scipy.optimize import brentq
 from tolerance import (
     DRIVE_FORCE_BALANCE,
     EYELET_SLIP_FORCE,
+    MOVED,
+    SCENE_RESIDUAL_TIGHT,
     SLIDE_SHARE_HIGH,
     SLIDE_SHARE_LOW,
+    SLIP_BOUND,
     STICK_BOUND,
     WINCH_RATE,
     assert_close,
@@ -292,3 +295,238 @@ def test_bad_friction_and_drive_are_refused_with_the_argument_named():
         ss.SlidingPoint(surface, uv=(0.5, 0.5), friction=0.3)
     if n is not None:
         assert len(w.constraints) == n + 1
+
+
+# --------------------------------------------------------------------------------------------
+# scene files: the keys friction, speed, force (docs/scenes.md), the shipped winch
+
+SCENE = """
+[world]
+timestep = 1e-3
+gravity = [0.0, 0.0, -9.81]
+
+[[bodies]]
+name = "lace"
+kind = "bspline"
+density = 0.05
+stretch_stiffness = 1000.0
+damping = 2.0
+generator = { type = "line", start = [0.0, 0.0, 0.0], end = [1.0, 0.0, 0.0], n = 12 }
+
+[[constraints]]
+type = "FixedPoint"
+name = "end"
+body = "lace"
+s = 0.0
+
+[[constraints]]
+type = "SlidingPoint"
+name = "eyelet"
+body = "lace"
+s = 0.5
+friction = 0.3
+force = -0.5
+
+[[constraints]]
+type = "RunningKnot"
+name = "knot"
+body = "lace"
+s = 0.9
+anchor = 0.7
+speed = 0.01
+
+[script]
+duration = 0.05
+"""
+
+
+def test_scene_keys_build_save_and_info(tmp_path, capsys):
+    from slidespline.cli import main
+    from slidespline.scene import load_scene, save_scene
+
+    p = tmp_path / "s.toml"
+    p.write_text(SCENE)
+    sc = load_scene(p)
+    eyelet, knot = sc.objects["eyelet"], sc.objects["knot"]
+    assert (eyelet.friction, eyelet.speed, eyelet.drive_force) == (0.3, None, -0.5)
+    assert (knot.friction, knot.speed, knot.drive_force) == (0.0, 0.01, None)
+    sc.advance(0.02)
+    again = load_scene(save_scene(sc, tmp_path / "t.toml"))
+    e2, k2 = again.objects["eyelet"], again.objects["knot"]
+    assert (e2.friction, e2.speed, e2.drive_force) == (0.3, None, -0.5)
+    assert (k2.friction, k2.speed, k2.drive_force) == (0.0, 0.01, None)
+    assert main(["info", str(p)]) == 0
+    out = capsys.readouterr().out
+    assert "friction 0.3, force -0.5 N" in out
+    assert "speed 0.01 m/s" in out
+
+
+@pytest.mark.parametrize(
+    "old, new, keypath, words",
+    [
+        ("friction = 0.3", "friction = -0.3", "constraints[1].friction", ">= 0"),
+        ("friction = 0.3", 'friction = "grippy"', "constraints[1].friction", "a number"),
+        ("force = -0.5", "force = -0.5\nspeed = 1.0", "constraints[1].force", "not both"),
+        ("speed = 0.01", "speed = nan", "constraints[2].speed", "finite"),
+    ],
+)
+def test_scene_keys_are_checked(tmp_path, old, new, keypath, words):
+    from slidespline.scene import SceneError, load_scene
+
+    assert old in SCENE
+    p = tmp_path / "s.toml"
+    p.write_text(SCENE.replace(old, new, 1))
+    with pytest.raises(SceneError) as ei:
+        load_scene(p)
+    msg = str(ei.value)
+    assert f": {keypath}: " in msg and words in msg, msg
+
+
+def test_winch_scene_hoists_the_load():
+    """The shipped winch: from t = 1 s to 3.5 s the rope beyond the winch ring (over the pulley
+    to the load) shortens at the winch's 0.1 m/s within 1 %, and the load rises by > 0.2 m."""
+    from slidespline.scene import load_scene
+
+    sc = load_scene("winch")
+    rope, winch, pulley = sc.bodies["rope"], sc.objects["winch"], sc.objects["pulley"]
+    sc.run(1.0)
+    l0, z0 = free_length(rope, winch.s), float(rope.evaluate(1.0)[2])
+    sc.run(2.5)
+    l1, z1 = free_length(rope, winch.s), float(rope.evaluate(1.0)[2])
+    rate = (l0 - l1) / 2.5
+    print(f"winch scene: reeled at {rate:.5f} m/s, load rose {z1 - z0:.4f} m")
+    assert_close(rate, winch.speed, WINCH_RATE, "reeling rate of the scene (m/s)", relative=True)
+    assert_less(0.2, z1 - z0, "the load rose (m)")
+    assert_less(max(winch.residual, pulley.residual), SCENE_RESIDUAL_TIGHT, "rings residuals (m)")
+
+
+def coulomb_run(world, handle, steps: int, drive=None, slip_law: bool = True) -> dict:
+    """Step one at a time and check Coulomb's law as modelled (constraint/slide.rs) at every
+    step: a parameter stuck before and after a step did not move (bit for bit) and its |f_t|
+    is within μ f_n; one that moved in the step (slipping) got |f_t| = μ f_n' with f_n' the
+    previous step's f_n (or this step's, if that is below half of it: never more) — checked
+    with ``solver="exact"`` only: ``epsilon`` gives the free parameter the inertia ε, whose
+    ε σ̈ adds to f_t (``slip_law=False``). Returns how many parameter-steps were stuck and
+    slipping, and how many of the slipping ones had |f_t| = μ f_n(previous step)."""
+    mu = handle.friction
+    count = {"stuck": 0, "slip": 0, "slip_at_previous_fn": 0}
+    prev_s, prev_stuck = list(handle.free_parameters), list(handle.stuck)
+    prev_fn = list(handle.normal_force)
+    for k in range(steps):
+        if drive is not None:
+            drive(k)
+        world.step(1)
+        s, stuck = list(handle.free_parameters), list(handle.stuck)
+        ft, fn = handle.tangential_force, handle.normal_force
+        for j in range(len(s)):
+            if stuck[j] and prev_stuck[j]:
+                assert s[j] == prev_s[j], f"step {k}: stuck parameter {j} moved"
+                assert_less(abs(ft[j]), mu * fn[j] * STICK_BOUND + 1e-300, f"step {k}: |f_t|")
+                count["stuck"] += 1
+            elif slip_law and s[j] != prev_s[j] and prev_fn:
+                # it moved: it was not held in this step, so the ring applied the Coulomb force
+                # (a ring that stuck in the step and broke loose at its end did not move: its f_t
+                # is the holding force that broke it, above μ f_n)
+                bound = mu * prev_fn[j] * SLIP_BOUND
+                assert_less(abs(ft[j]), bound + 1e-300, f"step {k}: slip |f_t|")
+                count["slip"] += 1
+                count["slip_at_previous_fn"] += abs(ft[j]) >= mu * prev_fn[j] / SLIP_BOUND
+        prev_s, prev_stuck, prev_fn = s, stuck, list(fn)
+    return count
+
+
+def test_running_knot_with_friction_holds_then_slips():
+    """A slipknot (paper §6) closing a loop at s = 0.3 on s = 0.7, the end s = 0 fixed, the
+    end s = 1 pulled along the rope: with friction the knot grips (both phases occur, each
+    obeys Coulomb's law step by step); without friction the same pull slides it at once."""
+
+    def world(mu):
+        # a straight lead to the origin (s < 0.3), a circle of radius 0.1 back to it (the
+        # loop), a straight lead out; the knot holds P(0.7) on P(0.3) at the origin
+        a = np.linspace(0.0, 2.0 * np.pi, 25)[1:-1]
+        loop = np.c_[0.1 * np.sin(a), 0.1 * (1.0 - np.cos(a)), 0 * a]
+        lead = np.linspace(-0.4, 0.0, 8)
+        pts = np.vstack(
+            [np.c_[lead, 0 * lead, 0 * lead], loop, np.c_[-lead[::-1], 0 * lead, 0 * lead]]
+        )
+        w = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0), solver="exact")
+        c = w.add_curve(
+            ss.bspline(pts), density=0.05, stretch_stiffness=500.0, bend_stiffness=1e-5, damping=5
+        )
+        knot = w.add(ss.RunningKnot(c, s=0.7, anchor=0.3, friction=mu))
+        w.add(ss.FixedPoint(c, s=0.0))
+        end = w.add(ss.FixedPoint(c, s=1.0))
+        w.step(300)
+        return w, knot, end
+
+    w, knot, end = world(0.5)
+    e0 = np.array(end.target)
+    count = coulomb_run(
+        w, knot, 1500, lambda k: setattr(end, "target", e0 + [0.02 * k / 1000, 0, 0])
+    )
+    print("knot", count)
+    assert count["stuck"] > 100 and count["slip"] > 10, count
+    assert_less(0.9 * count["slip"], count["slip_at_previous_fn"], "slips at μ f_n(previous)")
+    w0, knot0, end0 = world(0.0)
+    for k in range(100):
+        end0.target = e0 + [0.02 * k / 1000, 0, 0]
+        w0.step(1)
+    assert_less(1e-6, abs(knot0.s - 0.7), "frictionless knot slides under the same pull")
+
+
+def test_double_sliding_bead_grips_with_friction():
+    """The shipped double-sliding scene (a ring on both strands of a sling slides down and
+    closes the loop): with friction 5 on the bead its two parameters stay stuck while the
+    anchors are drawn apart (1 s to 4 s), Coulomb's law checked at every step."""
+    from slidespline.scene import load_scene
+
+    sc = load_scene("double-sliding")
+    bead = sc.objects["bead"]
+    bead.friction = 5.0
+    sc.run(0.5)
+    s0 = (bead.s1, bead.s2)
+    count = coulomb_run(sc.world, bead, 2000, slip_law=False)
+    print("bead", count, s0, (bead.s1, bead.s2))
+    assert count["stuck"] > 0
+    free = load_scene("double-sliding")
+    free.run(2.5)
+    assert_less(abs(bead.s1 - s0[0]), abs(free.objects["bead"].s1 - 0.25), "grips vs slides")
+
+
+def test_suture_with_friction_drags_the_tissue():
+    """A thread through a hole of a membrane (corners held), bent at the hole (it enters and
+    leaves at 45° below the sheet on either side), one end pulled outwards: with friction the
+    thread drags the hole with it while stuck (the hole moves, s does not), then slips;
+    without friction the same pull slides the thread through the hole."""
+
+    def world(mu):
+        w = ss.World(timestep=1e-3, gravity=(0.0, 0.0, 0.0), solver="exact")
+        g = np.zeros((6, 6, 3))
+        g[..., 0], g[..., 1] = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 6))
+        tissue = w.add_surface(ss.bspline_surface(g), mass=0.2, stretch=5.0, damping=2.0)
+        for uv in ((0, 0), (0, 1), (1, 0), (1, 1)):
+            w.add(ss.FixedPoint(tissue, uv=uv))
+        hole = tissue.evaluate((0.5, 0.5))
+        t = np.linspace(-1.0, 1.0, 21)[:, None]
+        pts = hole + 0.3 * np.c_[t[:, 0], 0 * t[:, 0], -np.abs(t[:, 0])]
+        thread = w.add_curve(
+            ss.bspline(pts), density=0.05, stretch_stiffness=200.0, bend_stiffness=1e-6, damping=5
+        )
+        suture = w.add(ss.Suture(thread, tissue, uv=(0.5, 0.5), s=0.5, friction=mu))
+        w.add(ss.FixedPoint(thread, s=0.0))
+        end = w.add(ss.FixedPoint(thread, s=1.0))
+        return w, tissue, suture, end, hole
+
+    w, tissue, suture, end, hole = world(0.8)
+    e0 = np.array(end.target)
+    pull = lambda k: setattr(end, "target", e0 + 0.03 * k / 1000 * np.array([1.0, 0, -1.0]))  # noqa: E731
+    count = coulomb_run(w, suture, 800, pull)
+    moved = float(np.linalg.norm(tissue.evaluate((0.5, 0.5)) - hole))
+    print("suture", count, "hole moved", moved, "s", suture.s)
+    assert count["stuck"] > 0
+    assert_less(MOVED / 10, moved, "the hole moved with the thread (m)")
+    w0, _, suture0, end0, _ = world(0.0)
+    for k in range(100):
+        end0.target = e0 + 0.03 * k / 1000 * np.array([1.0, 0, -1.0])
+        w0.step(1)
+    assert_less(1e-6, abs(suture0.s - 0.5), "frictionless thread slides through the hole")

@@ -462,3 +462,7 @@ STICK_BOUND = 1.0 + 1e-9
 #: freely, fails). A rough check of "slides above"; the onset is the quantitative one.
 SLIDE_SHARE_LOW = 0.25
 SLIDE_SHARE_HIGH = 1.1
+#: Slipping: |f_t| = μ f_n' with f_n' the previous step's normal force (or this step's, if that
+#: dropped below half of it: slide::NORMAL_DROP_REL), so |f_t| <= μ f_n(previous) to round-off
+#: of the products (the exact solver's tangential multiplier part is 0 to round-off).
+SLIP_BOUND = 1.0 + 1e-9

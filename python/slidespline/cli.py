@@ -115,6 +115,18 @@ def cmd_scenes(args) -> int:
     return 0
 
 
+def _slide_info(h) -> str:
+    """Friction and drive of a constraint's free parameters (issue 10), if any."""
+    parts = []
+    if getattr(h, "friction", 0.0):
+        parts.append(f"friction {h.friction:g}")
+    if getattr(h, "speed", None) is not None:
+        parts.append(f"speed {h.speed:g} m/s")
+    if getattr(h, "drive_force", None) is not None:
+        parts.append(f"force {h.drive_force:g} N")
+    return ("  " + ", ".join(parts)) if parts else ""
+
+
 def cmd_info(args) -> int:
     sc = _load(args.scene)
     spec = sc.spec
@@ -191,6 +203,7 @@ def cmd_info(args) -> int:
         )
         fv = ", ".join(f"{a} = {v:.4f}" for a, v in fvals.items())
         extra = f"  free: {fv}" if fv else ""
+        extra += _slide_info(h)
         state = "active" if h.active else "inactive"
         print(f"  {c['name']:<14} {c['type']:<17} {where:<10} {state}{extra}")
     if spec["probes"]:

@@ -133,6 +133,46 @@ _KINK = Field("kink", "bool", "true: the curve may kink here, a ring, eyelet or 
 _S = Field("s", "where", "a curve parameter in [0, 1]")
 _UV = Field("uv", "where", "surface parameters [u, v] in [0, 1]")
 _OWNERS = ("SlidingPoint", "RunningKnot")
+# Friction and drive at the free parameters (issue 10, docs/contact.md): on the kinds that own
+# free parameters on a curve.
+_SLIDE = (
+    Field("friction", "friction", "Coulomb friction μ >= 0 at the free parameters"),
+    Field("speed", "real", "drive speed (m/s along the curve; the material passes towards s=0)"),
+    Field("force", "real", "drive force (N, pushing the material along +P')"),
+)
+
+
+def _slide_save(h) -> dict:
+    """The friction and drive keys of a live handle (only those set)."""
+    out: dict = {}
+    if h.friction:
+        out["friction"] = float(h.friction)
+    if h.speed is not None:
+        out["speed"] = float(h.speed)
+    if h.drive_force is not None:
+        out["force"] = float(h.drive_force)
+    return out
+
+
+def _slide_check(c: dict, surface: bool) -> tuple[str, str] | None:
+    """speed and force exclude each other; a surface's free parameters have neither."""
+    if "speed" in c and "force" in c:
+        return "force", "give speed or force, not both"
+    if surface and any(k in c for k in ("friction", "speed", "force")):
+        key = next(k for k in ("friction", "speed", "force") if k in c)
+        return key, "only free parameters on a curve have friction or a drive (not on a surface)"
+    return None
+
+
+def _both(*checks):
+    def check(c: dict, surface: bool) -> tuple[str, str] | None:
+        for ch in checks:
+            err = ch(c, surface)
+            if err is not None:
+                return err
+        return None
+
+    return check
 
 
 # ---- point constraints ---------------------------------------------------------------------------
@@ -203,10 +243,13 @@ _kind(
         Field("uv", "where", "initial surface parameters [u, v] in [0, 1]"),
         _ON_EXIT,
         _KINK,
+        *_SLIDE,
     ),
     where="optional",
     build=lambda c, bodies, refs: c_.SlidingPoint(
-        bodies[c["body"]], **_where_args(c), **_opt(c, "target", "on_exit", "kink")
+        bodies[c["body"]],
+        **_where_args(c),
+        **_opt(c, "target", "on_exit", "kink", "friction", "speed", "force"),
     ),
     save=lambda h, name_of: {
         "body": name_of(h.curve),
@@ -214,11 +257,12 @@ _kind(
         **_where_of(h),
         "on_exit": h.on_exit,
         **({"kink": True} if h.kink else {}),
+        **_slide_save(h),
     },
     free=lambda h: ["u", "v"] if _is_surface(h.curve) else ["s"],
     path_property="target",
     marker=lambda h: _dot("sliding", h.target),
-    check=_sliding_point_check,
+    check=_both(_sliding_point_check, _slide_check),
 )
 
 
@@ -242,19 +286,21 @@ _kind(
         Field("s", "param", "the free curve parameter in [0, 1]", required=True),
         Field("anchor", "param", "the fixed curve parameter in [0, 1]", required=True),
         _ON_EXIT,
+        *_SLIDE,
     ),
     build=lambda c, bodies, refs: c_.RunningKnot(
-        bodies[c["body"]], c["s"], c["anchor"], **_opt(c, "on_exit")
+        bodies[c["body"]], c["s"], c["anchor"], **_opt(c, "on_exit", "friction", "speed", "force")
     ),
     save=lambda h, name_of: {
         "body": name_of(h.curve),
         "s": float(h.s),
         "anchor": float(h.anchor),
         "on_exit": h.on_exit,
+        **_slide_save(h),
     },
     free=lambda h: ["s"],
     marker=lambda h: _dot("sliding", _point(h.curve, h.s)),
-    check=_differ("s", "anchor", "the free s"),
+    check=_both(_differ("s", "anchor", "the free s"), _slide_check),
 )
 
 _kind(
@@ -265,20 +311,25 @@ _kind(
         Field("s1", "param", "a curve parameter in [0, 1]", required=True),
         Field("s2", "param", "a curve parameter in [0, 1]", required=True),
         _ON_EXIT,
+        *_SLIDE,
     ),
     build=lambda c, bodies, refs: c_.DoubleSliding(
-        bodies[c["body"]], c["s1"], c["s2"], **_opt(c, "on_exit")
+        bodies[c["body"]], c["s1"], c["s2"], **_opt(c, "on_exit", "friction", "speed", "force")
     ),
     save=lambda h, name_of: {
         "body": name_of(h.curve),
         "s1": float(h.s1),
         "s2": float(h.s2),
         "on_exit": h.on_exit,
+        **_slide_save(h),
     },
     free=lambda h: ["s1", "s2"],
     marker=lambda h: _dot("sliding", _point(h.curve, h.s1)),
-    check=lambda c, surface: (
-        ("s2", f"expected s2 to differ from s1 ({c['s1']!r})") if c["s1"] == c["s2"] else None
+    check=_both(
+        lambda c, surface: (
+            ("s2", f"expected s2 to differ from s1 ({c['s1']!r})") if c["s1"] == c["s2"] else None
+        ),
+        _slide_check,
     ),
 )
 
@@ -403,9 +454,13 @@ _kind(
         Field("uv", "uv", "the hole's material parameters [u, v] on the tissue", required=True),
         Field("s", "param", "the thread parameter at the hole (default: closest)"),
         _ON_EXIT,
+        *_SLIDE,
     ),
     build=lambda c, bodies, refs: c_.Suture(
-        bodies[c["thread"]], bodies[c["tissue"]], tuple(c["uv"]), **_opt(c, "s", "on_exit")
+        bodies[c["thread"]],
+        bodies[c["tissue"]],
+        tuple(c["uv"]),
+        **_opt(c, "s", "on_exit", "friction", "speed", "force"),
     ),
     save=lambda h, name_of: {
         "thread": name_of(h.a),
@@ -413,7 +468,11 @@ _kind(
         "uv": [float(x) for x in h.uv],
         "s": float(h.s),
         "on_exit": h.on_exit,
+        **_slide_save(h),
     },
+    check=lambda c, surface: (
+        ("force", "give speed or force, not both") if "speed" in c and "force" in c else None
+    ),
     free=lambda h: ["s"],
     marker=lambda h: _dot("hole", h.b.evaluate(np.asarray(h.uv, dtype=float))),
 )

@@ -39,6 +39,8 @@ pub struct Workspace {
     free_out: Vec<(FreeVarId, f64, f64)>,
     implicit: implicit::ImplicitWs,
     wraps: Vec<force::kink::Wrap>,
+    /// `B` before the rings' known forces (friction and drive), to solve a step again.
+    slide_base: Vec<Vec<[f64; 3]>>,
     /// `v · B(q)` at the state the last step started from (the divergence guard's shadow
     /// energy, [`crate::guard`]).
     pub(crate) vdotb: f64,
@@ -98,38 +100,54 @@ pub fn step(
     ws.vdotb = guard::power(bodies, &ws.forces);
     // 2. Constraint rows (eq. 8–10); frames that follow a surface are re-read first.
     set.update_moving_frames(bodies);
+    let slides = slide::any_on(set);
+    if slides {
+        ws.slide_base.clone_from(&ws.forces);
+    }
     rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
     // The rings' known tangential forces (force drive, sliding friction) join B.
     slide::apply_forces(set, &ws.rows, &mut ws.forces);
     if settings.integrator == Integrator::Implicit {
         return implicit_stages(bodies, set, probes, contacts, settings, ws);
     }
-    // 3. Transform for the free variables' resolution (eq. 12/13).
-    // 4. Solve (*) for A and λ, then σ̈, conflicts and released pins.
-    // Contact (`crate::contact`): 3–4 repeated with the active contact rows until they settle.
-    // The guard's stabilisation energy is read right after the transform (`crate::guard`).
-    let solver_ws = &mut ws.solver;
-    let (want_stab, stab) = (ws.want_stab, &mut ws.stab);
-    contacts.solve_with(
-        bodies,
-        set,
-        settings,
-        &mut ws.rows,
-        &mut ws.forces,
-        &mut ws.sol,
-        |rows| {
-            transform::apply(rows, settings.solver, settings.epsilon());
-            if want_stab {
-                *stab = guard::stabilisation_energy(rows, inv_tau * inv_tau);
-            }
-        },
-        |rows, forces, sol| solver::solve(bodies, forces, rows, settings.linear, sol, solver_ws),
-    );
     let inv_tau2 = 1.0 / (settings.tau() * settings.tau());
-    transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), inv_tau2);
+    let h = settings.timestep();
+    for pass in 0.. {
+        // 3. Transform for the free variables' resolution (eq. 12/13).
+        // 4. Solve (*) for A and λ, then σ̈, conflicts and released pins.
+        // Contact (`crate::contact`): 3–4 repeated with the active contact rows until they settle.
+        // The guard's stabilisation energy is read right after the transform (`crate::guard`).
+        let solver_ws = &mut ws.solver;
+        let (want_stab, stab) = (ws.want_stab, &mut ws.stab);
+        contacts.solve_with(
+            bodies,
+            set,
+            settings,
+            &mut ws.rows,
+            &mut ws.forces,
+            &mut ws.sol,
+            |rows| {
+                transform::apply(rows, settings.solver, settings.epsilon());
+                if want_stab {
+                    *stab = guard::stabilisation_energy(rows, inv_tau * inv_tau);
+                }
+            },
+            |rows, forces, sol| solver::solve(bodies, forces, rows, settings.linear, sol, solver_ws),
+        );
+        transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), inv_tau2);
+        // A slipping ring whose friction was not admissible is solved again (`slide::revise`).
+        if !slides
+            || pass == slide::MAX_REVISIONS
+            || !slide::revise(set, &ws.rows, &ws.sol, 1.0, slide::RateOf::Explicit(h))
+        {
+            break;
+        }
+        ws.forces.clone_from(&ws.slide_base);
+        rows::assemble(bodies, set, &ws.forces, inv_tau, &mut ws.rows, &mut ws.asm);
+        slide::apply_forces(set, &ws.rows, &mut ws.forces);
+    }
     slide::after_solve(set, &ws.rows, &ws.sol, 1.0);
     // 5. Integrate into spare buffers; commit only if finite.
-    let h = settings.timestep();
     if !explicit::advance(bodies, set.free(), &ws.sol, h, &mut ws.spare, &mut ws.free_out) {
         return None;
     }
@@ -156,40 +174,57 @@ fn implicit_stages(
 ) -> Option<Vec<ConstraintId>> {
     let (h, beta) = (settings.timestep(), settings.drift());
     let iterations = settings.newton_iterations();
-    if iterations == 1 {
-        ws.implicit.newton.history.clear();
-        implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
-        slide::implicit_rhs(&mut ws.rows, set.free());
-        implicit_solve(bodies, set, contacts, settings, ws);
-    } else {
-        // Newton on backward Euler (integrator/implicit/newton.rs): iteration 0 is the
-        // linearly implicit step; later ones re-linearise at the iterate q + h v^k.
-        ws.implicit.newton.begin(bodies, set.free());
-        for k in 0..iterations {
-            if k > 0 {
-                ws.implicit.newton.set_iterate(bodies, set.free_mut(), h);
-                let (g, fv) = (settings.gravity(), set.free());
-                implicit::forces(bodies, probes, fv, g, h, &mut ws.forces, &mut ws.implicit);
-                set.kink_wraps(&mut ws.wraps);
-                force::kink::apply(bodies, &mut ws.wraps, Some(&mut ws.forces));
-                let mut newton = std::mem::take(&mut ws.implicit.newton);
-                newton.add_jacobian_term(bodies, &mut ws.implicit, h, &mut ws.forces);
-                ws.implicit.newton = newton;
-                set.update_moving_frames(bodies);
-                rows::assemble(bodies, set, &ws.forces, 1.0 / settings.tau(), &mut ws.rows, &mut ws.asm);
-                slide::apply_forces(set, &ws.rows, &mut ws.forces);
-            }
-            ws.implicit.newton.prepare(&mut ws.rows, set.free(), settings.solver, h, beta, k == 0);
-            if k == 0 {
-                slide::implicit_rhs(&mut ws.rows, set.free());
-            }
-            implicit_solve(bodies, set, contacts, settings, ws);
-            let norm = ws.implicit.newton.record(&ws.sol, set.free(), settings.solver, h);
-            if !norm.is_finite() || norm < settings.newton_tolerance() {
-                break;
-            }
+    let slides = slide::any_on(set);
+    let rate = match settings.solver {
+        crate::solver::SolverKind::Epsilon => slide::RateOf::ImplicitEpsilon,
+        crate::solver::SolverKind::Exact => slide::RateOf::ImplicitExact,
+    };
+    for pass in 0.. {
+        if pass > 0 {
+            // A slipping ring whose friction was not admissible: solved again (`slide::revise`).
+            ws.forces.clone_from(&ws.slide_base);
+            set.update_moving_frames(bodies);
+            rows::assemble(bodies, set, &ws.forces, 1.0 / settings.tau(), &mut ws.rows, &mut ws.asm);
+            slide::apply_forces(set, &ws.rows, &mut ws.forces);
         }
-        ws.implicit.newton.end(bodies, set.free_mut());
+        if iterations == 1 {
+            ws.implicit.newton.history.clear();
+            implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
+            slide::implicit_rhs(&mut ws.rows, set.free());
+            implicit_solve(bodies, set, contacts, settings, ws);
+        } else {
+            // Newton on backward Euler (integrator/implicit/newton.rs): iteration 0 is the
+            // linearly implicit step; later ones re-linearise at the iterate q + h v^k.
+            ws.implicit.newton.begin(bodies, set.free());
+            for k in 0..iterations {
+                if k > 0 {
+                    ws.implicit.newton.set_iterate(bodies, set.free_mut(), h);
+                    let (g, fv) = (settings.gravity(), set.free());
+                    implicit::forces(bodies, probes, fv, g, h, &mut ws.forces, &mut ws.implicit);
+                    set.kink_wraps(&mut ws.wraps);
+                    force::kink::apply(bodies, &mut ws.wraps, Some(&mut ws.forces));
+                    let mut newton = std::mem::take(&mut ws.implicit.newton);
+                    newton.add_jacobian_term(bodies, &mut ws.implicit, h, &mut ws.forces);
+                    ws.implicit.newton = newton;
+                    set.update_moving_frames(bodies);
+                    rows::assemble(bodies, set, &ws.forces, 1.0 / settings.tau(), &mut ws.rows, &mut ws.asm);
+                    slide::apply_forces(set, &ws.rows, &mut ws.forces);
+                }
+                ws.implicit.newton.prepare(&mut ws.rows, set.free(), settings.solver, h, beta, k == 0);
+                if k == 0 {
+                    slide::implicit_rhs(&mut ws.rows, set.free());
+                }
+                implicit_solve(bodies, set, contacts, settings, ws);
+                let norm = ws.implicit.newton.record(&ws.sol, set.free(), settings.solver, h);
+                if !norm.is_finite() || norm < settings.newton_tolerance() {
+                    break;
+                }
+            }
+            ws.implicit.newton.end(bodies, set.free_mut());
+        }
+        if !slides || pass == slide::MAX_REVISIONS || !slide::revise(set, &ws.rows, &ws.sol, 1.0 / h, rate) {
+            break;
+        }
     }
     slide::after_solve(set, &ws.rows, &ws.sol, 1.0 / h);
     if !implicit::advance(bodies, set.free(), &ws.sol, settings.solver, h, &mut ws.spare, &mut ws.free_out) {

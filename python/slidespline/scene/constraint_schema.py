@@ -209,6 +209,10 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
             out[f.key] = ck.string(v, kp, ON_EXIT)
         elif f.check == "bool":
             out[f.key] = ck.boolean(v, kp)
+        elif f.check == "friction":  # issue 10: Coulomb μ at the free parameters
+            out[f.key] = ck.number(v, kp, ge=0.0)
+        elif f.check == "real":  # issue 10: a drive's speed (m/s) or force (N)
+            out[f.key] = ck.number(v, kp)
         elif f.check == "ref":
             out[f.key] = ck.name(v, kp)
         elif f.check == "index":

@@ -23,9 +23,13 @@
 //!   `Λ_f = f_t t_j` of the multiplier added to the bodies' forces `B += Lᵀ Λ_f`; the solve then
 //!   keeps `Lsᵀ Λ = 0` for the rest (`ε σ̈ = Lsᵀ Λ` with `epsilon`), so the total
 //!   `Λ + Λ_f` has exactly the tangential part `f_t`. `f_n` is the **previous step's** (the
-//!   friction force is explicit in the normal force, as for the obstacles' slipping contacts).
-//!   When `σ̇_j` turns against (or to) zero from its slip direction at the end of a step, the
-//!   ring catches the lace: `σ̇_j = 0`, stick.
+//!   friction force is explicit in the normal force, as for the obstacles' slipping contacts),
+//!   unless the solve gives less than half of it: then the step is solved again with the new
+//!   one ([`revise`]: an impulsive normal force is not carried into the next step's friction).
+//!   When the solve would turn `σ̇_j` against its slip direction, the ring catches the lace
+//!   instead (held at rest, the step solved again: friction never reverses the sliding, so it
+//!   only takes energy out); when `σ̇_j` turns to zero or against it at the end of a step, the
+//!   same: `σ̇_j = 0`, stick.
 //!
 //! `σ̇ > 0` means the material passes the ring towards `s = 0` (the ring moves towards
 //! `s = 1`), so friction on the material is `+μ f_n t` then: it opposes the material's motion.
@@ -48,6 +52,24 @@ use crate::term::FreeVars;
 
 /// `|f_t| ≤ μ f_n (1 + STICK_REL)` sticks (round-off of the solve).
 pub const STICK_REL: f64 = 1e-9;
+/// A slipping parameter's friction is solved again with the new `f_n` when that is below the
+/// one used by more than this fraction (half: a re-solve on every 0.1 % drop cost 2.1× on the
+/// shoelace, whose normal forces fluctuate from step to step; this catches impulsive ones).
+pub const NORMAL_DROP_REL: f64 = 0.5;
+/// At most this many extra solves of one step ([`revise`]).
+pub const MAX_REVISIONS: usize = 8;
+
+/// How the step's solution gives the new rate `σ̇⁺` of a free parameter from its entry `a` of
+/// `sol.sigma_acc`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum RateOf {
+    /// Explicit: `σ̇ + h σ̈`.
+    Explicit(f64),
+    /// Implicit, `epsilon`: `σ̇ + a`.
+    ImplicitEpsilon,
+    /// Implicit, `exact`: `a`.
+    ImplicitExact,
+}
 
 /// A drive of the free parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -266,6 +288,91 @@ pub(crate) fn apply_forces(set: &mut ConstraintSet, rows: &Rows, forces: &mut [V
     }
 }
 
+/// Whether any constraint has friction or a drive (then the pipeline keeps `B` before
+/// [`apply_forces`], to solve a step again after [`revise`]).
+pub(crate) fn any_on(set: &ConstraintSet) -> bool {
+    set.iter().any(|(_, c)| c.slide.is_on())
+}
+
+/// After a solve, before [`after_solve`]: whether the step must be solved again because a
+/// slipping parameter's Coulomb force was not admissible — its `f_n` (the previous step's) is
+/// above the one this solve gives by more than [`NORMAL_DROP_REL`] (the smaller is used: an
+/// impulsive normal force of one step must not become the friction of the next), or its new
+/// rate `σ̇⁺` points against its slip direction (the friction would reverse the sliding and
+/// feed energy in: it sticks instead, held at rest from this step on).
+pub(crate) fn revise(set: &mut ConstraintSet, rows: &Rows, sol: &Solution, scale: f64, rate: RateOf) -> bool {
+    let slipping = |c: &Constraint, k: usize| {
+        c.slide.friction > 0.0 && c.slide.speed().is_none() && c.slide.vars.get(k).is_some_and(|s| !s.stuck)
+    };
+    let mut normals = Vec::new();
+    for g in &rows.groups {
+        let any = g.constraints.iter().any(|id| set.get(*id).is_ok_and(|c| (0..c.owns.len()).any(|k| slipping(c, k))));
+        if !any {
+            continue;
+        }
+        let lam = g.raw_lambda(&sol.lambda[g.row0..g.row0 + g.nrows]);
+        let mut r0 = 0;
+        for &id in &g.constraints {
+            let Ok(c) = set.get(id) else { continue };
+            let n = c.dirs.len();
+            if n <= 3 {
+                for (k, f) in c.owns.iter().enumerate() {
+                    let Some(j) = g.free.iter().position(|x| x == f) else { continue };
+                    if !slipping(c, k) {
+                        continue;
+                    }
+                    let mut col = [0.0; 3];
+                    let norm = column(g, j, r0, n, &mut col);
+                    if norm == 0.0 {
+                        continue;
+                    }
+                    let l: Vec<f64> = (0..n).map(|r| scale * lam[r0 + r]).collect();
+                    let ft: f64 = (0..n).map(|r| l[r] * col[r] / norm).sum();
+                    let fn2: f64 = (0..n).map(|r| (l[r] - ft * col[r] / norm).powi(2)).sum();
+                    normals.push((id, k, fn2.sqrt()));
+                }
+            }
+            r0 += n;
+        }
+    }
+    let mut again = false;
+    let ids: Vec<_> = set.iter().filter(|(_, c)| c.slide.friction > 0.0).map(|(id, _)| id).collect();
+    let (cons, free) = set.parts_mut();
+    for (id, k, fnow) in normals {
+        let s = &mut cons.get_mut(id.0).expect("live").slide.vars[k];
+        if fnow < s.normal * (1.0 - NORMAL_DROP_REL) {
+            s.normal = fnow;
+            again = true;
+        }
+    }
+    for id in ids {
+        let c = cons.get_mut(id.0).expect("live");
+        if c.slide.speed().is_some() {
+            continue;
+        }
+        for (k, f) in c.owns.iter().enumerate() {
+            let s = &mut c.slide.vars[k];
+            let v = free.get_mut(f.0).expect("live free variable");
+            if s.stuck || v.pinned || v.exited {
+                continue;
+            }
+            let Some(&(_, a)) = sol.sigma_acc.iter().find(|(x, _)| x == f) else { continue };
+            let next = match rate {
+                RateOf::Explicit(h) => v.velocity + h * a,
+                RateOf::ImplicitEpsilon => v.velocity + a,
+                RateOf::ImplicitExact => a,
+            };
+            if next * s.dir < 0.0 {
+                s.stuck = true;
+                v.held = true;
+                v.velocity = 0.0;
+                again = true;
+            }
+        }
+    }
+    again
+}
+
 /// The implicit step's first right-hand side: a held parameter's rate enters the position-level
 /// row `L v⁺ + c_j σ̇_j = −β g/h` as `e −= c_j σ̇_j` (its column is not in `Ls`).
 pub(crate) fn implicit_rhs(rows: &mut Rows, free: &FreeVars) {
@@ -321,7 +428,6 @@ pub(crate) fn after_solve(set: &mut ConstraintSet, rows: &Rows, sol: &Solution, 
         let (mu, push, driven) = (c.slide.friction, c.slide.push(), c.slide.speed().is_some());
         let held = free.get(c.owns[k].0).is_some_and(|v| v.held || v.pinned);
         let s = &mut c.slide.vars[k];
-        s.normal = fnorm;
         if driven || mu == 0.0 {
             // The winch's pull (speed drive), or the force drive alone.
             s.tangential = ft + push;
@@ -333,8 +439,10 @@ pub(crate) fn after_solve(set: &mut ConstraintSet, rows: &Rows, sol: &Solution, 
                 s.dir = ft.signum();
             }
         } else {
-            s.tangential = ft + push + mu * fnorm * s.dir;
+            // The Coulomb force applied in this step (with the normal force it used).
+            s.tangential = ft + push + mu * s.normal * s.dir;
         }
+        s.normal = fnorm;
     }
 }
 
