@@ -4,9 +4,10 @@ After Lenoir et al., *Smooth constraints for spline variational modeling* (2004)
 All physics runs in the Rust engine (``slidespline._core``); this package gives it
 handles (``shapes``, ``world``, ``bodies``, ``constraints``, ``probe``), one registry of the
 constraint kinds (``registry``), scenes (``scene``), pictures (``frame``, ``render``) and a
-command line (``cli``).
+command line (``cli``) and parameter sweeps (``sweep``).
 """
 
+from . import sweep  # slidespline.sweep(scene, {...}) runs a sweep (docs/sweeps.md)
 from ._core import DivergenceError
 from .bodies import Curve, Surface
 from .constraints import (
@@ -41,8 +42,18 @@ from .world import ConflictWarning, World
 
 __version__ = "0.1.0"
 
+
+def view(world_or_scene=None, **kwargs):
+    """The interactive browser viewer on a World built in Python (obstacles included), a Scene
+    or a scene name / file (``docs/viewer.md``); ``block=False`` returns the running viewer."""
+    from .viewer.launch import view as _view  # viser only when asked for
+
+    return _view(world_or_scene, **kwargs)
+
+
 __all__ = [
     "DivergenceError",
+    "view",
     "Box",
     "Capsule",
     "Contact",
@@ -82,4 +93,5 @@ __all__ = [
     "list_scenes",
     "load_scene",
     "save_scene",
+    "sweep",
 ]
