@@ -473,3 +473,89 @@ pub(crate) fn after_step(set: &mut ConstraintSet) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Axes, Basis, ConstraintSpec, CurveParams, OnExit, SpringParams, World};
+
+    /// A 12-point rope under gravity through a ring at s = 0.4, its start fixed (the
+    /// shoelace's discrete springs keep its length).
+    fn rope() -> (World, crate::term::ConstraintId, crate::term::ConstraintId) {
+        let n = 12;
+        let mut w = World::new(1e-3, [0.0, 0.0, -9.81]).expect("world");
+        let q: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let x = i as f64 / (n - 1) as f64;
+                [x, 0.0, -0.3 * x * x]
+            })
+            .collect();
+        let params = CurveParams { mass: 0.05, stretch: 0.0, bend: 1e-6, damping: 2.0 };
+        let springs = Some(SpringParams { stretch: 200.0, bend: 2.0, samples: 2 });
+        let c = w.add_curve(Basis::bspline(n, 3).expect("basis"), q, params, springs).expect("curve");
+        let fixed = w
+            .add_constraint(&ConstraintSpec::FixedPoint { body: c, s: 0.0, target: None, axes: Axes::XYZ })
+            .expect("fixed");
+        let ring = w
+            .add_constraint(&ConstraintSpec::SlidingPoint {
+                body: c,
+                s: Some(0.4),
+                target: None,
+                on_exit: OnExit::Release,
+            })
+            .expect("ring");
+        (w, fixed, ring)
+    }
+
+    #[test]
+    fn drives_are_checked_and_name_their_argument() {
+        assert_eq!(drive_of(None, None), Ok(Drive::None));
+        assert_eq!(drive_of(Some(0.5), None), Ok(Drive::Speed(0.5)));
+        assert_eq!(drive_of(None, Some(-2.0)), Ok(Drive::Force(-2.0)));
+        assert!(drive_of(Some(1.0), Some(1.0)).unwrap_err().to_string().starts_with("force:"));
+        assert!(drive_of(Some(f64::NAN), None).unwrap_err().to_string().starts_with("speed:"));
+        assert!(drive_of(None, Some(f64::INFINITY)).unwrap_err().to_string().starts_with("force:"));
+    }
+
+    #[test]
+    fn bad_friction_is_refused_and_changes_nothing() {
+        let (mut w, fixed, ring) = rope();
+        w.set_friction(ring, 0.2).expect("friction");
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            assert!(w.set_friction(ring, bad).unwrap_err().to_string().starts_with("friction:"));
+            assert_eq!(w.constraint(ring).expect("ring").slide.friction, 0.2);
+        }
+        assert!(w.set_friction(fixed, 0.3).unwrap_err().to_string().starts_with("friction:"));
+        assert!(w.set_drive(fixed, Drive::Speed(1.0)).unwrap_err().to_string().starts_with("speed:"));
+        assert_eq!(w.constraint(fixed).expect("fixed").slide, Slide::default());
+    }
+
+    #[test]
+    fn friction_set_back_to_zero_is_the_frictionless_step_bit_for_bit() {
+        let (mut a, _, _) = rope();
+        let (mut b, _, ring) = rope();
+        b.set_friction(ring, 0.4).expect("on");
+        b.set_friction(ring, 0.0).expect("off");
+        a.step(200).expect("a");
+        b.step(200).expect("b");
+        assert_eq!(a.bodies().as_slice()[0].q(), b.bodies().as_slice()[0].q());
+    }
+
+    #[test]
+    fn a_stuck_ring_holds_its_parameter_and_a_speed_drive_moves_it_at_its_rate() {
+        let (mut w, _, ring) = rope();
+        w.set_friction(ring, 1e3).expect("friction");
+        w.step(100).expect("step");
+        let s = w.constraints().free_vars_of(ring).expect("free")[0].value;
+        assert_eq!(s, 0.4, "held by friction");
+        w.set_drive(ring, Drive::Speed(0.05)).expect("drive");
+        // The rate is set from |P'| at the start of the step, where the curve then was.
+        let f0 = w.constraints().free_vars_of(ring).expect("free")[0];
+        let d = w.bodies().curve(f0.body).expect("curve").eval(f0.value, 1);
+        let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        w.step(1).expect("step");
+        let f = w.constraints().free_vars_of(ring).expect("free")[0];
+        assert!((f.velocity * norm - 0.05).abs() <= 1e-12 * 0.05, "σ̇ |P'| = speed");
+        assert!((f.value - (f0.value + 1e-3 * f.velocity)).abs() <= 1e-15, "σ⁺ = σ + h σ̇");
+    }
+}
