@@ -58,8 +58,8 @@
 //! takes one solve per step.
 //!
 //! Not in this slice: surfaces, curve–curve contact, moving obstacles' velocity (a pose
-//! change is a jump of the gap, corrected at the rate `β`), friction and drive at sliding
-//! points.
+//! change is a jump of the gap, corrected at the rate `β`). Friction and drive at sliding
+//! points: `constraint::slide`.
 
 mod detect;
 pub mod shapes;
