@@ -440,3 +440,13 @@ EDGE_LATE_STEPS = 2_100
 #: Size bound (m) of the rolled-back rope (length 1 m, fixed at one end): the issue's rollback
 #: went to 1e154 m.
 EDGE_ROLLBACK_SIZE = 3.0
+# --- issue 12: batched worlds (tests/test_batch.py) ------------------------------------------
+#: A batch steps each world with the world's own step and the scene script replayed with the
+#: same operations in the same order (np.interp's formula), so it matches the world stepped
+#: alone bit for bit (measured difference 0); 1e-12 is the bound the issue states.
+BATCH_SAME = 1e-12
+#: Least motion (m, or units of s) that makes a batch-vs-alone comparison non-vacuous: the
+#: scripted ring slides by 0.06 and the shoelace's eyelets by 6e-3 over the steps compared (its
+#: copies differ by 4e-4 m), so a batch that did not step, or applied no per-copy value, fails
+#: by orders of magnitude.
+BATCH_MOVED = 1e-6

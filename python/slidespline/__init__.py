@@ -8,6 +8,7 @@ command line (``cli``).
 """
 
 from ._core import DivergenceError
+from .batch import Batch
 from .bodies import Curve, Surface
 from .constraints import (
     Constraint,
@@ -42,6 +43,7 @@ from .world import ConflictWarning, World
 __version__ = "0.1.0"
 
 __all__ = [
+    "Batch",
     "DivergenceError",
     "Box",
     "Capsule",

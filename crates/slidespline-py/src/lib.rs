@@ -3,8 +3,10 @@
 //! wraps them in handles.
 //!
 //! [`world`] is the class, [`bodies`] and [`constraints`] hold what its methods do,
-//! [`convert`] the conversions (errors, arrays, ids, enum names).
+//! [`convert`] the conversions (errors, arrays, ids, enum names); [`batch`] steps many worlds
+//! at once on a thread pool.
 
+mod batch;
 mod bodies;
 mod constraints;
 mod convert;
@@ -18,6 +20,7 @@ use pyo3::prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<world::World>()?;
     m.add_class::<world::Snapshot>()?;
+    m.add_class::<batch::Batch>()?;
     m.add("DivergenceError", m.py().get_type::<convert::DivergenceError>())?;
     m.add("DEFAULT_EPSILON", slidespline::settings::DEFAULT_EPSILON)?;
     m.add("DEFAULT_NEWTON_TOLERANCE", slidespline::settings::DEFAULT_NEWTON_TOLERANCE)?;

@@ -12,6 +12,7 @@
 
 pub mod arena;
 pub mod basis;
+pub mod batch;
 pub mod body;
 pub mod constraint;
 pub mod contact;

@@ -1,0 +1,52 @@
+//! Obstacles and contact of a world (shapes and contact dicts in [`crate::obstacles`]).
+
+use super::World;
+use crate::convert::{cid, py_err};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+#[pymethods]
+impl World {
+    // ---- obstacles and contact (`crate::obstacles`) ----
+
+    fn add_obstacle(&mut self, shape: &Bound<'_, PyDict>, friction: f64) -> PyResult<usize> {
+        let ob = slidespline::contact::Obstacle::new(crate::obstacles::shape_of(shape)?, friction).map_err(py_err)?;
+        Ok(self.inner.contacts_mut().add(ob).to_raw() as usize)
+    }
+    fn set_obstacle_shape(&mut self, id: usize, shape: &Bound<'_, PyDict>) -> PyResult<()> {
+        let sh = crate::obstacles::shape_of(shape)?;
+        self.inner.contacts_mut().set_shape(crate::obstacles::oid(id), sh).map_err(py_err)
+    }
+    fn set_obstacle_friction(&mut self, id: usize, mu: f64) -> PyResult<()> {
+        self.inner.contacts_mut().set_friction(crate::obstacles::oid(id), mu).map_err(py_err)
+    }
+    fn remove_obstacle(&mut self, id: usize) -> PyResult<()> {
+        self.inner.contacts_mut().remove(crate::obstacles::oid(id)).map_err(py_err)
+    }
+    #[pyo3(signature = (id=None, candidates=false))]
+    fn contacts<'py>(&self, py: Python<'py>, id: Option<usize>, candidates: bool) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let set = self.inner.contacts();
+        if let Some(i) = id {
+            set.get(crate::obstacles::oid(i)).map_err(py_err)?;
+        }
+        let of = id.map(crate::obstacles::oid);
+        let list = if candidates { set.candidates(of) } else { set.contacts(of) };
+        list.into_iter().map(|c| crate::obstacles::contact_dict(py, c)).collect()
+    }
+    fn constraint_force(&self, id: usize) -> PyResult<[f64; 3]> {
+        self.inner.constraint(cid(id)).map_err(py_err)?;
+        Ok(self.inner.contacts().constraint_force(cid(id)))
+    }
+    #[getter]
+    fn contact_subdivisions(&self) -> usize {
+        self.inner.contacts().subdivisions()
+    }
+    #[setter]
+    fn set_contact_subdivisions(&mut self, m: usize) -> PyResult<()> {
+        self.inner.contacts_mut().set_subdivisions(m).map_err(py_err)
+    }
+    #[getter]
+    fn contact_iterations(&self) -> usize {
+        self.inner.contacts().iterations()
+    }
+}
