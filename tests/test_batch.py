@@ -18,7 +18,6 @@ import pytest
 import slidespline as ss
 import tolerance as T
 from slidespline.scene import SCENES_DIR, SceneError, scene_from_text
-from slidespline.scene.keys import set_key
 
 # A rope held at both ends with a ring (sliding point) dragged along a path, a probe that is
 # switched on and then pulled along a path, and the right end released: every kind of script
@@ -341,27 +340,49 @@ def test_a_world_stepped_by_another_thread_makes_the_batch_refuse():
 
 
 def test_bad_params_name_the_key_and_the_copy():
-    with pytest.raises(
-        SceneError,
-        match=r"params\['bodies.lace.stretch_stifness'\] = 1.0 \(copy 0\): .*unknown key",
-    ):
+    not_a_key = r"params\['{}'\]: '{}': not a key this scene can sweep"
+    with pytest.raises(SceneError, match=not_a_key.format(*["bodies.lace.stretch_stifness"] * 2)):
         ss.Batch.from_scene("shoelace", 2, {"bodies.lace.stretch_stifness": [1.0, 2.0]})
-    with pytest.raises(SceneError, match=r"params\['bodies.shoe.damping'\]: .*no bodies entry"):
+    with pytest.raises(SceneError, match="did you mean 'bodies.lace.stretch_stiffness'"):
+        ss.Batch.from_scene("shoelace", 2, {"bodies.lace.stretch_stifness": [1.0, 2.0]})
+    with pytest.raises(SceneError, match=not_a_key.format(*["bodies.shoe.damping"] * 2)):
         ss.Batch.from_scene("shoelace", 2, {"bodies.shoe.damping": [1.0, 2.0]})
-    with pytest.raises(SceneError, match=r"params\['lace.damping'\]: .*unknown section"):
-        ss.Batch.from_scene("shoelace", 2, {"lace.damping": [1.0, 2.0]})
     with pytest.raises(ValueError, match=r"params\['world.timestep'\]: expected 2 values"):
         ss.Batch.from_scene("shoelace", 2, {"world.timestep": [1e-3]})
     with pytest.raises(TypeError, match=r"params\['world.timestep'\]: expected a sequence"):
         ss.Batch.from_scene("shoelace", 2, {"world.timestep": 1e-3})
-    with pytest.raises(
-        SceneError, match=r"params\['bodies.lace.damping'\] = -1.0 \(copy 1\): .*damping"
-    ):
+    with pytest.raises(SceneError, match=r"params\['bodies.lace.damping'\] = -1.0 \(copy 1\): "):
         ss.Batch.from_scene("shoelace", 2, {"bodies.lace.damping": [1.0, -1.0]})
+    with pytest.raises(TypeError, match="params: expected a mapping"):
+        ss.Batch.from_scene("shoelace", 2, [("world.timestep", [1e-3, 2e-3])])
     with pytest.raises(ValueError, match="n: expected at least one copy"):
         ss.Batch.from_scene("shoelace", 0)
     with pytest.raises(SceneError, match="unknown scene"):
         ss.Batch.from_scene("no-such-scene", 2)
+    with pytest.raises(TypeError, match="scene: expected a scene name"):
+        ss.Batch.from_scene(3, 2)
+
+
+def test_from_scene_copies_a_scene_in_its_current_state_with_component_keys():
+    """A Scene object is copied as save_scene writes it: the batch continues it. A vector is
+    set by component (``world.gravity[2]``), as ``slidespline sweep`` sets it."""
+    scene = scene_from_text(rope_text())
+    scene.advance(steps=120)  # past the first event (0.12 s) and into the ring's path
+    batch = ss.Batch.from_scene(scene, 2, {"probes.pull.stiffness": np.array([2.0, 4.0])})
+    assert batch.params["probes.pull.stiffness"].tolist() == [2.0, 4.0]
+    T.assert_close(batch.time, 0.12, T.BATCH_SAME, "the copies start where the scene is")
+    batch.step(100)
+    scene.advance(steps=100)
+    T.assert_close(
+        batch.control_points("rope")[0],
+        scene.bodies["rope"].control_points,
+        T.BATCH_SAME,
+        "copy 0 (same stiffness) vs the scene continued",
+    )
+    cp = batch.control_points("rope")
+    T.assert_less(T.BATCH_MOVED, np.abs(cp[0] - cp[1]).max(), "the stiffer probe pulls more")
+    g = ss.Batch.from_scene(scene_from_text(rope_text()), 2, {"world.gravity[2]": [-9.81, -1.0]})
+    assert [w.gravity[2] for w in g.worlds] == [-9.81, -1.0]
 
 
 def test_bad_curve_names_the_argument():
@@ -376,34 +397,6 @@ def test_bad_curve_names_the_argument():
         batch.control_points(1.0)
     with pytest.raises(ValueError, match=r"n: must be >= 0"):
         batch.step(-1)
-
-
-# --------------------------------------------------------------------------------------------
-# key paths
-
-
-def test_key_paths_reach_tables_named_entries_and_indices():
-    spec = ss.load_scene("hanging-knot").spec
-    set_key(spec, "world.timestep", np.float64(2.5e-4))
-    set_key(spec, "bodies.rope.springs.stretch", 150.0)
-    set_key(spec, "constraints.peg.target", np.array([0.0, 0.0, 0.01]))
-    set_key(spec, "probes[0].stiffness", 3)
-    set_key(spec, "script.duration", 2.0)
-    assert spec["world"]["timestep"] == 2.5e-4 and type(spec["world"]["timestep"]) is float
-    assert spec["bodies"][0]["springs"]["stretch"] == 150.0
-    assert spec["constraints"][1]["target"] == [0.0, 0.0, 0.01]
-    assert spec["probes"][0]["stiffness"] == 3
-    assert spec["script"]["duration"] == 2.0
-    for bad, msg in [
-        ("bodies.rope", "name a key of bodies.rope"),
-        ("bodies", "name an entry of bodies"),
-        ("probes[4].stiffness", r"probes has 1 entries, no \[4\]"),
-        ("bodies.rope.cloth.stretch", "has no table or array 'cloth'"),
-        ("world..timestep", "not a key path"),
-        ("view.fps", "unknown section 'view'"),
-    ]:
-        with pytest.raises(SceneError, match=msg):
-            set_key(spec, bad, 1.0)
 
 
 def test_a_batch_leaves_no_warning_behind_on_a_quiet_scene():

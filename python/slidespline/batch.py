@@ -16,6 +16,7 @@ that differs when that quantity is read (no padding); read those worlds one by o
 from __future__ import annotations
 
 import copy
+import os
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -26,10 +27,11 @@ from ._convert import _index
 from .bodies import Curve
 from .probe import Probe
 from .registry import free_names
-from .scene import Scene, SceneError, load_scene
+from .scene import Scene, SceneError
 from .scene.checker import _Checker
-from .scene.keys import set_key
+from .scene.io import _parse, _read_toml, _spec_to_toml, scene_path
 from .scene.schema import _validate
+from .sweep.params import SweepError, apply_overrides, check_key
 from .world import World
 
 _ENERGY_TERMS = ("kinetic", "gravity", "elastic", "springs", "probe")
@@ -68,6 +70,24 @@ def _script_of(scene: Scene) -> tuple:
     ]
     fired = [i in scene._fired for i in range(len(events))]
     return events, paths, float(scene._time_offset), fired
+
+
+def _scene_document(scene: Any) -> tuple[dict, str, str]:
+    """(TOML document, source for messages, default name) of a scene name, path or Scene (its
+    current state, as ``save_scene`` writes it: what ``slidespline.sweep`` copies too)."""
+    if isinstance(scene, Scene):
+        import tomli_w
+
+        if scene.world.obstacles:
+            raise SceneError("scene: obstacles are not in the scene-file format yet")
+        text = tomli_w.dumps(_spec_to_toml(scene.current_spec()))
+        return _parse(text, scene.source), scene.source, scene.name
+    if not isinstance(scene, (str, os.PathLike)):
+        raise TypeError(
+            f"scene: expected a scene name, a file path or a Scene, got {type(scene).__name__}"
+        )
+    path = scene_path(scene)
+    return _read_toml(path), str(path), path.stem
 
 
 class Batch:
@@ -119,12 +139,13 @@ class Batch:
         threads: int | None = None,
     ) -> Batch:
         """``n`` copies of a scene (a shipped scene's name, a file path, or a :class:`Scene`,
-        copied as it was loaded: ``scene.spec``), copy ``i`` with ``params[key][i]`` for each
-        scene key path ``key`` (``world.timestep``, ``bodies.lace.stretch_stiffness``,
-        ``constraints.eyelet1.target``, ``probes.pull.stiffness``: see
-        ``slidespline.scene.keys``). Each copy is validated as a scene file is: a bad value is
-        a SceneError naming the copy and the key."""
-        base = scene if isinstance(scene, Scene) else load_scene(scene)
+        copied in its current state as ``save_scene`` writes it), copy ``i`` with
+        ``params[key][i]`` written at each scene key path ``key`` (``world.timestep``,
+        ``bodies.lace.stretch_stiffness``, ``world.gravity[2]``: the key paths of
+        ``slidespline sweep``, :mod:`slidespline.sweep.params`). Each copy is validated as a
+        scene file is: a bad key, or a value the loader or the engine refuses, is a SceneError
+        naming ``params[key]`` (with the value and the copy)."""
+        doc, source, name = _scene_document(scene)
         count = _index("n", n)
         if count < 1:
             raise ValueError(f"n: expected at least one copy, got {count}")
@@ -135,32 +156,34 @@ class Batch:
                 "params: expected a mapping of scene key paths to per-copy values, got "
                 f"{type(params).__name__}"
             )
+        base = _validate(copy.deepcopy(doc), _Checker(source))
         values: dict[str, list] = {}
         for key, vals in params.items():
+            try:
+                check_key(base, key)
+            except SweepError as e:
+                raise SceneError(f"params[{key!r}]: {e}") from None
             if isinstance(vals, (str, bytes)) or not hasattr(vals, "__len__"):
                 raise TypeError(
                     f"params[{key!r}]: expected a sequence of {count} values (one per copy), got "
                     f"{type(vals).__name__}"
                 )
-            vals = list(vals)
+            vals = [v.item() if isinstance(v, np.generic) else v for v in vals]
             if len(vals) != count:
                 raise ValueError(
                     f"params[{key!r}]: expected {count} values (one per copy), got {len(vals)}"
                 )
             values[key] = vals
-            try:
-                set_key(copy.deepcopy(base.spec), key, vals[0])
-            except SceneError as e:
-                raise SceneError(f"params[{key!r}]: {e}") from None
         scenes = []
         for i in range(count):
-            spec = copy.deepcopy(base.spec)
-            for key, vals in values.items():
-                set_key(spec, key, vals[i])
+            what = ", ".join(f"params[{k!r}] = {v[i]!r}" for k, v in values.items())
             try:
-                scenes.append(Scene(_validate(spec, _Checker(base.source)), base.source))
-            except SceneError as e:
-                what = ", ".join(f"params[{k!r}] = {v[i]!r}" for k, v in values.items())
+                d = apply_overrides(doc, base, [(k, v[i]) for k, v in values.items()])
+                spec = _validate(d, _Checker(source))
+                if not spec["scene"].get("name"):
+                    spec["scene"]["name"] = name
+                scenes.append(Scene(spec, source))
+            except (SceneError, SweepError) as e:
                 raise SceneError(f"{what or 'the scene'} (copy {i}): {e}") from None
         batch = cls(scenes, threads=threads)
         batch.params = {k: np.asarray(v) for k, v in values.items()}
