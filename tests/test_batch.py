@@ -223,6 +223,12 @@ def test_one_thread_and_two_threads_give_identical_bits():
     for f in ("free_parameters", "free_velocities", "residuals", "energy", "active"):
         assert np.array_equal(getattr(one, f)(), getattr(two, f)()), f
     assert np.array_equal(one.time, two.time)
+    two.threads = 1  # a new pool, the same worlds
+    one.threads = None  # every core
+    assert two.threads == 1 and one.threads >= 1
+    one.step(50)
+    two.step(50)
+    assert np.array_equal(one.control_points("rope"), two.control_points("rope"))
 
 
 # --------------------------------------------------------------------------------------------
