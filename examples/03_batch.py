@@ -5,8 +5,8 @@ with its own lace damping (the scene key ``bodies.lace.damping``), and ``batch.s
 all eight laces through their eyelets in parallel, in native code, the hand following the
 scene's scripted path in each. The state comes back as stacked arrays: the free parameter
 ``s`` of every eyelet in every copy, ``(8, 6)``, and the lace's control points ``(8, 120, 3)``.
-Prints, per damping, how far the lace slid through the first and the last eyelet and its
-energy. Run: ``python examples/03_batch.py``.
+Prints, per damping, how far the lace slid through the first and the last eyelet (Δs < 0: the
+lace runs towards the hand at s = 1) and its energy. Run: ``python examples/03_batch.py``.
 """
 
 import numpy as np
@@ -22,7 +22,7 @@ energy = batch.energy()
 
 print(f"{len(batch)} shoelaces on {batch.threads} threads, t = {batch.time[0]:.2f} s")
 print(f"columns: {', '.join(batch.free_names)}; lace control points {lace.shape}")
-print(" damping (1/s) | slide at eyelet1 | slide at eyelet6 | energy (J) | status")
+print(" damping (1/s) |   Δs at eyelet1 |   Δs at eyelet6 | energy (J) | status")
 for i, d in enumerate(damping):
     status = "ok" if batch.ok[i] else batch.errors[i]
-    print(f"{d:14.2f} | {slide[i, 0]:16.5f} | {slide[i, -1]:16.5f} | {energy[i]:10.3e} | {status}")
+    print(f"{d:14.2f} | {slide[i, 0]:15.5f} | {slide[i, -1]:15.5f} | {energy[i]:10.3e} | {status}")
