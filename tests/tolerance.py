@@ -537,3 +537,13 @@ SLIDE_SHARE_HIGH = 1.1
 #: dropped below half of it: slide::NORMAL_DROP_REL), so |f_t| <= μ f_n(previous) to round-off
 #: of the products (the exact solver's tangential multiplier part is 0 to round-off).
 SLIP_BOUND = 1.0 + 1e-9
+# --- issue 12: batched worlds (tests/test_batch.py) ------------------------------------------
+#: A batch steps each world with the world's own step and the scene script replayed with the
+#: same operations in the same order (np.interp's formula), so it matches the world stepped
+#: alone bit for bit (measured difference 0); 1e-12 is the bound the issue states.
+BATCH_SAME = 1e-12
+#: Least motion (m, or units of s) that makes a batch-vs-alone comparison non-vacuous: the
+#: scripted ring slides by 0.06 and the shoelace's eyelets by 6e-3 over the steps compared (its
+#: copies differ by 4e-4 m), so a batch that did not step, or applied no per-copy value, fails
+#: by orders of magnitude.
+BATCH_MOVED = 1e-6

@@ -9,6 +9,7 @@ command line (``cli``) and parameter sweeps (``sweep``).
 
 from . import sweep  # slidespline.sweep(scene, {...}) runs a sweep (docs/sweeps.md)
 from ._core import DivergenceError
+from .batch import Batch
 from .bodies import Curve, Surface
 from .constraints import (
     Constraint,
@@ -52,6 +53,7 @@ def view(world_or_scene=None, **kwargs):
 
 
 __all__ = [
+    "Batch",
     "DivergenceError",
     "view",
     "Box",
