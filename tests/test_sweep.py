@@ -116,6 +116,26 @@ def test_bad_keys_and_values_fail_before_any_run(tmp_path):
 # outcomes
 
 
+def test_a_component_of_a_target_is_set_alone():
+    """Regression (a key ``constraints.C.target[i]`` failed with "the scene gives no array"):
+    the default of an array was looked up even when the file gives the array. Only that
+    component changes."""
+    from slidespline.scene.checker import _Checker
+    from slidespline.scene.io import _parse
+    from slidespline.scene.schema import _validate
+    from slidespline.sweep.params import apply_overrides
+
+    text = scene_path("shoelace").read_text()
+    doc = _parse(text, "shoelace")
+    spec = _validate(doc, _Checker("shoelace"))
+    names = [c.get("name") for c in doc["constraints"]]
+    i = names.index("eyelet3")
+    before = list(doc["constraints"][i]["target"])
+    out = apply_overrides(doc, spec, [("constraints.eyelet3.target[2]", 0.004)])
+    assert out["constraints"][i]["target"] == [*before[:2], 0.004]
+    assert doc["constraints"][i]["target"] == before  # the input document is not changed
+
+
 def test_outcomes_equal_a_direct_run_of_the_same_scene():
     t = sweep(
         "shoelace",

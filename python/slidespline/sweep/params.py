@@ -262,7 +262,13 @@ def apply_overrides(doc: dict, spec: dict, overrides: list[tuple[str, Any]]) -> 
         if t.component is None:
             table[last] = value
         else:
-            vec = list(table.get(last, spec_table.get(last, _default_vector(t))))
+            if last in table:
+                base = table[last]
+            elif last in spec_table:
+                base = spec_table[last]
+            else:  # only now: the default is an error for any array but gravity
+                base = _default_vector(t)
+            vec = list(base)
             vec[t.component] = value
             table[last] = vec
     return doc
