@@ -433,3 +433,67 @@ def test_scene_files_hold_materials_and_the_integrator(tmp_path):
     assert paper.material is None and c.material is None
     assert thread.material == m.material
     tol.assert_close(thread.mass, m.mass, tol.ROUNDOFF, "mass from density x rest length")
+
+
+HAND_PULL = 0.054  # m: the drag of the shoelace's hand in the finding (viewer, issue 11)
+
+
+def _pull_shoelace(profile, steps: int, settle: int):
+    """The shipped shoelace (implicit, epsilon, h = 1 ms) with its hand's target moved by
+    ``profile(k)`` (m along +x) before step k, then held for ``settle`` steps. Returns the
+    eyelets, the max residual of the active eyelets 2-6 while pulled, their residuals at the
+    end, the largest energy gain beyond the hand's work (J) and that work (J). The work is
+    summed as the hand's force at the end of each step times the lace end's displacement over
+    it (the impulse's work in backward Euler; an independent sum, not the engine's guard)."""
+    sc = ss.load_scene("shoelace")
+    w, hand, lace = sc.world, sc.objects["hand"], sc.bodies["lace"]
+    eyelets = [sc.objects[f"eyelet{k}"] for k in range(1, 7)]
+    target0 = np.array(hand.target, dtype=float)
+    e0, work, excess, pulled = w.energy(), 0.0, -np.inf, 0.0
+    end = np.asarray(lace.evaluate(1.0)).reshape(3)
+    for k in range(steps + settle):
+        hand.target = target0 + [profile(k) if k < steps else profile(steps), 0.0, 0.0]
+        w.step(1)
+        end1 = np.asarray(lace.evaluate(1.0)).reshape(3)
+        work += float(np.dot(hand.force, end1 - end))
+        end = end1
+        excess = max(excess, w.energy() - e0 - work)
+        if k < steps:
+            pulled = max([pulled] + [e.residual for e in eyelets[1:] if e.active])
+    assert np.all(np.isfinite(lace.control_points))
+    settled = [e.residual for e in eyelets[1:]]
+    return eyelets, pulled, settled, excess, work
+
+
+def test_shoelace_hand_pulled_fast_does_not_diverge():
+    """Regression (branch pull): the shoelace's hand ramped 5.4 cm at 1 m/s with h = 1 ms
+    raised a DivergenceError at step 24 (at 0.27 m/s: step 176; the middle eyelets' s' flipped
+    sign every step, growing to 26/s). Cause: the eyelet's push on its free parameter,
+    P'(s) . lambda, was integrated explicitly in s; its stiffness -lambda . P''(s) (the lace
+    bent around the eyelet) reached 30 times the lace's tangential inertia over h^2
+    (integrator/implicit/geometric.rs). With it in the s-block the pull finishes: eyelets 2-6
+    hold the lace to PULL_RESIDUAL while pulled and to the scene's bound once settled, and the
+    energy stays below the hand's work."""
+    speed, h = 1.0, 1e-3
+    steps = round(HAND_PULL / (speed * h))
+    ramp = lambda k: min(HAND_PULL, speed * h * (k + 1))  # noqa: E731
+    eyelets, pulled, settled, excess, work = _pull_shoelace(ramp, steps, 200)
+    assert all(e.active for e in eyelets[1:]), "an eyelet of 2-6 let the lace go"
+    tol.assert_less(pulled, tol.PULL_RESIDUAL, "eyelets 2-6 residual while pulled at 1 m/s (m)")
+    tol.assert_less(max(settled), tol.PULL_SETTLED_RESIDUAL, "eyelets 2-6 residual, settled (m)")
+    assert work > 0.0
+    gain = excess / work
+    tol.assert_less(gain, tol.PULL_ENERGY_EXCESS_REL, "energy gained beyond the hand's work")
+
+
+def test_shoelace_hand_jumped_does_not_diverge():
+    """Regression (branch pull): the hand's target jumped 5.4 cm in one step raised a
+    DivergenceError at t = 16 ms. With the sliding points' geometric stiffness the run
+    finishes and eyelets 2-6 hold the lace once it settled. NOT met (stated, measured): during
+    the first ~30 steps after the jump the eyelets drift by up to 5e-2 m, and the jump step
+    leaves 704 J of stretch for 0.2 J of the hand's work -- the once-linearised step moves the
+    last eyelet's parameter by 0.148 (17 knot spans) in one step, far outside its
+    linearisation; only the settled state is asserted here."""
+    eyelets, _, settled, _, _ = _pull_shoelace(lambda k: HAND_PULL, 1, 300)
+    assert all(e.active for e in eyelets[1:]), "an eyelet of 2-6 let the lace go"
+    tol.assert_less(max(settled), tol.PULL_SETTLED_RESIDUAL, "eyelets 2-6 residual, settled (m)")

@@ -465,3 +465,19 @@ SHADOW_HIT = 0.8
 #: colour's own: 0.42; shading scales both; the grey background and bluish ground: ~0 or < 0).
 OBSTACLE_HUE_COS = 0.9
 OBSTACLE_CHROMA = 0.2
+
+# --- branch pull: the shoelace's hand pulled fast (tests/test_implicit.py) -----------------
+#: Eyelets 2-6 while the hand is pulled 5.4 cm at 1 m/s with h = 1 ms (implicit, epsilon):
+#: the viewer's 1 mm (EDIT_REACHED: the eyelet rings are 4 mm); measured 6.9e-4 m with the
+#: sliding points' geometric stiffness (the scene's SHOELACE_RESIDUAL, 2e-4 for its slow
+#: scripted pull, is NOT met at 1 m/s: stated). Before the fix: DivergenceError at step 24.
+PULL_RESIDUAL = 1e-3
+#: ... and once the pull has stopped and the lace has settled (200 steps, 0.2 s, damping 2/s),
+#: the scene's own bound SHOELACE_RESIDUAL holds again (measured 3e-5 m after the ramp).
+PULL_SETTLED_RESIDUAL = SHOELACE_RESIDUAL
+#: Energy (kinetic + stretch) gained over the run beyond the hand's work, as a fraction of
+#: that work: the work is summed as the end-of-step force times the lace end's displacement
+#: (first order in h, the backward-Euler impulse's work) and the step linearises the stretch
+#: once; measured 0.7 % at 1 m/s (the sum's error), 2 % leaves a factor 3. Before the fix the
+#: energy ran away (the guard's DivergenceError).
+PULL_ENERGY_EXCESS_REL = 2e-2

@@ -23,7 +23,7 @@ use crate::guard;
 use crate::integrator::{self, explicit, implicit, Integrator};
 use crate::settings::Settings;
 use crate::solver::rows::{self, AssembleWs, Rows};
-use crate::solver::{self, transform, Solution, SolverWs};
+use crate::solver::{self, transform, Solution, SolverKind, SolverWs};
 use crate::term::{ConstraintId, FreeVarId};
 
 /// Scratch buffers of one step; nothing in here outlives a step's meaning.
@@ -38,6 +38,8 @@ pub struct Workspace {
     spare: Vec<explicit::BodyState>,
     free_out: Vec<(FreeVarId, f64, f64)>,
     implicit: implicit::ImplicitWs,
+    /// The sliding parameters' geometric stiffness (`integrator/implicit/geometric.rs`).
+    geometric: implicit::geometric::Geometric,
     wraps: Vec<force::kink::Wrap>,
     /// `v · B(q)` at the state the last step started from (the divergence guard's shadow
     /// energy, [`crate::guard`]).
@@ -152,6 +154,10 @@ fn implicit_stages(
     if iterations == 1 {
         ws.implicit.newton.history.clear();
         implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
+        if geometric_on(settings) {
+            // The sliding points' `λ · P''(s)` in the `s`-block (implicit/geometric.rs).
+            ws.geometric.measure(bodies, set, contacts);
+        }
         implicit_solve(bodies, set, contacts, settings, ws);
     } else {
         // Newton on backward Euler (integrator/implicit/newton.rs): iteration 0 is the
@@ -189,6 +195,12 @@ fn implicit_stages(
     Some(std::mem::take(&mut ws.sol.conflicts))
 }
 
+/// Whether the sliding points' geometric stiffness applies
+/// (`integrator/implicit/geometric.rs`): the linearly implicit step with `epsilon`.
+fn geometric_on(settings: &Settings) -> bool {
+    settings.solver == SolverKind::Epsilon && settings.newton_iterations() == 1
+}
+
 /// The transform (eq. 12/13), the saddle-point solve with `H` and the recovery of `σ̇⁺` of one
 /// (linearised) implicit system whose rows' right-hand side is set.
 fn implicit_solve(
@@ -200,6 +212,8 @@ fn implicit_solve(
 ) {
     let (h, beta) = (settings.timestep(), settings.drift());
     // Contact (`crate::contact`): repeated with the active contact rows until they settle.
+    let geometric = geometric_on(settings);
+    let geo = &mut ws.geometric;
     let implicit_ws = &mut ws.implicit;
     let (want_stab, stab) = (ws.want_stab, &mut ws.stab);
     contacts.solve_with(
@@ -211,6 +225,9 @@ fn implicit_solve(
         &mut ws.sol,
         |rows| {
             transform::apply(rows, settings.solver, settings.epsilon());
+            if geometric {
+                geo.apply(rows, h);
+            }
             if want_stab {
                 *stab = guard::stabilisation_energy(rows, (beta / h).powi(2));
             }
@@ -219,4 +236,7 @@ fn implicit_solve(
     );
     // The conflict floor: a regularisation impulse δΛ sustains a residual h δΛ / β.
     transform::recover(&ws.rows, &mut ws.sol, set.free_mut(), beta / h);
+    if geometric {
+        ws.geometric.recover(&mut ws.sol);
+    }
 }

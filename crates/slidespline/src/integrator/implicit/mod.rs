@@ -65,6 +65,7 @@ use faer::dyn_stack::MemBuffer;
 use super::explicit::BodyState;
 use schur::{add_regularised_d, factor_and_solve, solve_terms};
 
+pub mod geometric;
 mod newton;
 mod schur;
 pub use newton::Newton;
