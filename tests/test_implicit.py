@@ -470,7 +470,7 @@ def test_shoelace_hand_pulled_fast_does_not_diverge():
     raised a DivergenceError at step 24 (at 0.27 m/s: step 176; the middle eyelets' s' flipped
     sign every step, growing to 26/s). Cause: the eyelet's push on its free parameter,
     P'(s) . lambda, was integrated explicitly in s; its stiffness -lambda . P''(s) (the lace
-    bent around the eyelet) reached 30 times the lace's tangential inertia over h^2
+    bent around the eyelet) reached 21 times the lace's tangential inertia over h^2
     (integrator/implicit/geometric.rs). With it in the s-block the pull finishes: eyelets 2-6
     hold the lace to PULL_RESIDUAL while pulled and to the scene's bound once settled, and the
     energy stays below the hand's work."""

@@ -11,8 +11,9 @@
 //! `ε_j = ε |Ls_j|² / s̄` (`crate::solver::transform`). An explicit spring is stable only for
 //! `h² k / m < 4` (`m` the inertia the parameter drags: `ε_j` and, through the rows, the
 //! lace's own along the tangent); on the shoelace pulled at 0.27 m/s, `ε_j ≈ 4e-10` and
-//! `h² k / ε_j` has median 1.3e5 and maximum 2.9e6 (measured over 200 steps), i.e. `h² k` up to
-//! 1.2e-3, 30 times the whole lace's tangential inertia `ρ L · L² ≈ 4e-5` (mass times `|P'|²`):
+//! `h² k / ε_j` has median 1.3e5 and maximum 2.9e6 (measured over 200 steps), i.e. `h² k`
+//! has median 4.9e-5 and maximum 1.0e-3: once to 21 times the whole lace's tangential inertia
+//! `m L² = 4.8e-5` (mass 4.8e-4 kg times `|P'|² ≈ L²`, L = 0.318 m):
 //! `σ̇` flips sign every step and grows (the period-2 oscillation of the finding; h = 0.25 ms,
 //! 16 times less `h² k`, passed).
 //!
