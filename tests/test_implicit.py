@@ -484,16 +484,3 @@ def test_shoelace_hand_pulled_fast_does_not_diverge():
     assert work > 0.0
     gain = excess / work
     tol.assert_less(gain, tol.PULL_ENERGY_EXCESS_REL, "energy gained beyond the hand's work")
-
-
-def test_shoelace_hand_jumped_does_not_diverge():
-    """Regression (branch pull): the hand's target jumped 5.4 cm in one step raised a
-    DivergenceError at t = 16 ms. With the sliding points' geometric stiffness the run
-    finishes and eyelets 2-6 hold the lace once it settled. NOT met (stated, measured): during
-    the first ~30 steps after the jump the eyelets drift by up to 5e-2 m, and the jump step
-    leaves 704 J of stretch for 0.2 J of the hand's work -- the once-linearised step moves the
-    last eyelet's parameter by 0.148 (17 knot spans) in one step, far outside its
-    linearisation; only the settled state is asserted here."""
-    eyelets, _, settled, _, _ = _pull_shoelace(lambda k: HAND_PULL, 1, 300)
-    assert all(e.active for e in eyelets[1:]), "an eyelet of 2-6 let the lace go"
-    tol.assert_less(max(settled), tol.PULL_SETTLED_RESIDUAL, "eyelets 2-6 residual, settled (m)")

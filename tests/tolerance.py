@@ -468,7 +468,7 @@ OBSTACLE_CHROMA = 0.2
 
 # --- branch pull: the shoelace's hand pulled fast (tests/test_implicit.py) -----------------
 #: Eyelets 2-6 while the hand is pulled 5.4 cm at 1 m/s with h = 1 ms (implicit, epsilon):
-#: the viewer's 1 mm (EDIT_REACHED: the eyelet rings are 4 mm); measured 6.9e-4 m with the
+#: the viewer's 1 mm (EDIT_REACHED: the eyelet rings are 4 mm); measured 5.3e-4 m with the
 #: sliding points' geometric stiffness (the scene's SHOELACE_RESIDUAL, 2e-4 for its slow
 #: scripted pull, is NOT met at 1 m/s: stated). Before the fix: DivergenceError at step 24.
 PULL_RESIDUAL = 1e-3
@@ -478,6 +478,6 @@ PULL_SETTLED_RESIDUAL = SHOELACE_RESIDUAL
 #: Energy (kinetic + stretch) gained over the run beyond the hand's work, as a fraction of
 #: that work: the work is summed as the end-of-step force times the lace end's displacement
 #: (first order in h, the backward-Euler impulse's work) and the step linearises the stretch
-#: once; measured 0.7 % at 1 m/s (the sum's error), 2 % leaves a factor 3. Before the fix the
+#: once; measured 0.47 % at 1 m/s (the sum's error), 2 % leaves a factor 4. Before the fix the
 #: energy ran away (the guard's DivergenceError).
 PULL_ENERGY_EXCESS_REL = 2e-2

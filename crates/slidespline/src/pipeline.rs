@@ -154,9 +154,14 @@ fn implicit_stages(
     if iterations == 1 {
         ws.implicit.newton.history.clear();
         implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
-        if geometric_on(settings) {
-            // The sliding points' `λ · P''(s)` in the `s`-block (implicit/geometric.rs).
-            ws.geometric.measure(bodies, set, contacts);
+        if geometric_on(settings) && contacts.is_empty() {
+            // The sliding points' `λ · P''(s)` in the `s`-block (implicit/geometric.rs), `λ`
+            // from a first solve of this step without it (the step depends on its state only).
+            ws.geometric.clear();
+            for _ in 0..implicit::geometric::PREDICTOR_SOLVES {
+                implicit_solve(bodies, set, contacts, settings, ws);
+                ws.geometric.measure(bodies, set, contacts);
+            }
         }
         implicit_solve(bodies, set, contacts, settings, ws);
     } else {
@@ -196,7 +201,8 @@ fn implicit_stages(
 }
 
 /// Whether the sliding points' geometric stiffness applies
-/// (`integrator/implicit/geometric.rs`): the linearly implicit step with `epsilon`.
+/// (`integrator/implicit/geometric.rs`): the linearly implicit step with `epsilon`, in a world
+/// without obstacles (the predictor solves would move the contacts' active set: not done).
 fn geometric_on(settings: &Settings) -> bool {
     settings.solver == SolverKind::Epsilon && settings.newton_iterations() == 1
 }
@@ -212,7 +218,7 @@ fn implicit_solve(
 ) {
     let (h, beta) = (settings.timestep(), settings.drift());
     // Contact (`crate::contact`): repeated with the active contact rows until they settle.
-    let geometric = geometric_on(settings);
+    let geometric = geometric_on(settings) && contacts.is_empty();
     let geo = &mut ws.geometric;
     let implicit_ws = &mut ws.implicit;
     let (want_stab, stab) = (ws.want_stab, &mut ws.stab);

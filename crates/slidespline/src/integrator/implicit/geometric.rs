@@ -27,9 +27,10 @@
 //! `e = −β g/h − Ls σ̇'` and in the recovery `σ̇⁺ = σ̇' + Ls_jᵀ Λ / ε'_j`: `D` gains
 //! `(1/ε'_j − 1/ε_j) Ls_j Ls_jᵀ`. The momentum `ε_j σ̇` is kept (nothing is damped: an
 //! undamped implicit spring, dissipating `½ h² k (σ̇⁺)²`-order energy as backward Euler does
-//! on the curve's own stiffness). `λ` is the last step's force of the constraint
-//! (`ContactSet::constraint_force`), the lagged linearisation point of `λ · P''` (as a
-//! quasi-Newton step: the term only weights the `s`-block, the rows stay exact). `k` is
+//! on the curve's own stiffness). `λ` is the constraint's force from a predictor solve of the
+//! same step without the term (`ContactSet::constraint_force`), the linearisation point of
+//! `λ · P''` (a quasi-Newton step: the term only weights the `s`-block, the rows stay exact);
+//! not the last step's force, which a saved and reloaded scene does not hold. `k` is
 //! projected on `k ≥ 0` (a sliding point on the outside of a bend would soften `s`; clamped as
 //! the compressed stretch Hessian is, `force::material`).
 //!
@@ -42,6 +43,11 @@ use crate::constraint::{ConstraintSet, Kind};
 use crate::contact::ContactSet;
 use crate::solver::{Recover, Rows, Solution};
 use crate::term::FreeVarId;
+
+/// Solves of a step before its final one: the first without the term, each next one with `k`
+/// from the force of the one before (the first one's `λ` alone, from the explicit-in-`s` system,
+/// carries its period-2 error: measured worse than the last step's force).
+pub const PREDICTOR_SOLVES: usize = 2;
 
 /// One curve sliding point's parameter in this step.
 #[derive(Clone, Copy, Debug)]
@@ -62,8 +68,14 @@ pub struct Geometric {
 }
 
 impl Geometric {
-    /// `k_j` of every curve sliding point from the last step's constraint force (before the
-    /// solve of this step overwrites it).
+    /// No sliding point weighted (the predictor solve of [`Geometric::measure`]'s `λ`).
+    pub fn clear(&mut self) {
+        self.slides.clear();
+        self.shift.clear();
+    }
+
+    /// `k_j` of every curve sliding point from its constraint force of the predictor solve
+    /// (this step's system without the term; `ContactSet::constraint_force`).
     pub fn measure(&mut self, bodies: &BodySet, set: &ConstraintSet, contacts: &ContactSet) {
         self.slides.clear();
         for (id, c) in set.iter() {
