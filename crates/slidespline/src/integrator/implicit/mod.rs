@@ -90,6 +90,7 @@ use super::explicit::BodyState;
 use crate::body::{BodySet, Scratch};
 
 mod assemble;
+pub mod geometric;
 mod newton;
 mod saddle;
 mod schur;
