@@ -9,8 +9,10 @@ contacts, the active-set solves per step (mean) and the time per solve.
 EA = 2 N keeps the explicit step stable at h = 1 ms (its limit is 1.37 ms; the EA = 5 N of
 the first version is past it since the time-step check of issue 9). ``--solver``: the
 explicit step's ``linear_solver`` (``band``: the condensed profile, O(n + c) per solve;
-``kkt``: faer's sparse LDLᵀ; ``auto``). The implicit step has one saddle-point solve of its
-own (dense in the rows: ``--integrator implicit`` shows its cost).
+``kkt``: faer's sparse LDLᵀ; ``auto``). The implicit step (``--integrator implicit``) takes
+``schur`` (its dense Schur complement of the rows, O(T n + c³)), ``kkt`` (sparse LDLᵀ of its
+saddle system) or ``auto`` (chosen by the number of rows). The last column is the process's CPU
+time per step (the machine is shared).
 """
 
 import argparse
@@ -38,14 +40,15 @@ def measure(n, integrator, solver, subdivisions, settle=100, steps=20):
     try:
         w.step(settle)
         solves = 0
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         for _ in range(steps):
             w.step(1)
             solves += w._core.contact_iterations
         dt = (time.perf_counter() - t) / steps
+        dcpu = (time.process_time() - cpu) / steps
     except (ss.DivergenceError, RuntimeError) as e:
         return None, str(e).split(";")[0]
-    return (dt, len(table.contacts), solves / steps), None
+    return (dt, len(table.contacts), solves / steps, dcpu), None
 
 
 if __name__ == "__main__":
@@ -62,11 +65,11 @@ if __name__ == "__main__":
         if out is None:
             print(f"n = {n:5d}  failed: {err}", flush=True)
             continue
-        dt, c, it = out
+        dt, c, it, dcpu = out
         rows.append((n, c, dt, dt / it))
         print(
             f"n = {n:5d}  contacts = {c:5d}  solves/step = {it:5.2f}  {dt * 1e3:9.3f} ms/step"
-            f"  {dt / it * 1e3:8.3f} ms/solve",
+            f"  {dt / it * 1e3:8.3f} ms/solve  {dcpu * 1e3:9.3f} ms CPU/step",
             flush=True,
         )
     if len(rows) > 1:

@@ -511,3 +511,10 @@ SPRING_REST_BALANCE = 1e-4
 #: The same rest shape from the linearly implicit step and from Newton (m): both are the
 #: static equilibrium up to the ~3e-5 m the slowest mode still moves (measured 2.8e-5 m).
 SPRING_REST_SHAPE = 1e-4
+
+# --- implicit saddle solve, sparse LDL^T path (tests/test_implicit_linear_solver.py)
+#: The implicit step's sparse LDL^T of [H C^T; C -D] against its dense Schur complement on the
+#: same state: both solve the same regularised system (same delta), so they differ by the
+#: factorisations' round-off (~1e-16 x cond, cond <~ 1e5 here) carried over tens of steps
+#: (measured 1e-12 to 1e-15 relative in the Rust test integrator/implicit/tests.rs).
+SADDLE_PATHS_REL = 1e-9

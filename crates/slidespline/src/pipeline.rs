@@ -204,6 +204,7 @@ fn implicit_solve(
     let (h, beta) = (settings.timestep(), settings.drift());
     // Contact (`crate::contact`): repeated with the active contact rows until they settle.
     let implicit_ws = &mut ws.implicit;
+    implicit_ws.linear = settings.linear;
     let (want_stab, stab) = (ws.want_stab, &mut ws.stab);
     contacts.solve_with(
         bodies,

@@ -97,7 +97,7 @@ impl World {
             return Err(Error::arg(
                 "integrator",
                 format!(
-                    "'{}' cannot use linear_solver='{}' (set linear_solver to 'auto' or 'schur' first)",
+                    "'{}' cannot use linear_solver='{}' (set linear_solver to 'auto', 'schur' or 'kkt' first)",
                     integrator.name(),
                     self.settings.linear.name()
                 ),
@@ -643,16 +643,17 @@ fn unknown_probe(id: ProbeId) -> Error {
 
 /// The `linear_solver` values an integrator can use. The implicit step solves its own
 /// saddle-point system (`integrator/implicit/`: `H = (1 + hγ) M + h² K` per body, then the
-/// Schur complement `S = C H⁻¹ Cᵀ + D`), so it takes `auto` and `schur`; the sparse KKT and
-/// the condensed profile paths (`solver/`) factor the explicit system (*) with `M` only.
+/// Schur complement `S = C H⁻¹ Cᵀ + D`, or with `kkt` the whole system by sparse `LDLᵀ`), so it
+/// takes `auto`, `schur` and `kkt`; the condensed profile path (`solver/band`) factors the
+/// explicit system (*) with `M` only.
 pub fn check_linear_solver(integrator: Integrator, linear: LinearSolver) -> Result<()> {
-    if integrator == Integrator::Implicit && matches!(linear, LinearSolver::Kkt | LinearSolver::Band) {
+    if integrator == Integrator::Implicit && linear == LinearSolver::Band {
         return Err(Error::arg(
             "linear_solver",
             format!(
                 "'{}' is not available with integrator='implicit' (the implicit step solves its \
-                 saddle-point system by its own Schur complement with H = (1 + h gamma) M + h^2 K); \
-                 use 'auto' or 'schur', or integrator='explicit'",
+                 saddle-point system with H = (1 + h gamma) M + h^2 K by its Schur complement or \
+                 by sparse LDL^T); use 'auto', 'schur' or 'kkt', or integrator='explicit'",
                 linear.name()
             ),
         ));

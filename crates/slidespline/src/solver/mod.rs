@@ -74,10 +74,11 @@ impl SolverKind {
 }
 
 /// How system (*) is factored.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LinearSolver {
     /// By cost: the Schur complement for few rows on short curves, the condensed profile for
     /// long curves, the sparse KKT path for surfaces with many rows.
+    #[default]
     Auto,
     /// Always the Schur complement.
     Schur,

@@ -82,7 +82,7 @@
 
 use crate::math::band::BandCholesky;
 use crate::math::block_band::BlockBand;
-use crate::solver::{Rows, Solution, SolverKind};
+use crate::solver::{LinearSolver, Rows, Solution, SolverKind};
 use crate::term::{FreeVarId, FreeVars};
 use faer::dyn_stack::MemBuffer;
 
@@ -93,10 +93,14 @@ mod assemble;
 mod newton;
 mod saddle;
 mod schur;
+mod sparse;
+#[cfg(test)]
+mod tests;
 pub use assemble::forces;
 use assemble::BoundKey;
 pub use newton::Newton;
 pub use saddle::solve;
+pub use sparse::SparseWs;
 
 /// How `H⁻¹` is applied to one body.
 enum Factor {
@@ -167,6 +171,20 @@ pub struct ImplicitWs {
     s: Vec<f64>,
     rhs: Vec<f64>,
     mem: Option<MemBuffer>,
+    /// The sparse `LDLᵀ` path of the saddle-point solve (`sparse.rs`).
+    sparse: sparse::SparseWs,
+    /// The world's `linear_solver`: `Kkt` takes the sparse path, `Auto` chooses it by the
+    /// cost model [`prefer_sparse`], `Schur` keeps the dense Schur complement (set before each
+    /// solve by the pipeline).
+    pub linear: LinearSolver,
+}
+
+/// Whether [`LinearSolver::Auto`] takes the sparse path (`sparse.rs`) of the saddle solve
+/// over the dense Schur complement, by the explicit step's cost model
+/// ([`crate::solver::prefer_schur`]: `8 ns · T n + 28 ps · c³` against `0.7 µs · (3n + c)`,
+/// `T` terms, `n` control points, `c` rows; bench/RESULTS.md, implicit saddle section).
+pub fn prefer_sparse(terms: usize, points: usize, rows: usize) -> bool {
+    !crate::solver::prefer_schur(terms, points, rows)
 }
 
 /// Replace the explicit step's right-hand side `E` (eq. 10) by the implicit step's `e`

@@ -6,7 +6,7 @@ use super::schur::{add_regularised_d, factor_and_solve, solve_terms};
 use super::{at, Factor, ImplicitWs};
 use crate::body::{Body, BodySet};
 use crate::math::band::BandCholesky;
-use crate::solver::{Rows, Solution};
+use crate::solver::{LinearSolver, Rows, Solution};
 
 /// Solve the saddle-point system for `v⁺` (into `sol.acc`, as velocities) and `Λ` (into
 /// `sol.lambda`). A matrix that is not positive definite leaves NaN (the step is then refused).
@@ -89,6 +89,14 @@ pub fn solve(
     }
     sol.acc.resize_with(nb, Vec::new);
     ws.factors.resize_with(nb, || Factor::None);
+    // The sparse path (`sparse.rs`) for many rows, or when asked for.
+    let points: usize = bodies.iter().map(Body::len).sum();
+    let use_sparse = match ws.linear {
+        LinearSolver::Kkt => true,
+        LinearSolver::Auto => super::prefer_sparse(rows.terms.len(), points, c),
+        LinearSolver::Schur | LinearSolver::Band => false,
+    };
+    ws.sparse.coupled_h.resize_with(nb, Vec::new);
     // 2. H and its Cholesky factor, per body.
     for (b, body) in bodies.iter().enumerate() {
         let f = &mut ws.factors[b];
@@ -100,6 +108,10 @@ pub fn solve(
             _ if coupled => {
                 *f = match ws.hbands[b].take() {
                     Some(mut band) if band.n() == 3 * body.len() => {
+                        // Its values, for the sparse path (also on a later solve of this step).
+                        if ws.linear != LinearSolver::Schur {
+                            super::sparse::coupled_triplets(&band, &mut ws.sparse.coupled_h[b]);
+                        }
                         if band.factor() {
                             Factor::Coupled(band)
                         } else {
@@ -147,6 +159,20 @@ pub fn solve(
         }
     }
     let ok = !ws.factors.iter().any(|f| matches!(f, Factor::None));
+    if ok && use_sparse {
+        // Coupled bodies factored by an earlier solve of this step without their values kept
+        // (the world's linear_solver changed mid-step) stay on the dense path.
+        let have_h = ws
+            .factors
+            .iter()
+            .zip(&ws.sparse.coupled_h)
+            .zip(bodies)
+            .all(|((f, t), body)| !f.coupled() || !t.is_empty() || body.is_empty());
+        if have_h {
+            super::sparse::solve(bodies, forces, rows, h, sol, ws);
+            return;
+        }
+    }
     if ok && !ws.factors.iter().any(Factor::coupled) {
         solve_terms(bodies, forces, rows, h, sol, ws);
         return;

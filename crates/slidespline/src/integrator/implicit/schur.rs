@@ -123,21 +123,31 @@ pub(super) fn solve_terms(
 /// `h² K` dominates `M` (a stiff thread at a large step); the explicit `δ = 1e-8 s̄` would then
 /// let a clamp held against a large load drift by `h δ Λ` (1e-6 m on a cantilever).
 pub(super) fn add_regularised_d(rows: &mut Rows, c: usize, s: &mut [f64]) {
+    regularise_rows(rows, |r| s[r * c + r]);
+    for g in rows.groups.iter() {
+        let nr = g.nrows;
+        for r in 0..nr {
+            for r2 in 0..nr {
+                s[(g.row0 + r2) * c + g.row0 + r] += g.d[r * nr + r2];
+            }
+        }
+    }
+}
+
+/// Set each group's `δ = DELTA_REL · s̄` into its `D`, `s̄` the mean of `diag(C H⁻¹ Cᵀ)` over
+/// the group's rows (`diag(row)`): shared by the dense path ([`add_regularised_d`]) and the
+/// sparse one (`sparse.rs`), so that both regularise the same system.
+pub(super) fn regularise_rows(rows: &mut Rows, diag: impl Fn(usize) -> f64) {
     for g in rows.groups.iter_mut() {
         let nr = g.nrows;
         if nr == 0 {
             continue;
         }
-        let s_bar = (0..nr).map(|r| s[(g.row0 + r) * c + g.row0 + r]).sum::<f64>() / nr as f64;
+        let s_bar = (0..nr).map(|r| diag(g.row0 + r)).sum::<f64>() / nr as f64;
         let delta = DELTA_REL * s_bar.max(f64::MIN_POSITIVE);
         for r in 0..nr {
             g.d[r * nr + r] += delta - g.delta[r];
             g.delta[r] = delta;
-        }
-        for r in 0..nr {
-            for r2 in 0..nr {
-                s[(g.row0 + r2) * c + g.row0 + r] += g.d[r * nr + r2];
-            }
         }
     }
 }
