@@ -563,3 +563,9 @@ PULL_SETTLED_RESIDUAL = SHOELACE_RESIDUAL
 #: once; measured 0.47 % at 1 m/s (the sum's error), 2 % leaves a factor 4. Before the fix the
 #: energy ran away (the guard's DivergenceError).
 PULL_ENERGY_EXCESS_REL = 2e-2
+# --- implicit saddle solve, sparse LDL^T path (tests/test_implicit_linear_solver.py)
+#: The implicit step's sparse LDL^T of [H C^T; C -D] against its dense Schur complement on the
+#: same state: both solve the same regularised system (same delta), so they differ by the
+#: factorisations' round-off (~1e-16 x cond, cond <~ 1e5 here) carried over tens of steps
+#: (measured 1e-12 to 1e-15 relative in the Rust test integrator/implicit/tests.rs).
+SADDLE_PATHS_REL = 1e-9

@@ -273,6 +273,7 @@ fn implicit_solve(
     let geometric = geometric_on(settings) && contacts.is_empty();
     let geo = &mut ws.geometric;
     let implicit_ws = &mut ws.implicit;
+    implicit_ws.linear = settings.linear;
     let (want_stab, stab) = (ws.want_stab, &mut ws.stab);
     contacts.solve_with(
         bodies,
