@@ -44,7 +44,7 @@ def main() -> None:
     ap.add_argument("--integrators", nargs="+", default=["explicit", "implicit"])
     ap.add_argument("--pairs", type=int, default=5)
     args = ap.parse_args()
-    print("| integrator | without friction | with μ = %g | ratio |" % args.mu)
+    print(f"| integrator | without friction | with μ = {args.mu:g} | ratio |")
     print("|---|---|---|---|")
     for integrator in args.integrators:
         off, on = [], []
