@@ -86,13 +86,13 @@ class Progress:
 
 
 def _load(name, duration=None):
-    from .scene import load_scene
+    from ..scene import load_scene
 
     return load_scene(name, duration=duration)
 
 
 def _echo(value) -> str:
-    from .scene.limits import echo
+    from ..scene.limits import echo
 
     return echo(value)
 
@@ -107,7 +107,7 @@ def _in_range(opt: str, value, lo: float, hi: float, what: str) -> float:
 
 
 def cmd_scenes(args) -> int:
-    from .scene import scene_descriptions
+    from ..scene import scene_descriptions
 
     desc = scene_descriptions()
     if not desc:
@@ -227,7 +227,7 @@ def cmd_info(args) -> int:
                 + f", stiffness {p['stiffness']:g}"
             )
     if spec.get("obstacles"):
-        from .scene.obstacle_schema import OBSTACLE_FIELDS
+        from ..scene.obstacle_schema import OBSTACLE_FIELDS
 
         print(
             f"obstacles   {len(spec['obstacles'])} (contact pieces per span "
@@ -285,8 +285,8 @@ def _parse_times(text) -> list:
 
 
 def cmd_run(args) -> int:
-    from . import render
-    from .record import Recorder
+    from .. import render
+    from ..record import Recorder
 
     for opt, ext in (("png", ".png"), ("gif", ".gif"), ("record", ".npz"), ("save", ".toml")):
         val = getattr(args, opt)
@@ -294,7 +294,7 @@ def cmd_run(args) -> int:
             raise CliError(f"--{opt}: expected a file name ending in {ext}, got {_echo(val)}")
     if args.strip is not None and args.png is None:
         raise CliError("--strip needs --png FILE")
-    from .scene import limits as L
+    from ..scene import limits as L
 
     _in_range("--duration", args.duration, 0.0, L.MAX_TIME, "a time (s)")
     _in_range("--fps", args.fps, L.MIN_FPS, L.MAX_FPS, "frames per simulated second")
@@ -402,7 +402,7 @@ def cmd_run(args) -> int:
         render.render_gif(sc, gif_frames, args.gif, fps=fps)
         print(f"wrote {args.gif} ({len(gif_frames)} frames)")
     if args.save:
-        from .scene import save_scene
+        from ..scene import save_scene
 
         save_scene(sc, args.save)
         print(f"wrote {args.save}")
@@ -426,8 +426,8 @@ def _advance(sc, n: int, args, progress, done: int) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .record import load_record
-    from .render import plot_record
+    from ..record import load_record
+    from ..render import plot_record
 
     src = Path(args.record)
     if not src.is_file():
@@ -449,8 +449,8 @@ def cmd_plot(args) -> int:
 
 def cmd_plot_sweep(args, src: Path) -> int:
     """``slidespline plot results.parquet --x KEY --y OUTCOME``: docs/sweeps.md."""
-    from .sweep import MissingDependency
-    from .sweep.plot import plot_sweep
+    from ..sweep import MissingDependency
+    from ..sweep.plot import plot_sweep
 
     if not args.y:
         raise CliError("--y OUTCOME: which column of the sweep table to draw")
@@ -466,7 +466,7 @@ def cmd_plot_sweep(args, src: Path) -> int:
 
 
 def _sweep_keys(scene) -> int:
-    from .sweep import outcome_names, settable_keys
+    from ..sweep import outcome_names, settable_keys
 
     spec = _load(scene).spec
     print("keys (--set KEY=VALUES):")
@@ -480,7 +480,7 @@ def _sweep_keys(scene) -> int:
 
 def cmd_sweep(args) -> int:
     """``slidespline sweep``: docs/sweeps.md."""
-    from . import sweep as sw
+    from .. import sweep as sw
 
     if args.keys:
         return _sweep_keys(args.scene)
@@ -559,7 +559,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _one_line(text: str, limit: int = 500) -> str:
     """A message on one line of at most ``limit`` characters (inputs in it are already cut)."""
-    from .scene.limits import clip
+    from ..scene.limits import clip
 
     return clip(" ".join(str(text).split()), limit)
 
@@ -670,7 +670,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_sweep)
     s.add_argument("--debug", **debug)
 
-    from .viewer import add_view_parser  # the browser viewer (viser), docs/viewer.md
+    from ..viewer import add_view_parser  # the browser viewer (viser), docs/viewer.md
 
     add_view_parser(sub)
     return p
@@ -724,7 +724,3 @@ def _main(argv) -> int:
         msg = f"internal error ({type(e).__name__}: {e}); rerun with --debug for the traceback"
     print(f"slidespline: error: {_one_line(msg)}", file=sys.stderr)
     return 2
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
