@@ -5,7 +5,9 @@ calls :meth:`SceneGraph.build`, which removes all of them first and derives boun
 grid and camera from the new scene only: nothing of the previous scene survives (a node reused
 across scenes kept the old scene's line widths and sizes).  Every frame, :meth:`SceneGraph.draw`
 updates the nodes in place (creating nodes every frame makes the browser rebuild its buffers).
-Drawing only; no physics and no scene bookkeeping here.
+Drawing only; no physics and no scene bookkeeping here.  The overlays (markers, names,
+arrows, probes, obstacles and contacts) are :class:`~.overlays.OverlayNodes`, which
+:class:`SceneGraph` extends; colours and meshes come from ``meshes``.
 """
 
 from __future__ import annotations
@@ -16,151 +18,25 @@ from typing import Any, Callable
 import numpy as np
 
 from ..geometry import Projection, frame_points, ring_points
-from ..style import MARKER_COLORS, readable_on_dark, rgb255
 from . import obstacles as obst
+from .meshes import (
+    POLYGON_RGB,
+    SCENERY_RGB,
+    TUBE_SIDES,
+    cylinder,
+    grid_faces,
+    net_segments,
+    on_dark,
+    segments,
+    tube_faces,
+    tube_vertices,
+)
+from .overlays import FORCE_LENGTH_MIN, RING_MAJOR, OverlayNodes  # noqa: F401 (tests' names)
 
 GRAB = "__grab__"  # gizmo name of the user's grab (probe or held control point)
-
-
-def on_dark(color) -> tuple[int, int, int]:
-    """A palette colour (``slidespline.style``) as RGB 0-255, lifted to show on the viewer's
-    dark background."""
-    return readable_on_dark(rgb255(color))
-
-
-# marker colours by the registry's marker style (``frame`` markers carry it): the palette's
-# face colours, lifted for the dark background
-STYLE_RGB = {
-    "fixed": on_dark(MARKER_COLORS["fixed"][0]),
-    "sliding": on_dark(MARKER_COLORS["sliding"][0]),
-    "hole": on_dark(MARKER_COLORS["hole"][0]),
-    "link": on_dark(MARKER_COLORS["link"]),
-}
-INACTIVE_RGB = (110, 110, 110)  # the palette's inactive grey is for a white page
-PROBE_RGB = on_dark(MARKER_COLORS["probe"])
-ARROW_RGB = on_dark(MARKER_COLORS["arrow"])
-POLYGON_RGB = (120, 160, 255)
-RING_MAJOR, RING_MINOR = 2.2, 0.6  # sliding-point ring radii, in marker radii (tube radius)
-SPHERE_FIXED, SPHERE_OTHER = 2.2, 1.5  # fixed-point / hole and link sphere radii, the same
-SCENERY_RGB = (190, 190, 200)
-
-
-# --------------------------------------------------------------------------------------------
-# geometry for drawing
-
-
-def segments(points: np.ndarray, closed: bool = False) -> np.ndarray:
-    """Consecutive points as (N, 2, 3) line segments."""
-    p = np.asarray(points, dtype=np.float32).reshape(-1, 3)
-    if closed:
-        p = np.vstack([p, p[:1]])
-    return np.stack([p[:-1], p[1:]], axis=1)
-
-
-def grid_faces(m: int, n: int) -> np.ndarray:
-    """Triangles (two per cell) of an ``m x n`` vertex grid stored row-major."""
-    i, j = np.meshgrid(np.arange(m - 1), np.arange(n - 1), indexing="ij")
-    a = (i * n + j).ravel()
-    b, c, d = a + n, a + 1, a + n + 1
-    return np.concatenate([np.stack([a, b, c], 1), np.stack([c, b, d], 1)]).astype(np.uint32)
-
-
-def net_segments(control: np.ndarray) -> np.ndarray:
-    """The control net of a ``(nu, nv, 3)`` grid as (N, 2, 3) line segments."""
-    q = np.asarray(control, dtype=np.float32)
-    rows = [segments(q[i]) for i in range(q.shape[0])]
-    cols = [segments(q[:, j]) for j in range(q.shape[1])]
-    return np.concatenate(rows + cols)
-
-
-def cylinder(base, height: float, radius: float, k: int = 24) -> tuple[np.ndarray, np.ndarray]:
-    """A vertical (+z) closed cylinder as (vertices, faces), for stakes."""
-    t = np.linspace(0.0, 2.0 * np.pi, k, endpoint=False)
-    rim = np.stack([radius * np.cos(t), radius * np.sin(t), np.zeros(k)], 1)
-    b = np.asarray(base, dtype=float)
-    top = rim + [0.0, 0.0, height]
-    verts = np.vstack([b + rim, b + top, [b], [b + [0.0, 0.0, height]]])
-    i = np.arange(k)
-    j = (i + 1) % k
-    side = np.concatenate([np.stack([i, j, i + k], 1), np.stack([j, j + k, i + k], 1)])
-    caps = np.concatenate(
-        [np.stack([np.full(k, 2 * k), j, i], 1), np.stack([np.full(k, 2 * k + 1), i + k, j + k], 1)]
-    )
-    return verts.astype(np.float32), np.concatenate([side, caps]).astype(np.uint32)
-
-
-TUBE_SIDES = 10  # vertices around a tube's cross-section
 MIN_TUBE = 0.004  # thinnest tube radius drawn, fraction of the scene size (≈ 3 px at 1.15 sizes)
 PANEL_HEIGHTS = 0.45  # the control panel's width in view heights (340 px of 700-800)
 MIN_MARKER = 0.008  # smallest marker radius scale: a ring of ≈ 7 px radius, easy to press
-FORCE_LENGTH_MIN = 0.01  # a contact's force line is at least this many scene sizes long
-
-
-def tube_frames(samples: np.ndarray, closed: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Unit normals and binormals along a polyline by parallel transport (Bishop frame):
-    ``n_{k+1} = n_k - (n_k·t_{k+1}) t_{k+1}``, renormalised, so a tube does not twist where a
-    fixed reference axis would flip.  Tangents by central differences; ``closed``: the last
-    sample repeats the first and the differences wrap round (no one-sided end tangents, which
-    tilted a ring's end cross-sections by half a segment)."""
-    p = np.asarray(samples, dtype=float).reshape(-1, 3)
-    if closed:
-        q = p[:-1]
-        t = np.vstack([np.roll(q, -1, axis=0) - np.roll(q, 1, axis=0)] * 2)[: len(p)]
-    else:
-        t = np.gradient(p, axis=0)
-    norm = np.linalg.norm(t, axis=1, keepdims=True)
-    t = np.where(norm > 0, t / np.maximum(norm, 1e-300), [[1.0, 0.0, 0.0]])
-    ref = np.eye(3)[int(np.argmin(np.abs(t[0])))]
-    n = np.empty_like(p)
-    n0 = ref - (ref @ t[0]) * t[0]
-    n[0] = n0 / np.linalg.norm(n0)
-    for k in range(1, len(p)):
-        q = n[k - 1] - (n[k - 1] @ t[k]) * t[k]
-        qn = np.linalg.norm(q)
-        n[k] = q / qn if qn > 1e-12 else n[k - 1]
-    return n, np.cross(t, n)
-
-
-def tube_faces(count: int, sides: int = TUBE_SIDES) -> np.ndarray:
-    """Triangles of a tube of ``count`` rings of ``sides`` vertices (open ends)."""
-    i, j = np.meshgrid(np.arange(count - 1), np.arange(sides), indexing="ij")
-    a = (i * sides + j).ravel()
-    b = (i * sides + (j + 1) % sides).ravel()
-    c, d = a + sides, b + sides
-    return np.concatenate([np.stack([a, c, b], 1), np.stack([b, c, d], 1)]).astype(np.uint32)
-
-
-def tube_vertices(
-    samples: np.ndarray, radius: float, sides: int = TUBE_SIDES, closed: bool = False
-) -> np.ndarray:
-    """Vertices of a tube of ``radius`` around a polyline: ring k is
-    ``p_k + r (cos θ n_k + sin θ b_k)`` (``count * sides`` rows, ring-major)."""
-    p = np.asarray(samples, dtype=float).reshape(-1, 3)
-    n, b = tube_frames(p, closed)
-    th = np.linspace(0.0, 2.0 * np.pi, sides, endpoint=False)
-    ring = np.cos(th)[None, :, None] * n[:, None, :] + np.sin(th)[None, :, None] * b[:, None, :]
-    return np.ascontiguousarray((p[:, None, :] + radius * ring).reshape(-1, 3), dtype=np.float32)
-
-
-def torus(major: float, minor: float, k: int = 32, sides: int = 8) -> tuple:
-    """A ring (torus) around +z as (vertices, faces): a tube around the circle of ``major``."""
-    th = np.linspace(0.0, 2.0 * np.pi, k + 1)
-    circle = np.stack([major * np.cos(th), major * np.sin(th), np.zeros(k + 1)], 1)
-    verts = tube_vertices(circle, minor, sides, closed=True)
-    return verts, tube_faces(k + 1, sides)
-
-
-def quat_z_to(axis) -> tuple[float, float, float, float]:
-    """The rotation (w, x, y, z) taking +z to the unit vector along ``axis``:
-    ``q = (1 + z·a, z × a)`` normalised (half-angle form); +z to -z is a turn about x."""
-    a = np.asarray(axis, dtype=float)
-    a = a / max(float(np.linalg.norm(a)), 1e-300)
-    w = 1.0 + a[2]
-    if w < 1e-9:
-        return (0.0, 1.0, 0.0, 0.0)
-    q = np.array([w, -a[1], a[0], 0.0])
-    q /= np.linalg.norm(q)
-    return tuple(float(x) for x in q)
 
 
 def shown_points(frame: dict) -> np.ndarray:
@@ -195,7 +71,7 @@ CAMERA_NEAR, CAMERA_FAR = 0.01, 10.0  # clipping planes, in scene sizes (see set
 # the scene graph
 
 
-class SceneGraph:
+class SceneGraph(OverlayNodes):
     """Every viser node and gizmo of the scene shown, by name."""
 
     def __init__(self, server):
@@ -496,179 +372,3 @@ class SceneGraph:
         h.points = pts
         if h.visible != visible:
             h.visible = visible
-
-    def _draw_markers(self, frame: dict) -> None:
-        """Sliding points (and running knots) as rings around the curve, their axis along its
-        tangent (``m["axis"]``, set by the viewer; a surface point's ring lies in the surface);
-        fixed points as spheres; suture holes and link points as small spheres.  Colours by
-        the registry style; released (inactive) constraints grey.  Every marker is draggable:
-        dragging it moves the constraint's target."""
-        sc, nodes = self.server.scene, self.nodes
-        r = self.marker_radius
-        for m in frame["markers"]:
-            name = f"/marker/{m['name']}"
-            color = STYLE_RGB.get(m["style"], STYLE_RGB["sliding"])
-            if not m["active"]:
-                color = INACTIVE_RGB
-            ring = m["style"] == "sliding"
-            wxyz = quat_z_to(m.get("axis", (0.0, 0.0, 1.0))) if ring else (1.0, 0.0, 0.0, 0.0)
-            h = nodes.get(name)
-            if h is None:
-                if ring:
-                    verts, faces = torus(RING_MAJOR * r, RING_MINOR * r)
-                    h = sc.add_mesh_simple(
-                        self.path(name), verts, faces, color=color, cast_shadow=True,
-                        receive_shadow=False, wxyz=wxyz, position=tuple(m["pos"]),
-                    )  # fmt: skip
-                else:
-                    k = SPHERE_FIXED if m["style"] == "fixed" else SPHERE_OTHER
-                    h = sc.add_icosphere(
-                        self.path(name), k * r, color, subdivisions=2, position=tuple(m["pos"]),
-                        receive_shadow=False,
-                    )  # fmt: skip
-                nodes[name] = self.draggable(h, ("marker", m["name"]))
-                continue
-            if tuple(h.color) != tuple(color):
-                h.color = color
-            h.position = tuple(m["pos"])
-            if ring:
-                h.wxyz = wxyz
-        self._draw_names(frame)
-
-    def _draw_obstacles(self, obstacles: list[dict]) -> None:
-        """Each obstacle as a shaded mesh (``obstacles.py``) whose pose follows the obstacle's
-        fields every frame (a kinematic obstacle moves its node; a changed dimension rebuilds
-        the mesh); its live contacts as yellow points at the curve's contact points with an
-        orange line along the obstacle's normal, ``FORCE_SIZES`` scene sizes long for the
-        largest normal force of the frame."""
-        sc, nodes = self.server.scene, self.nodes
-        while len(self.obstacle_keys) > len(obstacles):  # an obstacle removed from the world
-            i = len(self.obstacle_keys) - 1
-            self.obstacle_keys.pop()
-            if f"/obstacle/{i}" in nodes:
-                nodes.pop(f"/obstacle/{i}").remove()
-        points, segs, forces = [], [], []
-        for i, o in enumerate(obstacles):
-            name = f"/obstacle/{i}"
-            h = nodes.get(name)
-            if h is None or self.obstacle_keys[i] != o["key"]:
-                if h is not None:
-                    h.remove()
-                verts, faces = obst.obstacle_mesh(o["key"])
-                plane = o["kind"] == "Plane"
-                nodes[name] = sc.add_mesh_simple(
-                    self.path(name),
-                    verts,
-                    faces,
-                    color=obst.OBSTACLE_RGB,
-                    opacity=0.55 if plane else None,
-                    side="double",
-                    cast_shadow=not plane,
-                    receive_shadow=False,
-                    position=tuple(float(x) for x in o["pos"]),
-                    wxyz=o["wxyz"],
-                )
-                if i < len(self.obstacle_keys):
-                    self.obstacle_keys[i] = o["key"]
-                else:
-                    self.obstacle_keys.append(o["key"])
-            else:
-                pos = tuple(float(x) for x in o["pos"])
-                if tuple(h.position) != pos:
-                    h.position = pos
-                if tuple(h.wxyz) != tuple(o["wxyz"]):
-                    h.wxyz = o["wxyz"]
-            for p, n, f in o["contacts"]:
-                points.append(p)
-                forces.append(f)
-                segs.append((p, n))
-        top = max(forces, default=0.0)
-        lines = [
-            (p, p + FORCE_LENGTH_MIN * self.size * n + obst.FORCE_SIZES * self.size * (f / top) * n)
-            if top > 0
-            else (p, p + FORCE_LENGTH_MIN * self.size * n)
-            for (p, n), f in zip(segs, forces)
-        ]
-        self._contacts(np.array(points).reshape(-1, 3), np.array(lines).reshape(-1, 2, 3))
-
-    def _contacts(self, points: np.ndarray, lines: np.ndarray) -> None:
-        """The frame's contact points and force lines (nodes replaced when the count
-        changes, removed when there are none)."""
-        for key, empty in (("/contacts", len(points) == 0), ("/forces", len(lines) == 0)):
-            if empty and key in self.nodes:
-                self.nodes.pop(key).remove()
-        if len(points):
-            self._points("/contacts", points, obst.CONTACT_RGB, 0.012)
-            self._lines("/forces", lines.astype(np.float32), obst.FORCE_RGB, 0.003)
-
-    def _draw_names(self, frame: dict) -> None:
-        """Each constraint's name (and kind) beside its marker, when *Names* is ticked."""
-        sc, nodes = self.server.scene, self.nodes
-        for m in frame["markers"]:
-            name = f"/label/{m['name']}"
-            h = nodes.get(name)
-            pos = tuple(float(x) for x in np.asarray(m["pos"], dtype=float))
-            text = f"{m['name']} ({m['kind']}{'' if m['active'] else ', released'})"
-            if h is None:
-                if not self.show_names:
-                    continue
-                nodes[name] = sc.add_label(
-                    self.path(name),
-                    text,
-                    position=pos,
-                    font_screen_scale=0.8,
-                    anchor="bottom-left",
-                )
-                continue
-            if h.visible != self.show_names:
-                h.visible = self.show_names
-            if self.show_names:
-                h.position = pos
-                if h.text != text:
-                    h.text = text
-
-    def _draw_arrows(self, frame: dict) -> None:
-        """Tangent / normal constraints: from the constrained point, the target direction
-        (orange, grey when inactive) and the current one (thin, white), 6 % of the scene size
-        long."""
-        for i, a in enumerate(frame.get("arrows", [])):
-            p = np.asarray(a["pos"], dtype=float)
-            for key, color, width in (
-                ("dir", ARROW_RGB, 0.003),
-                ("actual", STYLE_RGB["sliding"], 0.0015),
-            ):
-                d = np.asarray(a[key], dtype=float)
-                d = d / max(float(np.linalg.norm(d)), 1e-300)
-                seg = segments(np.array([p, p + 0.06 * self.size * d]))
-                on, off = (f"/arrow/{i}/{key}/on", f"/arrow/{i}/{key}/off")
-                if not a["active"]:
-                    on, off, color = off, on, INACTIVE_RGB
-                if off in self.nodes:  # activity toggled: the colour changes with the node
-                    self.nodes.pop(off).remove()
-                self._lines(on, seg, color, width)
-
-    def _draw_probes(self, frame: dict) -> None:
-        """Each probe (and the grab): a line from the held point to its target."""
-        for i, p in enumerate(frame["probes"]):
-            seg = segments(np.array([p["from"], p["to"]]))
-            self._lines(f"/probe/{i}", seg, PROBE_RGB, 0.003, p["active"])
-        name = "/probe/grab"
-        if frame.get("grab") is not None:
-            # a thin tube (a mesh: the browser redrew an updated line node only now and then)
-            self._tube(name, frame["grab"], 0.5 * self.marker_radius, PROBE_RGB, None)
-        elif name in self.nodes:
-            self.nodes.pop(name).remove()
-
-    def _move_attached(self, frame: dict) -> None:
-        """Rings and spheres attached to a constraint follow its target."""
-        for i, it in enumerate(frame["scenery"]):
-            if "attach" in it and f"/scenery/{i}" in self.nodes:
-                self.nodes[f"/scenery/{i}"].position = tuple(it["center"])
-
-    def _sync_gizmos(self, frame: dict) -> None:
-        """Gizmos follow targets moved by the script (except the one being dragged)."""
-        for name, t in frame.get("targets", {}).items():
-            g = self.gizmos.get(name)
-            if g is not None and name not in self.dragging:
-                if np.linalg.norm(np.asarray(g.position) - t) > 1e-9 * self.size:
-                    g.position = tuple(t)

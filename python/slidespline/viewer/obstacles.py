@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from . import nodes  # its drawing helpers, used at call time (nodes imports this module)
+from . import meshes  # the drawing helpers (tube faces, rotations, tori)
 
 PLANE_SIZES = 3.0  # side of the square drawn for a Plane, in scene sizes
 SPHERE_SEGMENTS = (16, 32)  # latitude bands, longitude segments of a drawn sphere
@@ -73,7 +73,7 @@ def sphere_mesh(radius: float, bands: int, segments: int, z0: float = 0.0, z1: f
     verts = np.concatenate(rows)
     # rows from +z down, each counter-clockwise seen from +z: tube_faces' (a, c, b) winding
     # gives (down) x (counter-clockwise) = outward normals
-    return verts.astype(np.float32), nodes.tube_faces(len(th), segments)
+    return verts.astype(np.float32), meshes.tube_faces(len(th), segments)
 
 
 def cylinder_mesh(radius: float, length: float, segments: int):
@@ -130,17 +130,17 @@ def obstacle_pose(ob, center, size: float):
         n = n / np.linalg.norm(n)
         p0 = np.asarray(ob.point, dtype=float)
         foot = np.asarray(center, dtype=float) - ((np.asarray(center) - p0) @ n) * n
-        return (kind, PLANE_SIZES * size), foot, nodes.quat_z_to(n)
+        return (kind, PLANE_SIZES * size), foot, meshes.quat_z_to(n)
     if kind == "Sphere":
         return (kind, float(ob.radius)), np.asarray(ob.center, dtype=float), (1.0, 0.0, 0.0, 0.0)
     if kind == "Cylinder":
         key = (kind, float(ob.radius), float(ob.length))
-        return key, np.asarray(ob.center, dtype=float), nodes.quat_z_to(ob.axis)
+        return key, np.asarray(ob.center, dtype=float), meshes.quat_z_to(ob.axis)
     if kind == "Capsule":
         a, b = np.asarray(ob.a, dtype=float), np.asarray(ob.b, dtype=float)
         length = float(np.linalg.norm(b - a))
         axis = (b - a) if length > 0 else np.array([0.0, 0.0, 1.0])
-        return (kind, float(ob.radius), length), 0.5 * (a + b), nodes.quat_z_to(axis)
+        return (kind, float(ob.radius), length), 0.5 * (a + b), meshes.quat_z_to(axis)
     if kind == "Box":
         rot = ob.rotation
         wxyz = (1.0, 0.0, 0.0, 0.0) if rot is None else quat_from_matrix(rot)
@@ -148,7 +148,7 @@ def obstacle_pose(ob, center, size: float):
         return key, np.asarray(ob.center, dtype=float), wxyz
     if kind == "Torus":
         key = (kind, float(ob.radius), float(ob.tube_radius))
-        return key, np.asarray(ob.center, dtype=float), nodes.quat_z_to(ob.axis)
+        return key, np.asarray(ob.center, dtype=float), meshes.quat_z_to(ob.axis)
     raise ValueError(f"obstacle kind {kind!r} has no drawing")
 
 
@@ -167,7 +167,7 @@ def obstacle_mesh(key: tuple):
     if kind == "Box":
         return box_mesh(key[1:])
     if kind == "Torus":
-        return nodes.torus(key[1], key[2], k=2 * ROUND_SEGMENTS, sides=16)
+        return meshes.torus(key[1], key[2], k=2 * ROUND_SEGMENTS, sides=16)
     raise ValueError(f"obstacle kind {kind!r} has no drawing")
 
 
