@@ -7,9 +7,12 @@ One module per concern:
 
 * ``launch``   -- ``run_viewer`` and the command line;
 * ``security`` -- origin and token checks of the websocket, paths confined to ``--root``;
-* ``app``      -- :class:`Viewer`: the scene shown, scene switches, what user actions do;
+* ``app``      -- :class:`Viewer`: the scene shown, scene switches, drawing, recording;
+* ``actions``  -- what user actions in the 3-D view do (drags, gizmos, clicks, grabs);
 * ``loop``     -- the real-time simulation thread;
-* ``nodes``    -- the 3-D scene graph (viser nodes and gizmos);
+* ``nodes``    -- the 3-D scene graph (viser nodes of the bodies, scenery, ground, gizmos);
+* ``overlays`` -- its markers, names, arrows, probes, obstacles and contacts;
+* ``meshes``   -- the colours and meshes they are drawn with;
 * ``gui``      -- the control panel;
 * ``picking``  -- click rays to curve points;
 * ``edits``    -- scene bookkeeping of interactive edits.
