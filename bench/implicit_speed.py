@@ -13,34 +13,15 @@ with the implicit/explicit cost per simulated second. Run it with two builds bac
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 
-import numpy as np
 import run as R
 
 
 def cpu_per_step(world, steps: int, repeats: int, drag=None) -> float:
-    """Median thread CPU seconds per step over `repeats` runs of `steps` steps from the same
-    snapshot (after a warm-up), the dragged end moved by 2e-4 m per step as in bench/run.py."""
-    chunk = 10 if drag is not None else steps
-    world.step(min(steps, 50))
-    snap = world.snapshot()
-    start = None if drag is None else drag.target.copy()
-    runs = []
-    for _ in range(repeats):
-        world.restore(snap)
-        if drag is not None:
-            drag.target = start
-        t0 = time.thread_time()
-        done = 0
-        while done < steps:
-            if drag is not None:
-                drag.target = drag.target + np.array([2e-4 * chunk, 0.0, 0.0])
-            world.step(chunk)
-            done += chunk
-        runs.append((time.thread_time() - t0) / steps)
-    return statistics.median(runs)
+    """Median thread CPU seconds per step (``bench/run.py``'s ``time_steps`` on
+    ``time.thread_time``), the dragged end moved by 2e-4 m per step as there."""
+    return R.time_steps(world, steps, repeats, drag=drag, clock=time.thread_time)
 
 
 def main() -> None:

@@ -135,9 +135,15 @@ def largest_stable_step(integrator: str, lo: float, hi: float, halvings: int = 6
 
 
 def time_steps(
-    world: ss.World, steps: int, repeats: int, drag: ss.FixedPoint | None = None
+    world: ss.World,
+    steps: int,
+    repeats: int,
+    drag: ss.FixedPoint | None = None,
+    clock=time.perf_counter,
 ) -> float:
-    """Median seconds per step over `repeats` runs of `steps` steps from the same snapshot."""
+    """Median seconds per step over `repeats` runs of `steps` steps from the same snapshot
+    (after a warm-up), the dragged end moved by 2e-4 m per step; `clock`: wall time, or
+    ``time.thread_time`` for this thread's CPU time (bench/implicit_speed.py)."""
     chunk = 10 if drag is not None else steps
     world.step(min(steps, 50))  # warm-up: symbolic analysis, buffers
     snap = world.snapshot()
@@ -147,14 +153,14 @@ def time_steps(
         world.restore(snap)
         if drag is not None:
             drag.target = start_target
-        t0 = time.perf_counter()
+        t0 = clock()
         done = 0
         while done < steps:
             if drag is not None:
                 drag.target = drag.target + np.array([2e-4 * chunk, 0.0, 0.0])
             world.step(chunk)
             done += chunk
-        runs.append((time.perf_counter() - t0) / steps)
+        runs.append((clock() - t0) / steps)
     return statistics.median(runs)
 
 
