@@ -8,62 +8,23 @@ drum in the next 0.5 s (m). Stick: it creeps; slip: the rope runs off the drum.
 """
 
 import math
+import os
 import sys
 import time
 
 import numpy as np
-import slidespline as ss
 
-R, RR = 0.05, 0.001
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+
+from capstan_rope import capstan_travel  # noqa: E402  (tests/capstan_rope.py: the set-up)
 
 
 def run(theta, mu, f, ds, m, h=1e-3):
-    re = R + RR + 2e-4
-    leg = 0.08
-    phi0 = math.pi / 2 + theta / 2
-    narc = max(3, int(round(re * theta / ds)))
+    """Low-end travel (m) toward the drum, and the number of control points (the rope a
+    slight helix of pitch 4 mm per turn)."""
     pitch = 0.004 * theta / (2 * math.pi)  # a slight helix: the 2π legs do not meet
-    arc = [
-        (
-            re * math.cos(phi0 - theta * k / narc),
-            -pitch / 2 + pitch * k / narc,
-            re * math.sin(phi0 - theta * k / narc),
-        )
-        for k in range(narc + 1)
-    ]
-    t0 = np.array([math.sin(phi0), 0.0, -math.cos(phi0)])
-    t1 = np.array([math.sin(phi0 - theta), 0.0, -math.cos(phi0 - theta)])
-    nl = max(2, int(round(leg / ds)))
-    p0, p1 = np.array(arc[0]), np.array(arc[-1])
-    pts = np.array(
-        [p0 - t0 * leg * (nl - k) / nl for k in range(nl)]
-        + arc
-        + [p1 + t1 * leg * (k + 1) / nl for k in range(nl)]
-    )
-    w = ss.World(timestep=h, gravity=(0.0, 0.0, 0.0), integrator="implicit")
-    w.contact_subdivisions = m
-    rope = w.add_curve(
-        ss.bspline(pts),
-        density=0.01,
-        stretch_stiffness=2e4,
-        bend_stiffness=1e-8,
-        radius=RR,
-        damping=2.0,
-    )
-    drum = w.add(ss.Cylinder(center=(0, 0, 0), axis=(0, 1, 0), radius=R, length=0.1))
-    k, d = 0.01, 100.0
-    w.add(ss.Probe(rope, s=0.0, target=tuple(pts[0] - t0 * d), stiffness=k))
-    hi = w.add(ss.Probe(rope, s=1.0, target=tuple(pts[-1] + t1 * d), stiffness=k))
-    w.step(int(0.3 / h))
-    drum.friction = mu
-    w.step(int(0.05 / h))
-    a = rope.evaluate(0.0).copy()
-    ratio = f * math.exp(mu * theta)
-    for j in range(20):
-        hi.stiffness = k * (1 + (ratio - 1) * (j + 1) / 20)
-        w.step(int(0.005 / h))
-    w.step(int(0.5 / h))
-    return float(np.dot(rope.evaluate(0.0) - a, t0)), len(pts)
+    travel, t0, n = capstan_travel(theta, mu, f, ds, m, h, pitch=pitch)
+    return float(np.dot(travel, t0)), n
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ import math
 import numpy as np
 import pytest
 import slidespline as ss
+from capstan_rope import capstan_travel
 from tolerance import (
     CAPSTAN_BRACKET,
     CAPSTAN_CREEP,
@@ -250,48 +251,10 @@ def _capstan_travel(theta, mu, f, ds=0.005):
     one contact point per span: ``contact_subdivisions = 1``, control spacing ``ds``),
     nearly constant loads (probes of 0.01 N/m pulling from 100 m: T_lo = 1 N), settled
     frictionless at equal tensions, then μ on and the high side ramped in 0.1 s to
-    f · e^{μθ} · T_lo. Same set-up as bench/capstan.py (the full table is in bench/RESULTS.md)."""
-    h, rd, rr, leg = 1e-3, 0.05, 0.001, 0.08
-    re = rd + rr + 2e-4
-    phi0 = math.pi / 2 + theta / 2
-    narc = max(3, round(re * theta / ds))
-    arc = [
-        (re * math.cos(phi0 - theta * k / narc), 0.0, re * math.sin(phi0 - theta * k / narc))
-        for k in range(narc + 1)
-    ]
-    t0 = np.array([math.sin(phi0), 0.0, -math.cos(phi0)])
-    t1 = np.array([math.sin(phi0 - theta), 0.0, -math.cos(phi0 - theta)])
-    nl = max(2, round(leg / ds))
-    p0, p1 = np.array(arc[0]), np.array(arc[-1])
-    pts = np.array(
-        [p0 - t0 * leg * (nl - k) / nl for k in range(nl)]
-        + arc
-        + [p1 + t1 * leg * (k + 1) / nl for k in range(nl)]
-    )
-    w = ss.World(timestep=h, gravity=(0.0, 0.0, 0.0), integrator="implicit")
-    w.contact_subdivisions = 1
-    rope = w.add_curve(
-        ss.bspline(pts),
-        density=0.01,
-        stretch_stiffness=2e4,
-        bend_stiffness=1e-8,
-        radius=rr,
-        damping=2.0,
-    )
-    drum = w.add(ss.Cylinder(center=(0, 0, 0), axis=(0, 1, 0), radius=rd, length=0.1))
-    k, d = 0.01, 100.0
-    w.add(ss.Probe(rope, s=0.0, target=tuple(pts[0] - t0 * d), stiffness=k))
-    hi = w.add(ss.Probe(rope, s=1.0, target=tuple(pts[-1] + t1 * d), stiffness=k))
-    w.step(300)
-    drum.friction = mu
-    w.step(50)
-    a = rope.evaluate(0.0).copy()
-    ratio = f * math.exp(mu * theta)
-    for j in range(20):
-        hi.stiffness = k * (1 + (ratio - 1) * (j + 1) / 20)
-        w.step(5)
-    w.step(500)
-    return float(np.linalg.norm(rope.evaluate(0.0) - a))
+    f · e^{μθ} · T_lo. The set-up is bench/capstan.py's (``tests/capstan_rope.py``; the full
+    table is in bench/RESULTS.md), the rope flat here (no helix)."""
+    travel, _, _ = capstan_travel(theta, mu, f, ds)
+    return float(np.linalg.norm(travel))
 
 
 @pytest.mark.parametrize("mu", [0.1, 0.3, 0.5])
