@@ -249,7 +249,21 @@ def _shared(name: str, sliding: Any) -> Constraint:
     return sliding
 
 
-class TangentSliding(_Targeted):
+class _OnShared(_Targeted):
+    """A target on the curve's derivatives at the free ``s`` that another constraint,
+    ``sliding`` (a SlidingPoint or RunningKnot), owns: it adds rows, not a free parameter."""
+
+    def _bodies(self) -> list[Curve]:
+        return [self.sliding.curve]
+
+    def _check_world(self, world: World) -> None:
+        if self.sliding._world is not world:
+            raise ValueError("sliding: add the sliding constraint to this world first")
+
+    s = property(lambda self: self.sliding.s, doc="The shared free parameter.")
+
+
+class TangentSliding(_OnShared):
     """``P'(s) = tangent`` at the free ``s`` of ``sliding`` (paper §6); with
     ``direction_only=True``, ``P'(s) ∥ tangent`` (two rows perpendicular to it)."""
 
@@ -263,21 +277,13 @@ class TangentSliding(_Targeted):
         self._target = _vec3("tangent", tangent)
         self.direction_only = bool(direction_only)
 
-    def _bodies(self) -> list[Curve]:
-        return [self.sliding.curve]
-
-    def _check_world(self, world: World) -> None:
-        if self.sliding._world is not world:
-            raise ValueError("sliding: add the sliding constraint to this world first")
-
     def _attach(self, core: Any) -> int:
         return core.add_tangent_sliding(self.sliding._id, self._target, self.direction_only)
 
     tangent = _Targeted.target
-    s = property(lambda self: self.sliding.s, doc="The shared free parameter.")
 
 
-class CurvatureSliding(_Targeted):
+class CurvatureSliding(_OnShared):
     """``P''(s) = curvature`` at the free ``s`` of ``sliding`` (paper §6)."""
 
     _target_name = "curvature"
@@ -287,15 +293,7 @@ class CurvatureSliding(_Targeted):
         self.sliding = _shared("sliding", sliding)
         self._target = _vec3("curvature", curvature)
 
-    def _bodies(self) -> list[Curve]:
-        return [self.sliding.curve]
-
-    def _check_world(self, world: World) -> None:
-        if self.sliding._world is not world:
-            raise ValueError("sliding: add the sliding constraint to this world first")
-
     def _attach(self, core: Any) -> int:
         return core.add_curvature_sliding(self.sliding._id, self._target)
 
     curvature = _Targeted.target
-    s = property(lambda self: self.sliding.s, doc="The shared free parameter.")
