@@ -70,3 +70,19 @@ def same_state():
 def settle_world():
     """``settle(world, curves, max_steps, chunk=200, tol=AT_REST_VELOCITY)``."""
     return settle
+
+
+def ramp(world, constraint, target, steps: int) -> None:
+    """Move ``constraint.target`` linearly to ``target`` over ``steps`` steps."""
+    start = np.asarray(constraint.target, float).copy()
+    target = np.asarray(target, float)
+    for k in range(1, steps + 1):
+        constraint.target = start + (target - start) * (k / steps)
+        world.step(1)
+
+
+@pytest.fixture
+def ramp_target():
+    """``ramp(world, constraint, target, steps)``: the target moved there linearly, one step
+    at a time."""
+    return ramp

@@ -56,15 +56,6 @@ def fix_ends(world, curve, start=A, end=B):
     )
 
 
-def ramp_target(world, constraint, target, steps):
-    """Move ``constraint.target`` linearly to ``target`` over ``steps`` steps."""
-    start = np.asarray(constraint.target, float).copy()
-    target = np.asarray(target, float)
-    for k in range(1, steps + 1):
-        constraint.target = start + (target - start) * (k / steps)
-        world.step(1)
-
-
 def all_finite(world) -> bool:
     ok = all(
         np.all(np.isfinite(c.control_points)) and np.all(np.isfinite(c.velocities))
@@ -210,7 +201,7 @@ def _ring_scene(solver, damping=12.0):
 
 
 @pytest.mark.parametrize("solver", ["epsilon", "exact"])
-def test_rope_through_ring_rests_at_static_equilibrium(solver, settle_world):
+def test_rope_through_ring_rests_at_static_equilibrium(solver, settle_world, ramp_target):
     """Rope (n=10, cubic) with fixed ends, gravity, through a ring (SlidingPoint) pulled down to
     (0.3, 0, -0.25). Damped to rest, the control points and the ring's parameter s equal the
     static constrained minimum of the energy over q AND s (reference KKT + minimisation over
@@ -243,7 +234,7 @@ def test_rope_through_ring_rests_at_static_equilibrium(solver, settle_world):
 # d. paper fig. 2: fixed vs sliding point
 
 
-def test_sliding_point_spreads_control_points_evenly_fig2(settle_world):
+def test_sliding_point_spreads_control_points_evenly_fig2(settle_world, ramp_target):
     """Paper fig. 2: a curve with fixed ends pulled through the off-centre point (0.8, 0, 0.3).
     A FixedPoint at s = 0.5 crowds the control points on one side; a SlidingPoint lets s move
     (to ~0.70) so the control points spread evenly. Spacing measure: coefficient of variation

@@ -51,21 +51,12 @@ def all_finite(world) -> bool:
     return bool(ok and np.isfinite(world.energy()))
 
 
-def ramp_target(world, constraint, target, steps):
-    """Move ``constraint.target`` linearly to ``target`` over ``steps`` steps."""
-    start = np.asarray(constraint.target, float).copy()
-    target = np.asarray(target, float)
-    for k in range(1, steps + 1):
-        constraint.target = start + (target - start) * (k / steps)
-        world.step(1)
-
-
 # --------------------------------------------------------------------------------------------
 # 1. damped dynamics at rest = static minimum over control points and (u, v)
 
 
 @pytest.mark.parametrize("solver", ["epsilon", "exact"])
-def test_patch_with_sliding_point_rests_at_static_equilibrium(solver, settle_world):
+def test_patch_with_sliding_point_rests_at_static_equilibrium(solver, settle_world, ramp_target):
     """Clamped bicubic 7x7 patch over [0, 1]^2 (mass 0.2, stretch 1, bend 0.01, damping 10),
     four corners fixed, gravity; a SlidingPoint starting at uv = (0.5, 0.5) whose target is
     ramped to (0.40, 0.60, -0.85), BELOW the sagging sheet (its natural centre hangs at
