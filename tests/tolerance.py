@@ -569,3 +569,39 @@ PULL_ENERGY_EXCESS_REL = 2e-2
 #: factorisations' round-off (~1e-16 x cond, cond <~ 1e5 here) carried over tens of steps
 #: (measured 1e-12 to 1e-15 relative in the Rust test integrator/implicit/tests.rs).
 SADDLE_PATHS_REL = 1e-9
+
+# --- issue 10 scenes: cable-routing, lace-on-shoe (tests/test_scenes_routing.py) ------------
+#: Residual of every clip and eyelet of the two scenes, sampled every 50 ms over the run: the
+#: brief's bound (1e-6 m); measured at most 3.4e-7 m (cable, while the clips slip) and 6.3e-8 m
+#: (lace).
+ROUTING_RESIDUAL = 1e-6
+#: A clip slipping while the cable is drawn through it (and the lace's top eyelets at the
+#: friction limit): |f_t| / (mu f_n) from its read-outs within 2 % of 1. The slip force is mu
+#: times the previous step's f_n, and the epsilon solver adds the free parameter's inertia
+#: eps s'' to f_t (docs/contact.md); measured 0.996-0.999 (clip4), 1 - 1.6e-7 (eyelets).
+CLIP_SLIP_RATIO = 2e-2
+#: A clip after the hand eased off by 1 cm: held inside the cone with a margin, |f_t| / (mu f_n)
+#: below 0.85 (measured 0.70 at clip4: the hand's pull fell from 1.13 N to 0.95 N).
+CLIP_HELD_RATIO = 0.85
+#: The force balance at clip4 computed without the engine's read-outs: the hand's spring force
+#: (its vector, exact) plus the tension of the segment clip3-clip4 from its length change
+#: (EA (l / l0 - 1), a mean over the segment) along the chord to the segment's middle, against
+#: the clip's constraint force (x, y components; the weight it carries is left out). The mean
+#: tension and the chord direction are approximations of the spline near the clip, which
+#: bends over about a control-point spacing: measured 3.1-3.7 % at the scene's 8 mm spacing
+#: (7.6 % at 1 cm, 2.6 % at 5 mm), so 5 %.
+CLIP_BALANCE_REL = 5e-2
+#: Every support of a thread at rest (constraint forces, contact forces, the hands' springs)
+#: sums to its weight: the issue's 0.5 % for contact forces (a thread still moving, or a read-out
+#: that is not the force applied, breaks it).
+SUPPORT_FORCE_SUM_REL = CONTACT_FORCE_SUM_REL
+#: Kinetic energy of the lace 1.2 s after the hands stopped (the settle time): 1e-9 J, the
+#: energy of the 1 g lace moving as a whole at 1.4 mm/s, 3e-8 of the 0.037 J the hands'
+#: springs hold; measured 2.7e-13 J (the top eyelets' creep, below).
+LACE_REST_KE = 1e-9
+#: Lace drawn through a top eyelet in the last 0.5 s (2.5-3 s), held at the friction limit:
+#: the eyelet stays in slip with |f_t| = mu f_n (it leaves slip only when its slip velocity
+#: would reverse) and the lace creeps through it, decelerating: measured 0.032-0.034 mm in
+#: 2-2.5 s, 0.017-0.020 mm in 2.5-3 s; bound 0.1 mm (0.1 % of the end it feeds). Not a hold in
+#: the sense of stick: stated in the scene file and docs/scenes.md.
+LACE_TOP_CREEP = 1e-4
