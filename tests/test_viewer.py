@@ -34,36 +34,9 @@ from tolerance import (
     assert_close,
     assert_less,
 )
+from viewer_support import HIDE_NOTICES, VIEWPORT, browser_page, free_port, wait_for
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-# viser's "Software WebGL rendering detected" notice (SwiftShader) must not be in screenshots
-HIDE_NOTICES = ".mantine-Notifications-root { display: none !important; }"
-VIEWPORT = {"width": 1100, "height": 700}
 PANEL_LEFT = 760  # the control panel floats right of this x: compare the 3-D view left of it
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(predicate, timeout=10.0, what="condition"):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -85,30 +58,8 @@ def viewer(root):
 
 @pytest.fixture(scope="module")
 def page(viewer, tmp_path_factory):
-    if not os.path.exists(CHROMIUM):
-        pytest.fail(
-            f"{CHROMIUM} not found: install Debian's chromium (apt-get install -y chromium);"
-            " the viewer tests need a real browser",
-            pytrace=False,
-        )
-    from playwright.sync_api import sync_playwright
-
-    profile = tmp_path_factory.mktemp("chromium-profile")
-    with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(
-            str(profile),
-            executable_path=CHROMIUM,
-            headless=True,
-            args=CHROMIUM_ARGS,
-            viewport=VIEWPORT,
-        )
-        pg = ctx.new_page()
-        pg.set_default_timeout(15000)
-        pg.goto(viewer.url)  # the URL the CLI prints, with the per-launch token
-        pg.get_by_role("button", name="Pause").wait_for()
-        pg.add_style_tag(content=HIDE_NOTICES)
+    with browser_page(viewer, tmp_path_factory.mktemp("chromium-profile"), 15000) as pg:
         yield pg
-        ctx.close()
 
 
 def pick(page, label: str, option: str) -> None:
@@ -136,13 +87,10 @@ def view_pixels(page) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
 
 
-# --------------------------------------------------------------------------------------------
-# tests
-
-
-def test_page_renders_the_scene(viewer, page):
-    open_scene(viewer, page, "shoelace")
-    page.get_by_label("Grid", exact=True).uncheck()  # compare the scene, not the grid
+def drawn_pixels(viewer, page) -> int:
+    """Pixels of the 3-D view that change when the scene's nodes are hidden (the grid off:
+    the scene is compared, not the grid)."""
+    page.get_by_label("Grid", exact=True).uncheck()
     viewer.server.scene.set_global_visibility(False)
     time.sleep(1.0)
     background = view_pixels(page)
@@ -150,7 +98,16 @@ def test_page_renders_the_scene(viewer, page):
     time.sleep(1.0)
     shown = view_pixels(page)
     page.get_by_label("Grid", exact=True).check()
-    changed = np.count_nonzero(np.abs(shown - background).sum(axis=2) > PIXEL_CHANGED)
+    return int(np.count_nonzero(np.abs(shown - background).sum(axis=2) > PIXEL_CHANGED))
+
+
+# --------------------------------------------------------------------------------------------
+# tests
+
+
+def test_page_renders_the_scene(viewer, page):
+    open_scene(viewer, page, "shoelace")
+    changed = drawn_pixels(viewer, page)
     print(f"shoelace: {changed} pixels drawn")
     assert changed > SCENE_PIXELS_CURVES, f"only {changed} pixels differ from the background"
 
@@ -382,15 +339,7 @@ def test_surface_scene_renders_and_runs(viewer, page):
     wait_for(lambda: not viewer.state.paused, what="play")
     assert viewer.read(lambda sc: sc.name) == "patch-one-slide"
     assert "/surface/0" in viewer.graph.nodes
-    page.get_by_label("Grid", exact=True).uncheck()
-    viewer.server.scene.set_global_visibility(False)
-    time.sleep(1.0)
-    background = view_pixels(page)
-    viewer.server.scene.set_global_visibility(True)
-    time.sleep(1.0)
-    shown = view_pixels(page)
-    page.get_by_label("Grid", exact=True).check()
-    changed = np.count_nonzero(np.abs(shown - background).sum(axis=2) > PIXEL_CHANGED)
+    changed = drawn_pixels(viewer, page)
     print(f"patch-one-slide: {changed} pixels drawn")
     assert changed > SCENE_PIXELS_SURFACE, f"only {changed} pixels differ from the background"
     t0 = viewer.time

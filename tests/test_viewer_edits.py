@@ -15,8 +15,7 @@ import pytest
 from slidespline.scene import load_scene
 from slidespline.viewer import run_viewer
 from tolerance import ROUNDOFF, assert_close
-
-TIMEOUT = 20.0  # seconds for the simulated clock to move on a loaded 2-core machine
+from viewer_support import wait_for
 
 #: free variables of the shipped scenes, counted by hand from their [[constraints]]
 HAND_COUNT = {
@@ -69,15 +68,6 @@ at_a = 0.9
 at_b = [0.5, 0.5]
 slide_b = true
 """
-
-
-def wait_for(predicate, what: str, timeout: float = TIMEOUT) -> None:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,6 @@ this file, independent of the viewer's own code.
 from __future__ import annotations
 
 import io
-import os
-import socket
 import time
 
 import numpy as np
@@ -34,29 +32,10 @@ from tolerance import (
     assert_close,
     assert_less,
 )
+from viewer_support import VIEWPORT, browser_page, free_port, wait_for
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-sync"]
-# viser's "Software WebGL rendering detected" notice (SwiftShader) must not be in screenshots
-HIDE_NOTICES = ".mantine-Notifications-root { display: none !important; }"
-VIEWPORT = {"width": 1100, "height": 700}
 DRAG_PX = 100.0  # the drag: 100 pixels
 SETTLE = 1.0  # simulated seconds stepped while the mouse holds the grab
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(predicate, timeout=30.0, what="condition"):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 @pytest.fixture(scope="module")
@@ -69,26 +48,8 @@ def viewer(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def page(viewer, tmp_path_factory):
-    if not os.path.exists(CHROMIUM):
-        pytest.fail(f"{CHROMIUM} not found: apt-get install -y chromium", pytrace=False)
-    from playwright.sync_api import sync_playwright
-
-    profile = tmp_path_factory.mktemp("chromium-grab")
-    with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(
-            str(profile),
-            executable_path=CHROMIUM,
-            headless=True,
-            args=CHROMIUM_ARGS,
-            viewport=VIEWPORT,
-        )
-        pg = ctx.new_page()
-        pg.set_default_timeout(20000)
-        pg.goto(viewer.url)
-        pg.get_by_role("button", name="Pause").wait_for()
-        pg.add_style_tag(content=HIDE_NOTICES)
+    with browser_page(viewer, tmp_path_factory.mktemp("chromium-grab")) as pg:
         yield pg
-        ctx.close()
 
 
 # --------------------------------------------------------------------------------------------

@@ -14,18 +14,9 @@ import pytest
 from slidespline.scene import list_scenes
 from slidespline.viewer import run_viewer
 from tolerance import ROUNDOFF, assert_close
+from viewer_support import wait_for
 
 SIZE_PROPS = ("thickness", "point_size", "radius", "cell_size", "width", "height")
-TIMEOUT = 20.0  # seconds for the simulated clock to move on a loaded 2-core machine
-
-
-def wait_for(predicate, what: str, timeout: float = TIMEOUT) -> None:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def _open_viewer(scene: str):
@@ -88,9 +79,13 @@ def fresh_layout(scene: str) -> dict:
 def switch_and_check(v, scene: str, fresh: dict) -> None:
     failures = v.loop.failures
     v.play()
-    v.open(scene)
-    assert v.read(lambda sc: sc.name) == scene
-    assert_same_layout(layout(v), fresh, f"switched to {scene}")
+    # the layout right after the switch, before the loop steps the scene: the fresh one is
+    # before any step, and a step adds an obstacle's contact nodes (a race: capstan failed)
+    with v.state.lock:
+        v.open(scene)
+        assert v.read(lambda sc: sc.name) == scene
+        got = layout(v)
+    assert_same_layout(got, fresh, f"switched to {scene}")
     frames = v.loop.frames
     t0 = v.time
     wait_for(lambda: v.time > t0 and v.loop.frames > frames + 2, f"{scene}: time to advance")

@@ -12,7 +12,6 @@ along the light.
 
 from __future__ import annotations
 
-import os
 import time
 
 import numpy as np
@@ -20,16 +19,7 @@ import pytest
 import slidespline as ss
 from slidespline.viewer.nodes import FORCE_LENGTH_MIN
 from slidespline.viewer.obstacles import FORCE_SIZES, OBSTACLE_RGB
-from test_viewer_grab import (
-    CHROMIUM,
-    CHROMIUM_ARGS,
-    HIDE_NOTICES,
-    VIEWPORT,
-    Camera,
-    free_port,
-    screenshot,
-    wait_for,
-)
+from test_viewer_grab import Camera, screenshot
 from tolerance import (
     CAMERA_POSE,
     CONSTRAINT_FORCE_REL,
@@ -42,6 +32,7 @@ from tolerance import (
     assert_close,
     assert_less,
 )
+from viewer_support import VIEWPORT, browser_page, free_port, wait_for
 
 G = 9.81
 DENSITY = 0.1  # kg/m
@@ -107,28 +98,10 @@ def viewer(built, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def page(viewer, tmp_path_factory):
-    if not os.path.exists(CHROMIUM):
-        pytest.fail(f"{CHROMIUM} not found: apt-get install -y chromium", pytrace=False)
-    from playwright.sync_api import sync_playwright
-
-    profile = tmp_path_factory.mktemp("chromium-world")
-    with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(
-            str(profile),
-            executable_path=CHROMIUM,
-            headless=True,
-            args=CHROMIUM_ARGS,
-            viewport=VIEWPORT,
-        )
-        pg = ctx.new_page()
-        pg.set_default_timeout(20000)
-        pg.goto(viewer.url)
-        pg.get_by_role("button", name="Pause").wait_for()
-        pg.add_style_tag(content=HIDE_NOTICES)
+    with browser_page(viewer, tmp_path_factory.mktemp("chromium-world")) as pg:
         pg.get_by_role("button", name="Pause").click()
         wait_for(lambda: viewer.state.paused, what="pause")
         yield pg
-        ctx.close()
 
 
 def on_world(viewer, page):
