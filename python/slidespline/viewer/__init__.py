@@ -14,6 +14,8 @@ One module per concern:
 * ``overlays`` -- its markers, names, arrows, probes, obstacles and contacts;
 * ``meshes``   -- the colours and meshes they are drawn with;
 * ``gui``      -- the control panel;
+* ``sliders``  -- its parameter sliders;
+* ``readouts`` -- its live numbers and plot;
 * ``picking``  -- click rays to curve points;
 * ``edits``    -- scene bookkeeping of interactive edits.
 """

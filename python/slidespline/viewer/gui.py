@@ -5,17 +5,15 @@ are rebuilt by :meth:`Panel.sync_scene` on every scene switch."""
 
 from __future__ import annotations
 
-import html
 import math
 import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..scene import list_scenes
-from .edits import free_variables, movable_targets
+from .edits import movable_targets
+from .readouts import Readouts, force_table, plot_layout, si_scaled  # noqa: F401 (tests' names)
+from .sliders import BODY_PARAMS, LOG_DECADES, LOG_STEP, LOG_ZERO_TOP, Sliders
 
 CLICK_MODES = ("Grab (probe)", "Add sliding point", "Off")
 #: the time-scale choices: simulated seconds per wall second (None: as fast as possible)
@@ -29,17 +27,9 @@ SPEEDS = {
     "10×": 10.0,
     "as fast as possible": None,
 }
-BODY_PARAMS = ("stretch", "bend", "damping")  # the body energy weights with sliders
-LOG_STEP = 0.05  # log10 slider step (12 % per notch)
-LOG_DECADES = 2.0  # log10 sliders span this many decades either side of the scene's value
-#: top of the range of a body weight the scene sets to 0 (the paper's energies, SI units)
-LOG_ZERO_TOP = {"stretch": 1.0, "bend": -1.0, "damping": 1.0}
-PROBE_WDT = 0.5  # default grab stiffness: ω dt of the lightest control point (see sync_probe)
-PROBE_MAX_WDT = 1.0  # the stiffest grab the slider allows, the same measure
-READOUT_PERIOD = 0.2  # seconds between refreshes of the numbers (5 Hz)
 
 
-class Panel:
+class Panel(Sliders, Readouts):
     """The viser GUI of one :class:`Viewer` (``g``: widget handles by key)."""
 
     def __init__(self, viewer, default_scene: str):
@@ -200,25 +190,6 @@ class Panel:
             if ev.client is not None:
                 v.guarded(lambda: v.set_target(g["edit_which"].value, ev.target.value))
 
-    def _readouts(self, gui) -> None:
-        """Live numbers and the energy / residual plot."""
-        import viser.uplot as uplot
-
-        g = self.g
-        with gui.add_folder("Readouts"):
-            g["numbers"] = gui.add_markdown("")
-            g["forces"] = gui.add_markdown("")
-            zero = np.zeros(2)
-            self._plot_units = ("J", "m")
-            series, axes = plot_layout(*self._plot_units)
-            g["plot"] = gui.add_uplot(
-                (zero, zero, zero),
-                series,
-                scales={"x": uplot.Scale(time=False), "e": {"auto": True}, "r": {"auto": True}},
-                axes=axes,
-                aspect=1.4,
-            )
-
     def _files(self, gui) -> None:
         """Load a scene file (path in the root, or upload), save the current state (file in
         the root, or download)."""
@@ -254,123 +225,10 @@ class Panel:
                 path = v.save(Path(tmp) / f"{v.read(lambda sc: sc.name)}.toml")
                 ev.client.send_file_download(path.name, path.read_bytes())
 
-    def _params(self, gui) -> None:
-        """Timestep, solver, ε, τ, and the body energies."""
-        v, g = self.viewer, self.g
-        with gui.add_folder("Parameters", expand_by_default=False):
-            g["dt"] = gui.add_slider("Timestep (ms)", 0.1, 10.0, 0.05, 1.0)
-            g["solver"] = gui.add_dropdown("Solver", ("epsilon", "exact"), initial_value="epsilon")
-            g["eps"] = gui.add_slider("log10 ε", -6.0, 0.0, 0.1, -3.0)
-            g["tau_auto"] = gui.add_checkbox("τ = 2·timestep", True)
-            g["tau"] = gui.add_slider("Baumgarte τ (ms)", 0.1, 50.0, 0.1, 2.0)
-            g["body"] = gui.add_dropdown("Body", ("-",), initial_value="-")
-            for key in BODY_PARAMS:
-                g[key] = gui.add_slider(f"log10 {key}", -2.0, 2.0, LOG_STEP, 0.0)
-            g["values"] = gui.add_markdown("")
-            g["substeps"] = gui.add_number("Sub-step cap / frame", v.max_substeps, min=1, step=1)
-
-        def world_setter(key, convert):
-            def cb(ev) -> None:
-                if ev.client is None:
-                    return
-                with v.state.lock:
-                    v.guarded(lambda: convert(ev.target.value))
-
-            g[key].on_update(cb)
-
-        w = lambda: v.scene.world  # noqa: E731
-
-        def set_dt(x) -> None:
-            try:
-                v.set_parameter("timestep", lambda y: setattr(w(), "timestep", y), x * 1e-3, " s")
-            finally:
-                if abs(g["dt"].value - w().timestep * 1e3) > 1e-9:
-                    g["dt"].value = w().timestep * 1e3  # refused: the slider goes back
-                self.show_values(v.scene)
-                self.sync_probe(v.scene)
-
-        world_setter("dt", set_dt)
-        world_setter("solver", lambda x: setattr(w(), "solver", x))
-        world_setter("eps", lambda x: setattr(w(), "epsilon", 10.0**x))
-        world_setter("tau", lambda x: setattr(w(), "tau", x * 1e-3))
-        world_setter(
-            "tau_auto", lambda x: setattr(w(), "tau", None if x else g["tau"].value * 1e-3)
-        )
-        for key in BODY_PARAMS:
-            world_setter(key, self._body_setter(key))
-        world_setter("body", lambda x: self.sync_scene(v.scene))
-        world_setter("substeps", lambda x: setattr(v, "max_substeps", max(1, int(x))))
-
-    def _body_setter(self, key: str):
-        """A log10 slider of a body energy weight: the slider at its left end is 0 when the
-        scene's value is 0 (a log scale has no 0).  Changes go through the stability trial
-        (:meth:`Viewer.set_parameter`)."""
-
-        def set_value(x) -> None:
-            v = self.viewer
-            body = v.scene.bodies.get(self.g["body"].value)
-            if body is None:
-                return
-            current = float(getattr(body, key))
-            if current > 0 and abs(float(x) - math.log10(current)) < 0.5 * LOG_STEP:
-                return  # the notch the value is on (the browser rounds to the step): no change
-            value = 10.0 ** float(x)
-            if self._zero_at_min.get(key) and float(x) <= self.g[key].min + 0.5 * LOG_STEP:
-                if current == 0.0:
-                    return
-                value = 0.0
-            try:
-                v.set_parameter(key, lambda y: setattr(body, key, y), value, "")
-            finally:
-                self.show_slider(key, float(getattr(body, key)))
-                self.show_values(v.scene)
-
-        return set_value
-
     def show_recording(self, on: bool) -> None:
         """The Record button reads "Stop recording" while recording."""
         self.g["record"].label = "Stop recording" if on else "Record"
         self.g["record"].color = "red" if on else None
-
-    def probe_stiffness(self) -> float:
-        """The grab probe's stiffness (N/m) the log10 slider stands for."""
-        return 10.0 ** float(self.g["stiffness"].value)
-
-    def sync_probe(self, scene) -> None:
-        """The probe stiffness range from the scene: a spring k on a control point of mass m
-        (body mass / control points, the lightest body) with the step dt oscillates at
-        ω = sqrt(k / m); the probe's force is not in the implicit solve, so an explicit bound
-        holds for both integrators: ω dt < 2, and the slider stops at ω dt = ``PROBE_MAX_WDT``
-        (measured on the shoelace: a 3 cm pull at ω dt = 4.8 overshoots and leaves the eyelets'
-        residual at 2.8 cm after 20 steps; at ω dt = 0.95, 1e-5 m).  Default ω dt =
-        ``PROBE_WDT``, the range down two decades."""
-        dt = scene.world.timestep
-        masses = [
-            float(b.mass) / max(1, np.asarray(b.control_points).size // 3)
-            for b in scene.bodies.values()
-        ]
-        m = min(masses, default=1.0)
-        # on the slider's notches (the browser rounds to them): the top rounded down
-        top = math.floor(math.log10(PROBE_MAX_WDT**2 * m / dt**2) / LOG_STEP) * LOG_STEP
-        default = round(math.log10(PROBE_WDT**2 * m / dt**2) / LOG_STEP) * LOG_STEP
-        g = self.g["stiffness"]
-        g.min, g.max = top - 2.0 - LOG_DECADES, top
-        g.value = default
-
-    def show_slider(self, key: str, x: float) -> None:
-        """Put slider ``key`` (log10) at value ``x`` (its left end for 0)."""
-        g = self.g[key]
-        pos = g.min if x <= 0.0 else min(max(math.log10(x), g.min), g.max)
-        if abs(g.value - pos) > 1e-12:
-            g.value = pos
-
-    def show_values(self, scene) -> None:
-        """The values the log sliders stand for, and the world's timestep and integrator."""
-        body = scene.bodies.get(self.g["body"].value)
-        w = scene.world
-        parts = [f"{k} = {float(getattr(body, k)):.4g}" for k in BODY_PARAMS] if body else []
-        parts.append(f"timestep = {w.timestep * 1e3:.4g} ms ({w.integrator})")
-        self.g["values"].content = ", ".join(parts)
 
     # ---- per scene ----------------------------------------------------------------------------
 
@@ -441,119 +299,6 @@ class Panel:
                 self.viewer.set_active(name, ev.target.value)
 
         return cb
-
-    # ---- readouts ---------------------------------------------------------------------------
-
-    def update_readouts(self, force: bool = False) -> None:
-        """Refresh the numbers (5 Hz) and the plot; sync the constraint checkboxes."""
-        now = time.perf_counter()
-        if not force and now - self._last_readout < READOUT_PERIOD:
-            return
-        self._last_readout = now
-        v = self.viewer
-        st = v.state
-        with st.lock:
-            sc = v.scene
-            try:
-                w = sc.world
-                dofs = sum(np.asarray(b.control_points).size for b in sc.bodies.values())
-                active = sum(bool(h.active) for h in w.constraints)
-                text = (
-                    f"| | |\n|---|---|\n"
-                    f"| time | {sc.time:.3f} s |\n"
-                    f"| step time | {st.step_us:.1f} µs |\n"
-                    f"| rate (sim / wall) | {st.rate:.2f} |\n"
-                    f"| DOFs | {dofs} |\n"
-                    f"| constraints (active) | {len(w.constraints)} ({active}) |\n"
-                    f"| free variables | {free_variables(sc)} |\n"
-                    f"| max residual | {w.max_residual:.2e} m |\n"
-                    f"| energy | {w.energy():.4e} J |\n"
-                    f"| conflict | {'yes' if w.conflict else 'no'} |"
-                )
-                forces = force_table(sc)
-            except Exception as e:  # noqa: BLE001 - the readouts must never hide the status
-                text = f"readouts unavailable: {type(e).__name__}: {e}"
-                forces = ""
-            actives = {n: bool(h.active) for n, h in sc.objects.items() if n in self._list_handles}
-            hist = np.array(st.history) if len(st.history) > 1 else None
-            # set under the lock too: a frame's numbers never land after a newer scene's
-            self.g["numbers"].content = text
-            self.g["forces"].content = forces
-            self.g["status"].content = self.status_line()
-            if hist is not None:
-                self.plot(hist)
-            for name, value in actives.items():
-                self._list_handles[name].value = value
-
-    def plot(self, hist: np.ndarray) -> None:
-        """Energy and residual over time, each in the SI unit (J, mJ, µJ, ... / m, mm, µm, ...)
-        that puts its largest value in [1, 1000): uPlot's default tick labels then show real
-        numbers (in J and m, a residual of 1e-6 m was labelled 0 on every tick)."""
-        (e, eu), (r, ru) = si_scaled(hist[:, 1], "J"), si_scaled(hist[:, 2], "m")
-        if (eu, ru) != self._plot_units:
-            self._plot_units = (eu, ru)
-            series, axes = plot_layout(eu, ru)
-            self.g["plot"].series, self.g["plot"].axes = series, axes
-        self.g["plot"].data = (hist[:, 0], e, r)
-
-    def status_line(self) -> str:
-        st = self.viewer.state
-        run = "**paused**" if st.paused else "**running**"
-        if st.waiting:
-            run = "**waiting for a browser**"
-        rec = self.viewer.recording
-        if rec is not None:
-            run += f" <span style='color:#ff6b6b'>● recording ({len(rec)} frames)</span>"
-        slow = " — <span style='color:#ff6b6b'>slower than real time</span>" if st.behind else ""
-        err = f"<br><span style='color:#ff6b6b'>{html.escape(st.error)}</span>" if st.error else ""
-        return f"{run}, t = {self.viewer.scene.time:.3f} s, ×{st.rate:.2f}{slow}{err}"
-
-
-SI_PREFIXES = {-12: "p", -9: "n", -6: "µ", -3: "m", 0: "", 3: "k", 6: "M", 9: "G"}
-
-
-def si_scaled(values: np.ndarray, unit: str) -> tuple[np.ndarray, str]:
-    """``values`` in ``unit`` scaled by 10^-3k, k the multiple of 3 with max |values| in
-    [1, 1000) (clamped to p ... G), and the prefixed unit."""
-    top = float(np.nanmax(np.abs(values))) if len(values) else 0.0
-    if not math.isfinite(top) or top == 0.0:
-        return np.asarray(values, dtype=float), unit
-    k = min(max(3 * math.floor(math.log10(top) / 3), -12), 9)
-    return np.asarray(values, dtype=float) * 10.0**-k, SI_PREFIXES[k] + unit
-
-
-def plot_layout(energy_unit: str, residual_unit: str) -> tuple:
-    """Series and axes of the readout plot, labelled with their units."""
-    import viser.uplot as uplot
-
-    series = (
-        uplot.Series(label="t (s)"),
-        uplot.Series(label=f"energy ({energy_unit})", stroke="#f5a623", width=2, scale="e"),
-        uplot.Series(label=f"residual ({residual_unit})", stroke="#4a90e2", width=2, scale="r"),
-    )
-    axes = (
-        uplot.Axis(stroke="#aaa", label="t (s)", labelSize=18),
-        uplot.Axis(scale="e", stroke="#f5a623", label=f"energy ({energy_unit})", labelSize=18),
-        uplot.Axis(
-            scale="r", side=1, stroke="#4a90e2", label=f"residual ({residual_unit})", labelSize=18
-        ),
-    )
-    return series, axes
-
-
-def force_table(scene) -> str:
-    """Each constraint's force on its (first) body in the last step, ``c.force`` (N): its
-    magnitude and components, "released" when inactive (a markdown table)."""
-    rows = ["| constraint | \\|F\\| (N) | F (N) |", "|---|---|---|"]
-    for c in scene.spec["constraints"]:
-        h = scene.objects[c["name"]]
-        if not bool(h.active):
-            rows.append(f"| {c['name']} | released | |")
-            continue
-        f = np.asarray(h.force, dtype=float)
-        xyz = ", ".join(f"{x:.3g}" for x in f)
-        rows.append(f"| {c['name']} | {float(np.linalg.norm(f)):.6g} | ({xyz}) |")
-    return "\n".join(rows)
 
 
 def _target_of(scene, name: str):
