@@ -206,7 +206,10 @@ def write() -> None:
 
 def phases(name: str) -> list[tuple[str, float, float]]:
     if name == "cable-routing":
-        return [("routing: slack on the board, clips slipping", 0.0, 1.7), ("held", 1.7, 3.0)]
+        return [
+            ("settling, then routing: slack on the board, clips slipping", 0.0, 2.0),
+            ("eased and held", 2.0, 3.3),
+        ]
     return [("tightening: ends pulled up, eyelets slipping", 0.0, 1.8), ("held", 1.8, 3.0)]
 
 
