@@ -14,6 +14,8 @@ the script between steps. One concern per module:
 
 ``checker``      SceneError and the typed accessors (file: key.path: message)
 ``schema``       key tables, the document and constraint checks (constraints per the registry)
+``script_schema`` the [script] table: paths and events
+``view_schema``  the [[scenery]] and [view] tables
 ``body_schema``  curve and surface bodies
 ``generators``   control points from line / circle / polyline / helix / plane generators
 ``build``        a validated spec -> a World and its handles

@@ -180,3 +180,10 @@ class _Checker:
         if len(v) > max_count:
             self.fail(path, f"at most {max_count} {what}, got {len(v)}")
         return [self.number(x, _join(path, i), **bounds) for i, x in enumerate(v)]
+
+
+def _tables(v, path: str, ck: _Checker, most: int, what: str) -> list:
+    """An array of tables of at most ``most`` entries (counted before any is checked)."""
+    if isinstance(v, list) and len(v) > most:
+        ck.fail(path, f"at most {most} {what}, got {len(v)}")
+    return ck.array_of_tables(v, path)

@@ -14,34 +14,26 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..registry import KINDS
 from . import limits as L
 from .body_schema import _validate_body
-from .checker import _Checker, _join
+from .checker import _Checker, _join, _tables
 from .constraint_schema import (
     _body_ref,
     _count,
     _is_surface,
-    _known,
     _search_budget,
     _surface_budget,
     _validate_constraint,
     _where,
 )
-from .limits import echo
-from .obstacle_schema import PATH_FIELDS, validate_obstacle
+from .obstacle_schema import validate_obstacle
+from .script_schema import PATH_PROPERTIES, _validate_script  # noqa: F401 (scene's name)
+from .view_schema import SCENERY_TYPES, _validate_scenery, _validate_view  # noqa: F401 (scene)
 
 SOLVERS = ("epsilon", "exact")
 INTEGRATORS = ("explicit", "implicit")
 LINEAR_SOLVERS = ("auto", "schur", "kkt", "band")
-# properties a script path may drive, per object type
-PATH_PROPERTIES = {k.name: (k.path_property,) for k in KINDS.values() if k.path_property}
-PATH_PROPERTIES["Probe"] = ("target",)
-PATH_PROPERTIES.update(PATH_FIELDS)  # an obstacle's pose (obstacle_schema)
-SCENERY_TYPES = ("ring", "sphere", "segment", "polyline", "stake")
-
 
 _TOP_KEYS = {
     "scene": "a table with name and description",
@@ -81,106 +73,6 @@ _PROBE_KEYS = {
     "stiffness": "a number >= 0",
     "active": "true/false",
 }
-_SCRIPT_KEYS = {
-    "duration": "a number > 0 (the run's end time, seconds)",
-    "paths": "an array of tables [[script.paths]]",
-    "events": "an array of tables [[script.events]]",
-}
-_PATH_KEYS = {
-    "object": "the name of a constraint, probe or obstacle",
-    "property": "the driven property (default 'target')",
-    "times": "an increasing array of times (seconds)",
-    "points": "an array of [x, y, z] key positions, one per time",
-}
-_EVENT_KEYS = {
-    "time": "a number >= 0 (seconds)",
-    "object": "the name of a constraint or probe",
-    "action": "'enable' or 'disable'",
-}
-_SCENERY_KEYS = {
-    "ring": (
-        {
-            "type": "",
-            "name": "a name",
-            "center": "[x, y, z]",
-            "radius": "a number > 0",
-            "normal": "[x, y, z]",
-            "attach": "a constraint name",
-            "color": "a colour",
-            "width": "a line width (points)",
-        },
-        ("radius",),
-    ),
-    "sphere": (
-        {
-            "type": "",
-            "name": "a name",
-            "center": "[x, y, z]",
-            "radius": "a number > 0",
-            "attach": "a constraint name",
-            "color": "a colour",
-        },
-        ("radius",),
-    ),
-    "segment": (
-        {
-            "type": "",
-            "name": "a name",
-            "start": "[x, y, z]",
-            "end": "[x, y, z]",
-            "color": "a colour",
-            "width": "a line width (points)",
-        },
-        ("start", "end"),
-    ),
-    "polyline": (
-        {
-            "type": "",
-            "name": "a name",
-            "points": "[[x, y, z], ...]",
-            "color": "a colour",
-            "width": "a line width (points)",
-            "closed": "true/false",
-        },
-        ("points",),
-    ),
-    "stake": (
-        {
-            "type": "",
-            "name": "a name",
-            "base": "[x, y, z] foot of the stake",
-            "height": "a number > 0 (m, along +z)",
-            "radius": "a number > 0 (m)",
-            "color": "a colour",
-        },
-        ("base", "height"),
-    ),
-}
-_VIEW_KEYS = {
-    "plane": "one of xy, xz, yz, yx, zx, zy or 'auto'",
-    "right": "[x, y, z] screen-right direction",
-    "up": "[x, y, z] screen-up direction",
-    "xlim": "[min, max] in screen coordinates",
-    "ylim": "[min, max] in screen coordinates",
-    "size": "[width, height] in inches",
-    "dpi": "an integer",
-    "fps": "frames per simulated second for animations",
-    "samples": "curve samples per body",
-    "surface_samples": "mesh samples per direction of a surface (shading)",
-    "surface_lines": "iso-parameter lines per direction of a surface",
-    "show_polygon": "true/false",
-    "show_control_points": "true/false",
-    "show_inactive": "true/false",
-    "title": "a string",
-    "strip": "an array of times for figure strips",
-    "camera": "the viewer's camera: {position = [x, y, z], look_at = [x, y, z], up = [x, y, z]}",
-}
-_CAMERA_KEYS = {
-    "position": "[x, y, z] where the camera is (m)",
-    "look_at": "[x, y, z] the point it looks at (m)",
-    "up": "[x, y, z] the screen's up direction (default: the [view] plane's)",
-}
-_PLANES = ("xy", "xz", "yz", "yx", "zx", "zy", "auto")
 
 
 def _validate(data: dict, ck: _Checker) -> dict:
@@ -311,193 +203,10 @@ def _validate(data: dict, ck: _Checker) -> dict:
     spec["obstacles"] = obstacles
     obstacle_names = {ob["name"] for ob in obstacles}
 
-    # [script]
-    s = ck.table(data.get("script", {}), "script", _SCRIPT_KEYS)
-    script: dict = {
-        "duration": ck.number(s.get("duration", 5.0), "script.duration", gt=0.0, limit=L.MAX_TIME)
-    }
-    paths = []
-    for i, p in enumerate(_tables(s.get("paths", []), "script.paths", ck, L.MAX_PATHS, "paths")):
-        path = f"script.paths[{i}]"
-        ck.table(p, path, _PATH_KEYS, ("object", "times", "points"))
-        obj = ck.name(p["object"], path + ".object")
-        if obj not in names:
-            ck.fail(
-                path + ".object",
-                f"expected the name of a constraint or probe (or an obstacle), got {echo(obj)}"
-                + _known(names),
-            )
-        allowed = PATH_PROPERTIES.get(names[obj], ())
-        if not allowed:
-            ck.fail(
-                path + ".object", f"{obj!r} is a {names[obj]}, which has no target a path can drive"
-            )
-        prop = ck.string(p.get("property", allowed[0]), path + ".property", allowed)
-        times = ck.numbers(
-            p["times"],
-            path + ".times",
-            min_count=1,
-            max_count=L.MAX_KEYS,
-            what="keyframes",
-            limit=L.MAX_TIME,
-        )
-        for k in range(1, len(times)):
-            if not times[k] > times[k - 1]:
-                ck.fail(
-                    f"{path}.times[{k}]",
-                    f"expected times in increasing order, got {times[k]!r} after {times[k - 1]!r}",
-                )
-        if times[0] < 0:
-            ck.fail(f"{path}.times[0]", f"expected a time >= 0, got {times[0]!r}")
-        pts = ck.points(p["points"], path + ".points", max_count=L.MAX_KEYS, what="keyframes")
-        if len(pts) != len(times):
-            ck.fail(
-                path + ".points", f"expected {len(times)} points (one per time), got {len(pts)}"
-            )
-        paths.append({"object": obj, "property": prop, "times": times, "points": pts})
-    script["paths"] = paths
-    events = []
-    items = _tables(s.get("events", []), "script.events", ck, L.MAX_KEYS, "events")
-    for i, e in enumerate(items):
-        path = f"script.events[{i}]"
-        ck.table(e, path, _EVENT_KEYS, ("time", "object", "action"))
-        obj = ck.name(e["object"], path + ".object")
-        if obj not in names:
-            ck.fail(
-                path + ".object",
-                f"expected the name of a constraint or probe, got {echo(obj)}" + _known(names),
-            )
-        if obj in obstacle_names:
-            ck.fail(
-                path + ".object",
-                f"{obj!r} is a {names[obj]} obstacle; events enable or disable constraints and "
-                "probes (move an obstacle away with a [[script.paths]])",
-            )
-        events.append(
-            {
-                "time": ck.number(e["time"], path + ".time", ge=0.0, limit=L.MAX_TIME),
-                "object": obj,
-                "action": ck.string(e["action"], path + ".action", ("enable", "disable")),
-            }
-        )
-    script["events"] = events
-    spec["script"] = script
-
-    # [[scenery]]
-    scenery = []
-    items = _tables(data.get("scenery", []), "scenery", ck, L.MAX_SCENERY, "scenery items")
-    for i, item in enumerate(items):
-        path = f"scenery[{i}]"
-        if "type" not in item:
-            ck.fail(
-                path + ".type", "missing required key (one of " + ", ".join(SCENERY_TYPES) + ")"
-            )
-        t = ck.string(item["type"], path + ".type", SCENERY_TYPES)
-        keys, req = _SCENERY_KEYS[t]
-        ck.table(item, path, keys, req)
-        out: dict = {"type": t}
-        for k, v in item.items():
-            kp = _join(path, k)
-            if k in ("center", "start", "end", "base"):
-                out[k] = ck.vector(v, kp)
-            elif k == "normal":
-                out[k] = ck.vector(v, kp, nonzero=True)
-            elif k in ("radius", "height"):
-                out[k] = ck.number(v, kp, gt=0.0, limit=L.MAX_COORDINATE)
-            elif k == "width":
-                out[k] = ck.number(v, kp, gt=0.0, limit=L.MAX_COORDINATE)
-            elif k == "points":
-                out[k] = ck.points(v, kp, min_count=2)
-            elif k == "closed":
-                out[k] = ck.boolean(v, kp)
-            elif k in ("name", "color"):
-                out[k] = ck.string(v, kp, max_len=L.MAX_NAME)
-            elif k == "attach":
-                ref = ck.name(v, kp)
-                if names.get(ref) is None or names[ref] == "Probe" or ref in obstacle_names:
-                    ck.fail(kp, f"expected the name of a constraint, got {echo(ref)}")
-                out[k] = ref
-        if t in ("ring", "sphere") and "center" not in out and "attach" not in out:
-            ck.fail(path + ".center", "missing required key (give center or attach)")
-        scenery.append(out)
-    spec["scenery"] = scenery
-
-    # [view]
-    v = ck.table(data.get("view", {}), "view", _VIEW_KEYS)
-    view: dict = {}
-    for k, val in v.items():
-        kp = _join("view", k)
-        if k == "plane":
-            view[k] = ck.string(val, kp, _PLANES)
-        elif k in ("right", "up"):
-            view[k] = ck.vector(val, kp, nonzero=True)
-        elif k in ("xlim", "ylim"):
-            lim = ck.vector(val, kp, size=2)
-            if not lim[1] > lim[0]:
-                ck.fail(kp, f"expected [min, max] with min < max, got {val!r}")
-            view[k] = lim
-        elif k == "size":
-            sz = ck.vector(val, kp, size=2)
-            if min(sz) <= 0 or max(sz) > L.MAX_FIGURE_INCHES:
-                ck.fail(
-                    kp,
-                    f"expected sizes > 0 and <= {L.MAX_FIGURE_INCHES:g} inches, got {echo(val)}",
-                )
-            view[k] = sz
-        elif k == "dpi":
-            view[k] = ck.integer(val, kp, ge=10, le=L.MAX_DPI, what="dots per inch")
-        elif k in ("samples", "surface_samples", "surface_lines"):
-            top = {
-                "samples": L.MAX_VIEW_SAMPLES,
-                "surface_samples": L.MAX_SURFACE_SAMPLES,
-                "surface_lines": L.MAX_SURFACE_LINES,
-            }[k]
-            view[k] = ck.integer(val, kp, ge=2, le=top, what=k.replace("_", " "))
-        elif k == "fps":
-            view[k] = ck.number(val, kp, ge=L.MIN_FPS, le=L.MAX_FPS)
-        elif k in ("show_polygon", "show_control_points", "show_inactive"):
-            view[k] = ck.boolean(val, kp)
-        elif k == "title":
-            view[k] = ck.string(val, kp)
-        elif k == "strip":
-            view[k] = ck.numbers(
-                val, kp, min_count=1, max_count=L.MAX_STRIP, what="strip times", limit=L.MAX_TIME
-            )
-        elif k == "camera":
-            view[k] = _camera(val, kp, ck)
-    if ("right" in view) != ("up" in view):
-        ck.fail(
-            "view.up" if "right" in view else "view.right",
-            "missing required key (right and up go together)",
-        )
-    if "right" in view:
-        if "plane" in view:
-            ck.fail("view.plane", "give either plane or right/up, not both")
-        r, u = np.array(view["right"]), np.array(view["up"])
-        if np.linalg.norm(np.cross(r, u)) < 1e-9 * np.linalg.norm(r) * np.linalg.norm(u):
-            ck.fail("view.up", "expected a direction not parallel to view.right")
-    if "size" in view:
-        px = (view["size"][0] * view.get("dpi", 100)) * (view["size"][1] * view.get("dpi", 100))
-        if px > L.MAX_PIXELS:
-            ck.fail("view.size", f"at most {L.MAX_PIXELS} pixels (size x dpi), got {px:.3g}")
-    spec["view"] = view
+    spec["script"] = _validate_script(data, ck, names, obstacle_names)
+    spec["scenery"] = _validate_scenery(data, ck, names, obstacle_names)
+    spec["view"] = _validate_view(data, ck)
     return spec
-
-
-def _camera(v, path: str, ck: _Checker) -> dict:
-    """``[view] camera``: the viewer's initial camera (and its *Frame scene* button's);
-    ``position`` and ``look_at`` required and distinct, ``up`` optional, not along the line of
-    sight."""
-    c = ck.table(v, path, _CAMERA_KEYS, required=("position", "look_at"))
-    cam = {k: ck.vector(c[k], _join(path, k), nonzero=(k == "up")) for k in c}
-    sight = np.array(cam["look_at"]) - np.array(cam["position"])
-    if not np.linalg.norm(sight) > 0.0:
-        ck.fail(_join(path, "look_at"), "expected a point other than camera.position")
-    if "up" in cam:
-        up = np.array(cam["up"])
-        if np.linalg.norm(np.cross(sight, up)) < 1e-9 * np.linalg.norm(sight) * np.linalg.norm(up):
-            ck.fail(_join(path, "up"), "expected a direction not along the line of sight")
-    return cam
 
 
 def _timestep(v, ck: _Checker) -> float:
@@ -510,10 +219,3 @@ def _timestep(v, ck: _Checker) -> float:
             f"expected a time step in [{L.MIN_TIMESTEP:g}, {L.MAX_TIMESTEP:g}] s, got {h!r}",
         )
     return h
-
-
-def _tables(v, path: str, ck: _Checker, most: int, what: str) -> list:
-    """An array of tables of at most ``most`` entries (counted before any is checked)."""
-    if isinstance(v, list) and len(v) > most:
-        ck.fail(path, f"at most {most} {what}, got {len(v)}")
-    return ck.array_of_tables(v, path)
