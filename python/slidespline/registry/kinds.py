@@ -1,179 +1,38 @@
-"""Every constraint kind, defined once.
-
-An entry says, for one kind: its Python handle class, its scene-file fields (key, what is
-checked, required or not), how a scene entry becomes a handle (``build``), how a live handle
-becomes a scene entry again (``save``), the names of the free parameters it owns (``free``), the
-property a script path may drive (``path_property``) and what a picture draws for it
-(``marker``). Scene validation (``scene.schema``), scene build (``scene.build``), save
-(``scene.io``), the frame capture of render and viewer (``frame``) and ``slidespline info`` read
-these entries; none of them dispatches on a kind's name. Adding a kind = one ``_kind(...)`` call
-here plus its handle class.
-
-Field checks (interpreted by ``scene.schema``): ``body`` (a body name), ``curve`` / ``surface``
-(a body of that sort), ``where`` (``s`` on a curve body, ``uv`` on a surface body), ``at`` (the
-same, for side ``a`` or ``b`` of a link), ``param`` (a number in [0, 1]), ``uv`` (a pair in
-[0, 1]), ``vector``, ``nonzero`` (a non-zero vector), ``axes``, ``on_exit``, ``bool``, ``index``
-(a control-point index of the body) and ``ref`` (the name of a constraint of the kinds in
-``refs``).
-"""
+"""The entries of ``KINDS``, one ``_kind(...)`` call per constraint kind, by family: point
+constraints, sliding on one curve, between bodies (see the package docstring)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
 
-from . import constraints as c_
-from .bodies import Surface
-
-__all__ = ["Field", "Kind", "KINDS", "kind_of", "free_names", "AXES_CHOICES", "ON_EXIT"]
-
-AXES_CHOICES = ("x", "y", "z", "xy", "xz", "yz", "xyz")
-ON_EXIT = ("release", "clamp")
-
-
-@dataclass(frozen=True)
-class Field:
-    """One key of a scene-file constraint table."""
-
-    key: str
-    check: str
-    doc: str
-    required: bool = False
-    side: str = ""  # for check == "at": the body key ("a" or "b") the parameter lies on
-    refs: tuple[str, ...] = ()  # for check == "ref": the kinds the name may refer to
-    on_curve: bool = False  # for check == "ref": the referred constraint must be on a curve
-
-
-@dataclass(frozen=True)
-class Kind:
-    """One constraint kind (see the module docstring)."""
-
-    name: str
-    handle: type
-    fields: tuple[Field, ...]
-    build: Callable[[dict, dict, dict], Any]  # (entry, bodies by name, handles by name)
-    save: Callable[[Any, Callable[[Any], str]], dict]  # (handle, name_of) -> entry fields
-    free: Callable[[Any], list[str]] = lambda h: []
-    path_property: str | None = None
-    marker: Callable[[Any], dict | None] = lambda h: None
-    where: str = ""  # "required" / "optional": the kind holds a point given by s or uv
-    # extra checks of a validated entry: (entry, body is a surface) -> (key, message) or None
-    check: Callable[[dict, bool], tuple[str, str] | None] = lambda c, surface: None
-
-
-KINDS: dict[str, Kind] = {}
-
-
-def _kind(**kw) -> None:
-    k = Kind(**kw)
-    KINDS[k.name] = k
-
-
-def kind_of(handle: Any) -> Kind:
-    """The entry of a handle (by its exact class: a Suture is not a Link here)."""
-    try:
-        return KINDS[type(handle).__name__]
-    except KeyError:
-        raise TypeError(f"no registered constraint kind for {type(handle).__name__}") from None
-
-
-def free_names(handle: Any) -> list[str]:
-    """Names of the free parameters a constraint owns, aligned with ``free_parameters``."""
-    return kind_of(handle).free(handle)
-
-
-# ---- small helpers shared by the entries ---------------------------------------------------------
-
-
-def _floats(a) -> list:
-    return np.asarray(a, dtype=float).tolist()
-
-
-def _is_surface(body) -> bool:
-    return isinstance(body, Surface)
-
-
-def _opt(c: dict, *keys: str, convert=lambda v: v) -> dict:
-    return {k: convert(c[k]) for k in keys if k in c}
-
-
-def _vec(v) -> np.ndarray:
-    return np.asarray(v, dtype=float)
-
-
-def _point(body, s_or_uv) -> np.ndarray:
-    at = np.asarray(s_or_uv, dtype=float)
-    out = body.evaluate(at) if at.ndim else body.evaluate(float(at))
-    return np.asarray(out, dtype=float).reshape(3)
-
-
-def _where_of(h) -> dict:
-    """``s`` on a curve, ``uv`` on a surface (current values)."""
-    if _is_surface(h.curve):
-        return {"uv": [float(x) for x in h.uv]}
-    return {"s": float(h.s)}
-
-
-def _where_args(c: dict) -> dict:
-    return {"uv": tuple(c["uv"])} if "uv" in c else _opt(c, "s")
-
-
-def _dot(name: str, pos) -> dict:
-    return {"style": name, "pos": np.asarray(pos, dtype=float).reshape(3)}
-
-
-_BODY = Field("body", "body", "a body name", required=True)
-_CURVE = Field("body", "curve", "a curve body name", required=True)
-_TARGET = Field("target", "vector", "[x, y, z]")
-_AXES = Field("axes", "axes", "one of " + ", ".join(AXES_CHOICES))
-_ON_EXIT = Field("on_exit", "on_exit", "'release' or 'clamp'")
-_KINK = Field("kink", "bool", "true: the curve may kink here, a ring, eyelet or hole (issue 15)")
-_S = Field("s", "where", "a curve parameter in [0, 1]")
-_UV = Field("uv", "where", "surface parameters [u, v] in [0, 1]")
-_OWNERS = ("SlidingPoint", "RunningKnot")
-# Friction and drive at the free parameters (issue 10, docs/contact.md): on the kinds that own
-# free parameters on a curve.
-_SLIDE = (
-    Field("friction", "friction", "Coulomb friction μ >= 0 at the free parameters"),
-    Field("speed", "real", "drive speed (m/s along the curve; the material passes towards s=0)"),
-    Field("force", "real", "drive force (N, pushing the material along +P')"),
+from .. import constraints as c_
+from .base import (
+    _AXES,
+    _BODY,
+    _CURVE,
+    _KINK,
+    _ON_EXIT,
+    _OWNERS,
+    _S,
+    _SLIDE,
+    _TARGET,
+    _UV,
+    Field,
+    _both,
+    _dot,
+    _floats,
+    _is_surface,
+    _kind,
+    _opt,
+    _point,
+    _slide_check,
+    _slide_save,
+    _vec,
+    _where_args,
+    _where_of,
 )
-
-
-def _slide_save(h) -> dict:
-    """The friction and drive keys of a live handle (only those set)."""
-    out: dict = {}
-    if h.friction:
-        out["friction"] = float(h.friction)
-    if h.speed is not None:
-        out["speed"] = float(h.speed)
-    if h.drive_force is not None:
-        out["force"] = float(h.drive_force)
-    return out
-
-
-def _slide_check(c: dict, surface: bool) -> tuple[str, str] | None:
-    """speed and force exclude each other; a surface's free parameters have neither."""
-    if "speed" in c and "force" in c:
-        return "force", "give speed or force, not both"
-    if surface and any(k in c for k in ("friction", "speed", "force")):
-        key = next(k for k in ("friction", "speed", "force") if k in c)
-        return key, "only free parameters on a curve have friction or a drive (not on a surface)"
-    return None
-
-
-def _both(*checks):
-    def check(c: dict, surface: bool) -> tuple[str, str] | None:
-        for ch in checks:
-            err = ch(c, surface)
-            if err is not None:
-                return err
-        return None
-
-    return check
-
 
 # ---- point constraints ---------------------------------------------------------------------------
 
