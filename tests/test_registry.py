@@ -150,3 +150,67 @@ def test_engine_range_errors_name_the_scene_key(old, new, key, words):
         ss.scene.scene_from_text(BASE.replace(old, new), "t.toml")
     assert str(e.value).startswith(f"t.toml: {key}: "), str(e.value)
     assert words in str(e.value)
+
+
+# --------------------------------------------------------------------------------------------
+# the entries' checks: each kind's extra check names the key and says why
+
+
+TWO_BODIES = """
+[[bodies]]
+name = "c"
+kind = "bspline"
+mass = 1.0
+generator = { type = "line", n = 6 }
+[[bodies]]
+name = "pad"
+kind = "bspline_surface"
+mass = 1.0
+generator = { type = "plane", size = [0.6, 0.6], n = [5, 5] }
+[[constraints]]
+"""
+
+
+@pytest.mark.parametrize(
+    ("entry", "key", "message"),
+    [
+        (
+            'type = "DoubleSliding"\nbody = "c"\ns1 = 0.25\ns2 = 0.25',
+            "constraints[0].s2",
+            "expected s2 to differ from s1 (0.25)",
+        ),
+        (
+            'type = "RunningKnot"\nbody = "c"\ns = 0.5\nanchor = 0.5',
+            "constraints[0].s",
+            "expected the free s to differ from anchor (0.5)",
+        ),
+        (
+            'type = "Suture"\nthread = "c"\ntissue = "pad"\nuv = [0.5, 0.5]\n'
+            "speed = 0.1\nforce = 1.0",
+            "constraints[0].force",
+            "give speed or force, not both",
+        ),
+        (
+            'type = "SlidingPoint"\nbody = "c"\ns = 0.5\nspeed = 0.1\nforce = 1.0',
+            "constraints[0].force",
+            "give speed or force, not both",
+        ),
+    ],
+)
+def test_entry_checks_name_the_key(entry, key, message):
+    with pytest.raises(ss.SceneError) as e:
+        ss.scene.scene_from_text(TWO_BODIES + entry + "\n", "t.toml")
+    assert str(e.value) == f"t.toml: {key}: {message}"
+
+
+def test_a_suture_with_friction_and_a_drive_speed_loads():
+    """A Suture's entry has no ``body`` key: its check sees a curve (friction and drive allowed
+    on the thread's free s), only speed together with force is refused."""
+    text = (
+        'type = "Suture"\nthread = "c"\ntissue = "pad"\nuv = [0.5, 0.5]\n'
+        "friction = 0.3\nspeed = 0.1"
+    )
+    sc = ss.scene.scene_from_text(TWO_BODIES + text + "\n", "t.toml")
+    (h,) = sc.constraints.values()
+    assert float(h.friction) == 0.3
+    assert float(h.speed) == 0.1

@@ -184,12 +184,7 @@ _kind(
     },
     free=lambda h: ["s1", "s2"],
     marker=lambda h: _dot("sliding", _point(h.curve, h.s1)),
-    check=_both(
-        lambda c, surface: (
-            ("s2", f"expected s2 to differ from s1 ({c['s1']!r})") if c["s1"] == c["s2"] else None
-        ),
-        _slide_check,
-    ),
+    check=_both(_differ("s2", "s1", "s2"), _slide_check),
 )
 
 
@@ -329,9 +324,7 @@ _kind(
         "on_exit": h.on_exit,
         **_slide_save(h),
     },
-    check=lambda c, surface: (
-        ("force", "give speed or force, not both") if "speed" in c and "force" in c else None
-    ),
+    check=_slide_check,  # a Suture's entry has no "body": surface is False, speed xor force
     free=lambda h: ["s"],
     marker=lambda h: _dot("hole", h.b.evaluate(np.asarray(h.uv, dtype=float))),
 )
