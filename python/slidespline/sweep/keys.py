@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..registry import KINDS
-from ..scene.body_schema import MATERIAL_KEYS, SURFACE_KINDS
+from ..scene.body_schema import _CLOTH_KEYS, _SPRINGS_KEYS, MATERIAL_KEYS, SURFACE_KINDS
 from ..scene.limits import clip, echo
 
 
@@ -35,8 +35,8 @@ _CURVE_MATERIAL = {
     "bend_stiffness": "a number >= 0 (EI, N m^2)",
     "radius": "a number >= 0 (m)",
 }
-_SPRINGS = {"stretch": "a number >= 0", "bend": "a number >= 0", "samples": "an integer >= 1"}
-_CLOTH = {**_SPRINGS, "shear": "a number >= 0"}
+_SPRINGS = _SPRINGS_KEYS  # the keys the schema accepts in [bodies.springs] / [bodies.cloth]
+_CLOTH = {**_SPRINGS, **_CLOTH_KEYS}
 # registry field checks that name other tables: not something a sweep varies
 _REFERENCE_CHECKS = ("body", "curve", "surface", "ref")
 _VECTOR_CHECKS = {"vector": 3, "nonzero": 3, "uv": 2}
