@@ -265,29 +265,25 @@ def test_kink_argument_errors():
     assert ring.kink is True
 
 
-def test_kink_on_a_material_curve_is_refused_and_changes_nothing():
-    """A curve with a physical material cannot kink yet (its rest shape and quadrature belong to
-    its knots): ``kink=True`` there is an error naming ``kink``, not a silent no-op, and the
-    world is left as it was (no constraint, the same state)."""
-    w = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81))
+def test_kink_on_a_material_curve_follows_the_ring():
+    """A curve with a physical material kinks too (session 4: its rest shape stays a function
+    of the material parameter, tests/test_kink_material.py): the knot is at the ring after
+    each step, for a SlidingPoint and a FixedPoint."""
+    w = ss.World(timestep=1e-4, gravity=(0.0, 0.0, -9.81), integrator="explicit")
     c = w.add_curve(
-        ss.bspline(np.linspace([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 21)),
+        ss.bspline(greville_line(21)),
         density=0.1,
         stretch_stiffness=100.0,
         bend_stiffness=1e-7,
     )
-    w.step(3)
-    before, n0 = c.control_points.copy(), len(w.constraints)
-    for make in (
-        lambda: ss.SlidingPoint(c, target=(0.5, 0.0, 0.0), s=0.5, kink=True),
-        lambda: ss.FixedPoint(c, s=0.3, kink=True),
-    ):
-        with pytest.raises(ValueError, match="kink: a curve with a physical material"):
-            w.add(make())
-        assert len(w.constraints) == n0
-        assert np.array_equal(c.control_points, before)
-    w.step(1)  # the world still steps
-    assert w.add(ss.SlidingPoint(c, target=(0.5, 0.0, 0.0), s=0.5)).kink is False
+    ring = w.add(ss.SlidingPoint(c, target=(0.5, 0.0, 0.0), s=0.5, kink=True))
+    w.add(ss.FixedPoint(c, s=0.2, kink=True))
+    assert ring.kink is True
+    s0 = ring.s
+    w.step(20)
+    # The knots follow at stage 0 of each step: the ring's parameter at the last step's start.
+    assert c.kinks[0] == 0.2
+    assert min(s0, ring.s) <= c.kinks[1] <= max(s0, ring.s) and c.kinks[1] != s0
 
 
 def test_kink_key_in_scene_files(tmp_path):

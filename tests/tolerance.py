@@ -335,6 +335,13 @@ KINK_LACE_PULL = 5e-2
 #: far less than a micrometre, measured: the ring's s varies in the 7th digit).
 KINK_AT_REST_KE = 1e-9
 
+# --- issue 15 on the material (tests/test_kink_material.py, session 4) --------------------
+#: Rest of the material thread through a kinked ring, implicit step (0.25 ms) vs explicit
+#: (ring parameter, control-point shape in m): both are the static equilibrium of the same
+#: discrete energy, reached to KE < 1e-18 J; measured 1e-9 or below (the rest criterion's
+#: residual motion), 1e-7 leaves two orders for it.
+KINK_MATERIAL_INTEGRATORS = 1e-7
+
 # --- issue 14: scene files with physical materials (tests/test_scene_materials.py) ----------
 #: Shipped laces and sutures on physical materials: max over the run of length / rest length
 #: - 1 while pulled, the issue's target (0.5 %; the paper's springs gave 2.8-15.6 %).

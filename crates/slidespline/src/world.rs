@@ -318,20 +318,9 @@ impl World {
     }
     /// Let the curve kink at a sliding or fixed point (issue 15): springs straddling it are
     /// measured through it ([`crate::force::kink`]).
-    /// A curve with a physical material cannot kink (yet): its rest shape and quadrature belong
-    /// to its knots, which a kink would move; refused rather than silently ignored.
+    /// On a curve with a physical material the kink knot re-discretises the material: its
+    /// rest shape stays a function of the material parameter (`force::material::rest`).
     pub fn set_kink(&mut self, id: ConstraintId, on: bool) -> Result<()> {
-        let c = self.constraints.get(id)?;
-        if let (true, Some(t)) = (on, c.terms.first()) {
-            if matches!(&self.bodies[t.body], Body::Curve(cv) if cv.material.is_some()) {
-                return Err(Error::arg(
-                    "kink",
-                    "a curve with a physical material (density=, stretch_stiffness=) cannot kink yet: \
-                     its rest shape and quadrature belong to its knots; use kink=False, or the \
-                     paper's springs for a curve that kinks",
-                ));
-            }
-        }
         self.constraints.set_kink(id, on)?;
         self.guard.reset();
         Ok(())

@@ -91,10 +91,6 @@ impl Curve {
         if kinks == self.kinks.as_slice() {
             return true;
         }
-        // A material's quadrature and rest shape belong to its basis: not moved (yet).
-        if self.material.is_some() {
-            return false;
-        }
         if self.move_kinks_locally(kinks, through, project) {
             return true;
         }
@@ -112,17 +108,35 @@ impl Curve {
         let n = self.q.len();
         let p = self.basis.degree();
         let Ok(basis) = Basis::bspline_with_knots(n, p, &knots) else { return false };
-        let g = basis.gram(0, 0);
-        let mass = Band::combine(self.params.mass, &g, 0.0, &g);
+        // A material keeps its rest shape P₀(u) and takes the new basis' quadrature
+        // (`force::material::rest`): M = ρA ∫ b_i b_j ℓ₀ and ∫ b_i ℓ₀ from its points.
+        let mut material = self.material.clone();
+        let (mass, mat_integrals) = match &mut material {
+            Some(mat) => {
+                mat.rebuild_points(&basis);
+                let (mb, int) = mat.mass(n);
+                let length = mat.rest_length();
+                (mb, Some(int.iter().map(|v| v / length).collect::<Vec<f64>>()))
+            }
+            None => {
+                let g = basis.gram(0, 0);
+                (Band::combine(self.params.mass, &g, 0.0, &g), None)
+            }
+        };
         let Some(mass_llt) = BandCholesky::new(&mass) else { return false };
         if project {
             // Right-hand sides ∫ b'_i P and ∫ b'_i Ṗ, row-major (n × 6), times m.
             let mut rhs = vec![0.0; 6 * n];
             let mut cuts: Vec<f64> = self.basis.breaks().iter().chain(basis.breaks()).copied().collect();
+            if let Some(mat) = &material {
+                cuts.extend_from_slice(mat.rest_breaks());
+            }
             cuts.sort_by(f64::total_cmp);
             cuts.dedup();
             let (x, w) = crate::basis::gauss_legendre(p + 1);
             let m = self.params.mass;
+            // The mass measure: m ds, or ρA ℓ₀ ds for a material.
+            let measure = |s: f64| material.as_ref().map_or(m, |mat| mat.params.density * mat.rest_weight(s));
             for c in cuts.windows(2) {
                 let half = 0.5 * (c[1] - c[0]);
                 if half <= 0.0 {
@@ -133,8 +147,9 @@ impl Curve {
                     let old = self.basis.eval(s, 0);
                     let (pos, vel) = (old.combine(0, &self.q), old.combine(0, &self.qd));
                     let new = basis.eval(s, 0);
+                    let ms = measure(s);
                     for j in 0..new.len {
-                        let f = m * wi * half * new.d[0][j];
+                        let f = ms * wi * half * new.d[0][j];
                         let r = &mut rhs[6 * (new.first + j)..6 * (new.first + j) + 6];
                         for a in 0..3 {
                             r[a] += f * pos[a];
@@ -148,6 +163,17 @@ impl Curve {
                 rhs.chunks_exact(6).flat_map(|r| [r[3], r[4], r[5]]).collect(),
             );
             mass_llt.solve_rows_in_place(&mut vel, 3);
+            if let Some(int) = &mat_integrals {
+                // A material's projection keeps the momentum m Σ I_i q̇_i up to the quadrature
+                // error of ∫ ℓ₀ (the rules differ): restored exactly by a uniform velocity
+                // (Σ_i b_i = 1, so it is in the space; Σ_i I_i = 1).
+                for x in 0..3 {
+                    let before: f64 = self.integrals.iter().zip(&self.qd).map(|(i, v)| i * v[x]).sum();
+                    let after: f64 = int.iter().enumerate().map(|(i, v)| v * vel[3 * i + x]).sum();
+                    let dv = (before - after) / int.iter().sum::<f64>();
+                    (0..n).for_each(|i| vel[3 * i + x] += dv);
+                }
+            }
             // Positions: the same projection with the curve kept through its old points at the
             // kinks, P'(κ_j) = P(κ_j) (there P' is the one control point c_j of weight 1, so the
             // rings' constraints keep their residuals): rows and columns c_j of M' replaced by
@@ -197,7 +223,10 @@ impl Curve {
             // Not used while α = β = 0 (forces() skips them); rebuilt by set_params.
             self.k_stale = true;
         }
-        self.integrals = basis.integrals();
+        self.integrals = mat_integrals.unwrap_or_else(|| basis.integrals());
+        if material.is_some() {
+            self.material = material;
+        }
         if let Some(sp) = &mut self.springs {
             sp.reweight(&basis);
         }
@@ -232,7 +261,7 @@ impl Curve {
     /// control points and velocities are then read on the kinked basis (a saved kinked state,
     /// issue 15). `[]` gives the base knots back. A clear error naming `kinks`, state unchanged,
     /// when the knots cannot be made (not a B-spline, outside `(0, 1)`, not increasing, two
-    /// kinks sharing knots, a material curve).
+    /// kinks sharing knots).
     pub fn set_kink_knots(&mut self, kinks: &[f64]) -> crate::error::Result<()> {
         if let Some(i) = kinks.iter().position(|k| !(*k > 0.0 && *k < 1.0)) {
             return Err(Error::arg("kinks", format!("must lie in (0, 1), kinks[{i}] = {}", kinks[i])));
@@ -247,7 +276,7 @@ impl Curve {
             ));
         }
         if !self.set_kinks(kinks, None, false) {
-            return Err(Error::arg("kinks", "this curve cannot kink (a material curve, or not a B-spline)"));
+            return Err(Error::arg("kinks", "this curve cannot kink (not a B-spline)"));
         }
         Ok(())
     }

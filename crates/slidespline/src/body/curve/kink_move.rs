@@ -114,6 +114,11 @@ impl Curve {
         let br = self.basis.breaks();
         cuts.extend(br[br.partition_point(|&b| b < r0)..br.partition_point(|&b| b <= r1)].iter().copied());
         cuts.push(k);
+        // A material's rest shape is smooth only inside its rest spans: split there too.
+        if let Some(mat) = &self.material {
+            let rb = mat.rest_breaks();
+            cuts.extend(rb[rb.partition_point(|&b| b < r0)..rb.partition_point(|&b| b <= r1)].iter().copied());
+        }
         cuts.sort_by(f64::total_cmp);
         cuts.dedup();
         // Old u_C, u̇_C and u̇ at the points (positions and velocities of the old curve).
@@ -141,9 +146,20 @@ impl Curve {
             }
         }
         let x_ring = through.unwrap_or_else(|| self.eval(k, 0));
+        // Material curves: the momentum `Σ_a m I_a q̇_a` of the functions C before the move
+        // (the others keep their `I_a` and `q̇_a`: the rebuilt rest spans meet only C).
+        let mom_mat: [f64; 3] = std::array::from_fn(|x| (c0..c1).map(|a| self.integrals[a] * self.qd[a][x]).sum());
         let moved = self.basis.move_knots(j, &[k; crate::basis::MAX_DEGREE][..p]);
         debug_assert!(moved.is_some(), "checked by keeps_window");
         self.kinks[i] = k;
+        // The material's quadrature on the support of C (its functions changed; the rest spans
+        // that held the kink or hold it now are split differently), and the rows C of M and
+        // ∫ b_a ℓ₀ by the difference of their points' contributions.
+        let has_mat = self.material.is_some();
+        if let Some(mat) = &mut self.material {
+            let scale = 1.0 / mat.rest_length();
+            mat.rediscretise(&self.basis, r0, r1, c0..c1, Some((&mut self.mass, &mut self.integrals, scale)));
+        }
         // Rows C of M, K1, K2 and ∫ b_a (the entries between two functions outside C are
         // unchanged), on the same points, with the projection's right-hand sides:
         // ∫ b'_a u_C, ∫ b'_a u̇_C, ∫ b'_a u̇ (the kinetic energy's constraint), ∫ u̇_C, ∫ u̇_C · u̇.
@@ -164,12 +180,15 @@ impl Curve {
             let (mid, half) = (0.5 * (c[0] + c[1]), 0.5 * (c[1] - c[0]));
             let span = self.basis.span_of(mid);
             for (xi, wi) in gx.iter().zip(gw) {
-                let e = self.basis.eval_in_span(span, c[0] + half * (xi + 1.0), nd);
+                let sq = c[0] + half * (xi + 1.0);
+                let e = self.basis.eval_in_span(span, sq, nd);
                 let wt = wi * half;
+                // The mass measure: ds, or the rest arc length ℓ₀ ds of a material.
+                let wm = self.material.as_ref().map_or(wt, |mat| wt * mat.rest_weight(sq));
                 let l0 = e.first - f0;
                 for a in 0..e.len {
                     let row = (l0 + a) * w + l0;
-                    let wa = wt * e.d[0][a];
+                    let wa = wm * e.d[0][a];
                     for b in 0..e.len {
                         loc[row + b] += wa * e.d[0][b];
                     }
@@ -197,8 +216,8 @@ impl Curve {
                 if project {
                     let (_, vel, full) = old[q_at];
                     for x in 0..3 {
-                        mom[x] += wt * vel[x];
-                        e_c += wt * vel[x] * full[x];
+                        mom[x] += wm * vel[x];
+                        e_c += wm * vel[x] * full[x];
                     }
                     q_at += 1;
                 }
@@ -213,13 +232,17 @@ impl Curve {
         };
         let (alpha, beta) = (self.params.stretch, self.params.bend);
         for ga in c0..c1 {
-            self.integrals[ga] = ints[ga - c0];
+            if !has_mat {
+                self.integrals[ga] = ints[ga - c0];
+            }
             for gb in ga.saturating_sub(p)..(ga + p + 1).min(n) {
                 if gb < ga && inc(gb) {
                     continue;
                 }
                 let at = (ga - f0) * w + gb - f0;
-                set(&mut self.mass, ga, gb, m * loc[at]);
+                if !has_mat {
+                    set(&mut self.mass, ga, gb, m * loc[at]);
+                }
                 if with_k {
                     let (k1, k2) = (loc[w * w + at], loc[2 * w * w + at]);
                     set(&mut self.k1, ga, gb, k1);
@@ -235,11 +258,18 @@ impl Curve {
             return;
         }
         // The normal equations on the new functions C: G c = r, G = M_CC / m (dense, nc ≤ 2p + 1).
+        // (A material: G on the projection's own points, in the measure ℓ₀ ds, and the
+        // momentum Σ_a m I_a c_a with the mass matrix's I_a, equal to the one before the move.)
         let mut g = vec![0.0; nc * nc];
         for a in 0..nc {
             for b in 0..nc {
-                g[a * nc + b] = self.mass.get(c0 + a, c0 + b) / m;
+                g[a * nc + b] =
+                    if has_mat { loc[(c0 + a - f0) * w + c0 + b - f0] } else { self.mass.get(c0 + a, c0 + b) / m };
             }
+        }
+        if has_mat {
+            ints.copy_from_slice(&self.integrals[c0..c1]);
+            mom = mom_mat;
         }
         let h: Vec<f64> = (0..nc).flat_map(|a| [rhs[a * 9 + 6], rhs[a * 9 + 7], rhs[a * 9 + 8]]).collect();
         // Velocities: w₀ = G⁻¹ r, then the constraints A w = a (momentum on each axis,

@@ -435,6 +435,8 @@ impl Curve {
 
 mod factor;
 mod kink;
+#[cfg(test)]
+mod kink_material_tests;
 mod kink_move;
 #[cfg(test)]
 mod kink_tests;

@@ -31,8 +31,8 @@
 //! `w` is the quadrature weight times `ℓ₀`. Unit tests check energy, force and Hessian
 //! against finite differences (`tests` below).
 
-use crate::basis::{gauss_legendre, Basis, MAX_SUPPORT};
-use crate::error::{self, Error, Result};
+use crate::basis::{Basis, MAX_SUPPORT};
+use crate::error::{self, Result};
 use crate::math::band::Band;
 use crate::math::block_band::BlockBand;
 
@@ -81,6 +81,8 @@ pub struct Material {
     support: usize,
     pts: Vec<QPoint>,
     rest_length: f64,
+    /// The rest curve `P₀(u)` and the quadrature layout per rest span (issue 15, [`rest`]).
+    rest: rest::Rest,
 }
 
 type M3 = [[f64; 3]; 3];
@@ -127,35 +129,11 @@ impl Material {
     /// zero speed `|P₀'| = 0` (repeated control points): its strain is undefined there.
     pub fn new(basis: &Basis, q0: &[[f64; 3]], params: MaterialParams) -> Result<Self> {
         params.validate()?;
-        let p = basis.degree();
-        let (nodes, weights) = gauss_legendre(p + 1);
-        let b = basis.breaks();
-        let mut pts = Vec::with_capacity(basis.spans() * nodes.len());
-        let mut rest_length = 0.0;
-        for span in 0..basis.spans() {
-            let half = 0.5 * (b[span + 1] - b[span]);
-            for (xi, wi) in nodes.iter().zip(&weights) {
-                let s = b[span] + half * (xi + 1.0);
-                let e = basis.eval_in_span(span, s, 2);
-                let x = e.combine(1, q0);
-                let y = e.combine(2, q0);
-                let l0 = dot(x, x).sqrt();
-                if !(l0 > 0.0 && l0.is_finite()) {
-                    return Err(Error::arg(
-                        "points",
-                        format!(
-                            "the rest shape has zero speed |P'| at s = {s:.6} (repeated control points?): \
-                             a physical material needs a regular rest shape"
-                        ),
-                    ));
-                }
-                let (kappa0, _, _) = curvature(x, y);
-                let w = wi * half * l0;
-                rest_length += w;
-                pts.push(QPoint { first: e.first, d0: e.d[0], d1: e.d[1], d2: e.d[2], w, l0, kappa0 });
-            }
-        }
-        Ok(Material { params, support: p + 1, pts, rest_length })
+        let rest = rest::Rest::new(basis, q0)?;
+        let mut m = Material { params, support: basis.degree() + 1, pts: Vec::new(), rest_length: 0.0, rest };
+        m.rebuild_points(basis);
+        m.rest_length = m.rest.length();
+        Ok(m)
     }
 
     /// Rest arc length `∫ ℓ₀ ds` (m).
@@ -395,6 +373,7 @@ impl Material {
     }
 }
 
+mod rest;
 #[cfg(test)]
 mod tests;
 
