@@ -17,6 +17,7 @@ Usage::
     python bench/kink.py rest [--points 41 81 161] [--kink on|off]
     python bench/kink.py estar [--points 41] [--kink on|off] [--samples 50]
     python bench/kink.py cost [--points 81]
+    python bench/kink.py rest|estar|cost --material [--integrator explicit|implicit] [--timestep h]
 
 ``rest`` prints the ring position and the sag at rest against the force balance, ``estar`` the
 energy ``E*(s)`` with the ring pinned at ``s`` (a ``FixedPoint``) across three knot spans around
@@ -57,9 +58,17 @@ def force_balance(ea: float = EA) -> tuple[float, float]:
     return float(ell), float((t_end - h) / W + W * ell**2 / (8.0 * ea))
 
 
+MATERIAL = {"on": False, "integrator": "explicit", "timestep": None}
+
+
 def thread(n: int, kink: bool | None = None, timestep: float | None = None, damping: float = 6.0):
     """The scene at ``n`` control points: (world, curve, ring). Control points at the Greville
-    abscissae, so that ``P(s) = (s, 0, 0)`` at rest (parameter = arc length)."""
+    abscissae, so that ``P(s) = (s, 0, 0)`` at rest (parameter = arc length). With
+    ``--material`` the thread is the physical material (``stretch_stiffness=EA``,
+    ``bend_stiffness=EI``, rest shape the straight line) instead of the paper's springs; the
+    explicit step is then 0.2 of the axial wave's crossing time of one knot span."""
+    if MATERIAL["on"]:
+        return material_thread(n, kink, damping)
     spans = n - 3
     knots = np.concatenate([[0.0] * 3, np.linspace(0.0, 1.0, spans + 1), [1.0] * 3])
     greville = np.array([knots[i + 1 : i + 4].mean() for i in range(n)])
@@ -72,6 +81,22 @@ def thread(n: int, kink: bool | None = None, timestep: float | None = None, damp
     h = timestep if timestep is not None else 0.3 * ls / np.sqrt(EA / (MASS / LENGTH))
     w = ss.World(timestep=h, gravity=(0.0, 0.0, -G), integrator="explicit")
     c = w.add_curve(ss.bspline(pts), mass=MASS, damping=damping, springs=springs)
+    w.add(ss.FixedPoint(c, s=0.0))
+    kw = {} if kink is None else {"kink": kink}
+    ring = w.add(ss.SlidingPoint(c, target=RING, s=0.5, **kw))
+    return w, c, ring
+
+
+def material_thread(n: int, kink: bool | None, damping: float = 6.0):
+    spans = n - 3
+    knots = np.concatenate([[0.0] * 3, np.linspace(0.0, 1.0, spans + 1), [1.0] * 3])
+    pts = np.zeros((n, 3))
+    pts[:, 0] = LENGTH * np.array([knots[i + 1 : i + 4].mean() for i in range(n)])
+    h = MATERIAL["timestep"] or 0.2 * (LENGTH / spans) / np.sqrt(EA / (MASS / LENGTH))
+    w = ss.World(timestep=h, gravity=(0.0, 0.0, -G), integrator=MATERIAL["integrator"])
+    c = w.add_curve(
+        ss.bspline(pts), mass=MASS, stretch_stiffness=EA, bend_stiffness=EI, damping=damping
+    )
     w.add(ss.FixedPoint(c, s=0.0))
     kw = {} if kink is None else {"kink": kink}
     ring = w.add(ss.SlidingPoint(c, target=RING, s=0.5, **kw))
@@ -106,7 +131,7 @@ def cmd_rest(args):
     print("|---|---|---|---|---|---|---|")
     for n in args.points:
         w, c, ring = thread(n, kink=args.kink)
-        t = settle(w, c, max_time=args.max_time)
+        t = settle(w, c, max_time=args.max_time, ke_stop=1e-18 if MATERIAL["on"] else 1e-14)
         s = ring.s
         sgn = sag(c)
         ke = w.energies()["kinetic"]
@@ -138,7 +163,7 @@ def estar(n: int, svals, kink: bool | None, settle_time: float = 2.0):
             pin = w.add(ss.FixedPoint(c, s=float(svals[k]), target=RING, kink=kink is not False))
             settle(w, c, max_time=settle_time, chunk=0.25, ke_stop=1e-18)
             e = w.energies()
-            out[k] = e["gravity"] + e["springs"] + e["elastic"]
+            out[k] = e["gravity"] + e.get("springs", 0.0) + e["elastic"]
         if pin is not None:
             w.remove(pin)
     return out
@@ -204,7 +229,11 @@ def main():
     ap.add_argument("--kink", choices=["on", "off", "default"], default="default")
     ap.add_argument("--samples", type=int, default=50)
     ap.add_argument("--max-time", type=float, default=40.0)
+    ap.add_argument("--material", action="store_true", help="the physical material thread")
+    ap.add_argument("--integrator", choices=["explicit", "implicit"], default="explicit")
+    ap.add_argument("--timestep", type=float, default=None)
     args = ap.parse_args()
+    MATERIAL.update(on=args.material, integrator=args.integrator, timestep=args.timestep)
     args.kink = {"on": True, "off": False, "default": None}[args.kink]
     {"rest": cmd_rest, "estar": cmd_estar, "cost": cmd_cost}[args.what](args)
 

@@ -299,7 +299,7 @@ def _axes(axes: Any) -> str:
 
 
 def _set_kink(core: Any, ident: int) -> None:
-    """Turn the kink on for a constraint just added; if the engine refuses (a material curve),
+    """Turn the kink on for a constraint just added; if the engine refuses,
     take the constraint out again so the world is unchanged, and raise its error."""
     try:
         core.set_kink(ident, True)
@@ -408,8 +408,12 @@ class SlidingPoint(_Targeted, _Sliding):
     knot, their state carried over by a local L² projection that keeps the mass, the momentum
     and the ring's point, the kinetic energy up to the square of the projection's error), and
     the discrete springs that straddle it are measured through it (issue 15,
-    ``body/curve/kink.rs``, ``body/curve/factor.rs``, ``force/kink.rs``). Off by default: the
-    paper's model, which the reference tests check, is the smooth one.
+    ``body/curve/kink.rs``, ``body/curve/factor.rs``, ``force/kink.rs``). On a physical
+    material (``density=``, ``stretch_stiffness=``) the rest shape stays a function of the
+    material parameter and the quadrature is split at the kink (``force/material/rest.rs``).
+    Off by default: the paper's model, which the reference tests check, is the smooth one, and
+    with the implicit step at 1 ms a moving kink is not stable (bench/RESULTS.md, "Kinks on the
+    material"): use the explicit step, or the implicit one at 0.25 ms, with ``kink=True``.
     """
 
     def __init__(
