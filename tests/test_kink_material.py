@@ -227,3 +227,26 @@ def test_material_lace_through_six_eyelets_has_one_rest():
     assert_close(sa * LENGTH, sb * LENGTH, KINK_LACE_SAME_REST, "eyelet parameters (m)")
     s = np.linspace(0.0, 1.0, 401)
     assert_close(ca.evaluate(s), cb.evaluate(s), KINK_LACE_SAME_REST, "lace shape at rest (m)")
+
+
+def test_kinked_material_state_round_trip(tmp_path):
+    """A kinked material thread saved and loaded is the same state: the kink knots, the control
+    points, the curve at 401 parameters, and the next 200 steps of both worlds (to round-off:
+    the material's rest shape is rebuilt from the file on the base knots, then the saved knots
+    re-discretise it as the moves did)."""
+    w, c, ring = thread(21)
+    w.add(ss.FixedPoint(c, s=0.8, target=c.evaluate(0.8), kink=True))
+    w.step(300)
+    assert len(c.kinks) == 2, c.kinks
+    w2 = ss.load_scene(ss.save_scene(w, tmp_path / "kinked.toml")).world
+    c2 = w2.curves[0]
+    assert c2.kinks == c.kinks
+    assert np.array_equal(c2.control_points, c.control_points)
+    s = np.linspace(0.0, 1.0, 401)
+    assert_close(c2.evaluate(s), c.evaluate(s), ROUNDOFF, "reloaded kinked curve (m)")
+    ring2 = next(h for h in w2.constraints if isinstance(h, ss.SlidingPoint))
+    for _ in range(200):
+        w.step(1)
+        w2.step(1)
+    assert_close(c2.control_points, c.control_points, ROUNDOFF, "200 steps after reload (m)")
+    assert_close(ring2.s, ring.s, ROUNDOFF, "ring parameter 200 steps after reload")

@@ -106,12 +106,22 @@ impl Rest {
     /// (for quadratures other than the material's own, e.g. a projection of the state).
     pub(crate) fn weight(&self, s: f64) -> f64 {
         let k = self.span_of(s);
-        self.at(k, s).map_or(0.0, |(l0, _)| l0 * self.factor[k])
+        let x = self.basis.eval_in_span(k, s, 1).combine(1, &self.q0);
+        dot(x, x).sqrt() * self.factor[k]
     }
 
     /// The quadrature points of rest spans `spans` on the current `basis` (module docs); sets
-    /// their weight factors. Appends each span's point count to `counts`.
-    fn points(&mut self, basis: &Basis, spans: std::ops::Range<usize>, out: &mut Vec<QPoint>, counts: &mut Vec<usize>) {
+    /// their weight factors. Appends each span's point count to `counts`. `old`: the points
+    /// these spans had and the index of the first of them; an unsplit span that was unsplit keeps its rest data (`w`, `ℓ₀`, `κ₀`
+    /// at the same parameters), only the basis is evaluated again.
+    fn points(
+        &mut self,
+        basis: &Basis,
+        spans: std::ops::Range<usize>,
+        old: Option<(&[QPoint], usize)>,
+        out: &mut Vec<QPoint>,
+        counts: &mut Vec<usize>,
+    ) {
         let p = basis.degree();
         let (nodes, weights) = gauss_legendre_cached(p + 1);
         let br = basis.breaks();
@@ -123,6 +133,20 @@ impl Rest {
             cuts.extend(br[br.partition_point(|&x| x <= a)..br.partition_point(|&x| x < b)].iter().copied());
             cuts.push(b);
             let from = out.len();
+            let p1 = nodes.len();
+            if let (2, Some((old, base))) = (cuts.len(), old) {
+                let at = self.start[k] - base;
+                if self.start[k + 1] - self.start[k] == p1 && self.factor[k] == 1.0 {
+                    let span = basis.span_of(0.5 * (a + b));
+                    let half = 0.5 * (b - a);
+                    for (xi, pt) in nodes.iter().zip(&old[at..at + p1]) {
+                        let e = basis.eval_in_span(span, a + half * (xi + 1.0), 2);
+                        out.push(QPoint { first: e.first, d0: e.d[0], d1: e.d[1], d2: e.d[2], ..*pt });
+                    }
+                    counts.push(p1);
+                    continue;
+                }
+            }
             let mut sum = 0.0;
             for c in cuts.windows(2) {
                 let (mid, half) = (0.5 * (c[0] + c[1]), 0.5 * (c[1] - c[0]));
@@ -153,7 +177,7 @@ impl Material {
     pub(crate) fn rebuild_points(&mut self, basis: &Basis) {
         let mut pts = Vec::with_capacity(self.pts.len());
         let mut counts = Vec::with_capacity(self.rest.spans());
-        self.rest.points(basis, 0..self.rest.spans(), &mut pts, &mut counts);
+        self.rest.points(basis, 0..self.rest.spans(), None, &mut pts, &mut counts);
         self.rest.start.clear();
         self.rest.start.push(0);
         for c in counts {
@@ -185,8 +209,8 @@ impl Material {
         let b = rb.partition_point(|&x| x < hi).clamp(a + 1, self.rest.spans());
         let mut new = Vec::with_capacity((b - a) * 2 * self.support);
         let mut counts = Vec::with_capacity(b - a);
-        self.rest.points(basis, a..b, &mut new, &mut counts);
         let (from, to) = (self.rest.start[a], self.rest.start[b]);
+        self.rest.points(basis, a..b, Some((&self.pts[from..to], from)), &mut new, &mut counts);
         if let Some((m, int, scale)) = mass {
             let rho = self.params.density;
             let inr = |g: usize| rows.contains(&g);
