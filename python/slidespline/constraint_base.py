@@ -299,7 +299,7 @@ def _axes(axes: Any) -> str:
 
 
 def _set_kink(core: Any, ident: int) -> None:
-    """Turn the kink on for a constraint just added; if the engine refuses (a material curve),
+    """Turn the kink on for a constraint just added; if the engine refuses,
     take the constraint out again so the world is unchanged, and raise its error."""
     try:
         core.set_kink(ident, True)
