@@ -228,8 +228,16 @@ impl BlockBand {
     /// [`BlockBand::forward_rows`] when column `c` of `B` is zero above row `starts[c]`
     /// (`starts` increasing): at row `i` only the columns with `starts[c] ≤ i`, a prefix,
     /// are active (the others stay zero there).
+    ///
+    /// Up to 8 columns this is [`BlockBand::forward_rows`] over all of them (a fixed number of
+    /// columns per row vectorises; a zero entry stays exactly zero, `0 − l·0 = 0`, so the result
+    /// is the same to the bit), beyond that only the active prefix is visited.
     pub fn forward_rows_from(&self, b: &mut [f64], k: usize, starts: &[usize]) {
         debug_assert!(b.len() == self.n * k && starts.len() == k && starts.windows(2).all(|w| w[0] <= w[1]));
+        if k <= 8 {
+            self.forward_rows(b, k);
+            return;
+        }
         let mut m = 0;
         for i in 0..self.n {
             while m < k && starts[m] <= i {

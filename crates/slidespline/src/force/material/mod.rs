@@ -241,25 +241,37 @@ impl Material {
     /// over the three rows of `J = [J_x, J_y]`. With `U_i = [b'_i I, b''_i I]ᵀ`,
     /// `K_ij = U_iᵀ G U_j = Σ_r z_{r,i} z_{r,j}ᵀ + b b'_i b'_j I`, `z_{0,i} = √a b'_i x̂`,
     /// `z_{r,i} = √(EI w) (b'_i J_x + b''_i J_y)ᵀ e_r`: a rank-4 (rank-1 without bending)
-    /// update of the span's `3(p + 1)` block, upper blocks `i ≤ j` only, in fixed-size arrays
+    /// update of the span's `3(p + 1)` block, lower triangle only, in fixed-size arrays
     /// (the support `p + 1` is a const parameter), written once per span into the band.
+    ///
+    /// Cost (issue 14, the ring's implicit step): per span `½ R(R + 1) · 4P` products
+    /// (`R = 3P`; 1 248 for the cubic), the floor for exact per-point Gauss–Newton terms; they
+    /// are accumulated row pair by row pair across contiguous columns ([`flush_span`]), and
+    /// the kernel runs under `pulp`'s run-time dispatch (AVX2 where the CPU has it). No
+    /// fused multiply–add and no re-association: the result is the same to the bit on every
+    /// machine and as the scalar code before.
     pub fn add_forces_and_hessian(&self, q: &[[f64; 3]], f: &mut [[f64; 3]], scale: f64, out: &mut BlockBand) {
         // (support P, rows R = 3P, rank vectors per span L = P × (4 with bending, else 1)).
         macro_rules! dispatch {
-            ($($p:literal, $r:literal => $l1:literal, $l4:literal);*) => {
+            ($($p:literal, $r:literal => $l1:literal, $l4:literal);*) => {{
+                // Run-time dispatch to the widest vector unit (AVX2 where present): the same
+                // operations in the same order, so the same result on every machine.
+                let arch = pulp::Arch::new();
                 match (self.support, self.params.bend_stiffness > 0.0) {
-                    $(($p, false) => self.kernel::<$p, $r, $l1>(q, f, scale, out),
-                      ($p, true) => self.kernel::<$p, $r, $l4>(q, f, scale, out),)*
+                    $(($p, false) => arch.dispatch(KernelOp::<$p, $r, $l1> { m: self, q, f, scale, out }),
+                      ($p, true) => arch.dispatch(KernelOp::<$p, $r, $l4> { m: self, q, f, scale, out }),)*
                     _ => unreachable!("support between 3 and {MAX_SUPPORT}"),
                 }
-            };
+            }};
         }
         dispatch!(3, 9 => 3, 12; 4, 12 => 4, 16; 5, 15 => 5, 20; 6, 18 => 6, 24; 7, 21 => 7, 28;
                   8, 24 => 8, 32; 9, 27 => 9, 36; 10, 30 => 10, 40)
     }
 
     /// [`Material::add_forces_and_hessian`] for support `P`, `R = 3P` unknowns per span and
-    /// `L = P · ranks` rank vectors per span (`P` quadrature points × 1 stretch + 3 bending).
+    /// `L = P · ranks` rank vectors per span (`P` quadrature points × 1 stretch + 3 bending):
+    /// per point [`point_terms`] (force and rank vectors), per span [`flush_span`] (`Z Zᵀ`).
+    #[inline(always)]
     fn kernel<const P: usize, const R: usize, const L: usize>(
         &self,
         q: &[[f64; 3]],
@@ -267,105 +279,40 @@ impl Material {
         scale: f64,
         out: &mut BlockBand,
     ) {
-        debug_assert!(P == self.support && R == 3 * P);
-        let (ea, ei) = (self.params.stretch_stiffness, self.params.bend_stiffness);
-        let bend = L == 4 * P;
-        // Per span: zt[3i + a][k], row (i, a) of the span's rank vectors z_k, and the stretch's
-        // identity part iso_ij = Σ b b'_i b'_j.
-        let mut zt = [[0.0f64; L]; R];
+        debug_assert!(P == self.support && R == 3 * P && (L == P || L == 4 * P));
+        let ks = Stiffness { ea: self.params.stretch_stiffness, ei: self.params.bend_stiffness, scale };
+        let ranks = L / P;
+        // Per span: z[k], the span's rank vectors (k < slot · ranks are live), and the
+        // stretch's identity part iso[i][j] = Σ b b'_i b'_j (j ≤ i).
+        let mut z = [[0.0f64; R]; L];
         let mut iso = [[0.0f64; P]; P];
         let mut first = usize::MAX;
         let mut slot = 0;
-        let flush = |first: usize, zt: &mut [[f64; L]; R], iso: &mut [[f64; P]; P], out: &mut BlockBand| {
-            if first == usize::MAX {
-                return;
-            }
-            // K_rc = Σ_k z_k[r] z_k[c] (+ iso on the same axis), lower triangle c ≤ r.
-            let r0 = 3 * first;
-            let mut run = [0.0; R];
-            for r in 0..R {
-                for c in 0..=r {
-                    let mut v = 0.0;
-                    for k in 0..L {
-                        v += zt[r][k] * zt[c][k];
-                    }
-                    run[c] = v;
-                }
-                for c in (r % 3..=r).step_by(3) {
-                    run[c] += iso[r / 3][c / 3];
-                }
-                out.add_lower_run(r0 + r, r0, &run[..=r]);
-            }
-            *zt = [[0.0; L]; R];
-            *iso = [[0.0; P]; P];
-        };
         for pt in &self.pts {
             if pt.first != first || slot == P {
-                flush(first, &mut zt, &mut iso, out);
+                if first != usize::MAX {
+                    flush_span::<P, R, L>(3 * first, &z, slot * ranks, &iso, out);
+                }
+                iso = [[0.0; P]; P];
                 first = pt.first;
                 slot = 0;
             }
-            let qs = &q[pt.first..pt.first + P];
-            let (mut x, mut y) = ([0.0; 3], [0.0; 3]);
-            for j in 0..P {
-                for a in 0..3 {
-                    x[a] += pt.d1[j] * qs[j][a];
-                    y[a] += pt.d2[j] * qs[j][a];
-                }
-            }
-            let xx = dot(x, x);
-            if xx == 0.0 {
-                continue;
-            }
-            let len = xx.sqrt();
-            let il = 1.0 / len;
-            let strain = len / pt.l0 - 1.0;
-            // Stretch: ∂E/∂x = (EA w/ℓ₀) e x̂; K: a x̂x̂ᵀ + b I (see above).
-            let cs = ea * pt.w * strain / (pt.l0 * len);
-            let mut gx = [cs * x[0], cs * x[1], cs * x[2]];
-            let mut gy = [0.0; 3];
-            let c = scale * ea * pt.w / pt.l0;
-            let sa = (c / len.max(pt.l0)).sqrt() * il;
-            let bi = c * strain.max(0.0) * il;
-            let k0 = if bend { 4 * slot } else { slot };
-            for j in 0..P {
-                for a in 0..3 {
-                    zt[3 * j + a][k0] = pt.d1[j] * sa * x[a];
-                }
-                for i in 0..P {
-                    iso[i][j] += bi * pt.d1[i] * pt.d1[j];
-                }
-            }
-            if bend {
-                let (k, jx, jy) = curvature(x, y);
-                let r = [k[0] - pt.kappa0[0], k[1] - pt.kappa0[1], k[2] - pt.kappa0[2]];
-                let cb = ei * pt.w;
-                for b in 0..3 {
+            let qs: &[[f64; 3]; P] = q[pt.first..pt.first + P].try_into().expect("support P");
+            let k0 = slot * ranks;
+            let (zs, _) = z[k0..].split_at_mut(ranks);
+            if let Some((gx, gy)) = point_terms::<P, R>(pt, qs, &ks, zs, &mut iso) {
+                for j in 0..P {
+                    let fj = &mut f[pt.first + j];
                     for a in 0..3 {
-                        gx[b] += cb * jx[a][b] * r[a];
-                        gy[b] += cb * jy[a][b] * r[a];
+                        fj[a] -= pt.d1[j] * gx[a] + pt.d2[j] * gy[a];
                     }
                 }
-                let sb = (scale * cb).sqrt();
-                for rr in 0..3 {
-                    let (jxr, jyr) = (jx[rr], jy[rr]);
-                    for j in 0..P {
-                        let (d1, d2) = (sb * pt.d1[j], sb * pt.d2[j]);
-                        for a in 0..3 {
-                            zt[3 * j + a][k0 + 1 + rr] = d1 * jxr[a] + d2 * jyr[a];
-                        }
-                    }
-                }
+                slot += 1;
             }
-            for j in 0..P {
-                let fj = &mut f[pt.first + j];
-                for a in 0..3 {
-                    fj[a] -= pt.d1[j] * gx[a] + pt.d2[j] * gy[a];
-                }
-            }
-            slot += 1;
         }
-        flush(first, &mut zt, &mut iso, out);
+        if first != usize::MAX {
+            flush_span::<P, R, L>(3 * first, &z, slot * ranks, &iso, out);
+        }
     }
 
     /// The term dropped by the stretch projection, `Σ (EA w/ℓ₀)(min(e, 0)/|x|)(I − x̂x̂ᵀ) ⊗ b'b'ᵀ`,
@@ -392,6 +339,182 @@ impl Material {
                 }
             }
         }
+    }
+}
+
+/// [`Material::kernel`] as a `pulp` operation: `with_simd` is inlined into pulp's function
+/// compiled for the detected instruction set, and the kernel into it.
+struct KernelOp<'a, const P: usize, const R: usize, const L: usize> {
+    m: &'a Material,
+    q: &'a [[f64; 3]],
+    f: &'a mut [[f64; 3]],
+    scale: f64,
+    out: &'a mut BlockBand,
+}
+
+impl<const P: usize, const R: usize, const L: usize> pulp::WithSimd for KernelOp<'_, P, R, L> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.m.kernel::<P, R, L>(self.q, self.f, self.scale, self.out);
+    }
+}
+
+/// `EA`, `EI` and the factor `scale` of the Hessian (`h²` in the implicit step).
+struct Stiffness {
+    ea: f64,
+    ei: f64,
+    scale: f64,
+}
+
+/// One quadrature point of [`Material::add_forces_and_hessian`]: its gradient
+/// `(∂E/∂x, ∂E/∂y)` (`None` where `|x| = 0`, then nothing is written), into `z`
+/// (`z.len()` = 1 without bending, 4 with) the point's rank vectors of `scale · K` (module
+/// docs and `add_forces_and_hessian`: `z₀_j = √a b'_j x̂`, `z_{1+r, j} = √(scale EI w)
+/// (b'_j J_x + b''_j J_y)ᵀ e_r`, `J = ∂κ/∂(x, y)` from [`curvature`]), and into `iso` the
+/// stretch's identity part `b b'_i b'_j` (`j ≤ i`). A function of the point's basis rows and
+/// rest data only; the same operations in the same order as the per-point part of the fused
+/// pass before it was split (so the same numbers to the bit).
+#[inline(always)]
+fn point_terms<const P: usize, const R: usize>(
+    pt: &QPoint,
+    qs: &[[f64; 3]; P],
+    ks: &Stiffness,
+    z: &mut [[f64; R]],
+    iso: &mut [[f64; P]; P],
+) -> Option<([f64; 3], [f64; 3])> {
+    let (mut x, mut y) = ([0.0; 3], [0.0; 3]);
+    for j in 0..P {
+        for a in 0..3 {
+            x[a] += pt.d1[j] * qs[j][a];
+            y[a] += pt.d2[j] * qs[j][a];
+        }
+    }
+    let xx = dot(x, x);
+    if xx == 0.0 {
+        return None;
+    }
+    let len = xx.sqrt();
+    let il = 1.0 / len;
+    let strain = len / pt.l0 - 1.0;
+    // Stretch: ∂E/∂x = (EA w/ℓ₀) e x̂; K: a x̂x̂ᵀ + b I (see `add_forces_and_hessian`).
+    let cs = ks.ea * pt.w * strain / (pt.l0 * len);
+    let mut gx = [cs * x[0], cs * x[1], cs * x[2]];
+    let mut gy = [0.0; 3];
+    let c = ks.scale * ks.ea * pt.w / pt.l0;
+    let sa = (c / len.max(pt.l0)).sqrt() * il;
+    let bi = c * strain.max(0.0) * il;
+    for i in 0..P {
+        let bd = bi * pt.d1[i];
+        for j in 0..=i {
+            iso[i][j] += bd * pt.d1[j];
+        }
+    }
+    for j in 0..P {
+        let d = pt.d1[j] * sa;
+        for a in 0..3 {
+            z[0][3 * j + a] = d * x[a];
+        }
+    }
+    if z.len() == 4 {
+        let (k, jx, jy) = curvature(x, y);
+        let r = [k[0] - pt.kappa0[0], k[1] - pt.kappa0[1], k[2] - pt.kappa0[2]];
+        let cb = ks.ei * pt.w;
+        for b in 0..3 {
+            for a in 0..3 {
+                gx[b] += cb * jx[a][b] * r[a];
+                gy[b] += cb * jy[a][b] * r[a];
+            }
+        }
+        let sb = (ks.scale * cb).sqrt();
+        for rr in 0..3 {
+            let (jxr, jyr) = (jx[rr], jy[rr]);
+            for j in 0..P {
+                let (d1, d2) = (sb * pt.d1[j], sb * pt.d2[j]);
+                for a in 0..3 {
+                    z[1 + rr][3 * j + a] = d1 * jxr[a] + d2 * jyr[a];
+                }
+            }
+        }
+    }
+    Some((gx, gy))
+}
+
+/// Add one span's `K = Σ_{k < kn} z_k z_kᵀ + iso ⊗ I₃` (lower triangle) to `out` at unknown
+/// `r0`: rows two at a time, each a run of columns `0 ..= r` accumulated over the rank
+/// vectors in increasing `k` (contiguous columns: the compiler vectorises across them). For
+/// the cubic (`R = 12`) the run widths are constants ([`row_pair`]), so the accumulators stay
+/// in registers.
+#[inline(always)]
+fn flush_span<const P: usize, const R: usize, const L: usize>(
+    r0: usize,
+    z: &[[f64; R]; L],
+    kn: usize,
+    iso: &[[f64; P]; P],
+    out: &mut BlockBand,
+) {
+    let z = &z[..kn];
+    if R == 12 {
+        row_pair::<P, R, 2>(r0, 0, z, iso, out);
+        row_pair::<P, R, 4>(r0, 2, z, iso, out);
+        row_pair::<P, R, 6>(r0, 4, z, iso, out);
+        row_pair::<P, R, 8>(r0, 6, z, iso, out);
+        row_pair::<P, R, 10>(r0, 8, z, iso, out);
+        row_pair::<P, R, 12>(r0, 10, z, iso, out);
+        return;
+    }
+    let mut r = 0;
+    while r < R {
+        let two = r + 1 < R;
+        let w = if two { r + 2 } else { r + 1 };
+        let (mut a0, mut a1) = ([0.0; R], [0.0; R]);
+        for zk in z {
+            let (s0, s1) = (zk[r], if two { zk[r + 1] } else { 0.0 });
+            for ((u0, u1), v) in a0[..w].iter_mut().zip(&mut a1[..w]).zip(&zk[..w]) {
+                *u0 += s0 * v;
+                *u1 += s1 * v;
+            }
+        }
+        add_iso_row::<P>(r, &mut a0, iso);
+        out.add_lower_run(r0 + r, r0, &a0[..=r]);
+        if two {
+            add_iso_row::<P>(r + 1, &mut a1, iso);
+            out.add_lower_run(r0 + r + 1, r0, &a1[..w]);
+        }
+        r += 2;
+    }
+}
+
+/// Rows `r`, `r + 1` (`W = r + 2` columns) of [`flush_span`].
+#[inline(always)]
+fn row_pair<const P: usize, const R: usize, const W: usize>(
+    r0: usize,
+    r: usize,
+    z: &[[f64; R]],
+    iso: &[[f64; P]; P],
+    out: &mut BlockBand,
+) {
+    let (mut a0, mut a1) = ([0.0; W], [0.0; W]);
+    for zk in z {
+        let (s0, s1) = (zk[r], zk[r + 1]);
+        let v: &[f64; W] = zk[..W].try_into().expect("W ≤ R");
+        for c in 0..W {
+            a0[c] += s0 * v[c];
+            a1[c] += s1 * v[c];
+        }
+    }
+    add_iso_row::<P>(r, &mut a0, iso);
+    add_iso_row::<P>(r + 1, &mut a1, iso);
+    out.add_lower_run(r0 + r, r0, &a0[..=r]);
+    out.add_lower_run(r0 + r + 1, r0, &a1);
+}
+
+/// `acc[3j + a] += iso[i][j]` for row `r = 3i + a` (`j ≤ i`).
+#[inline(always)]
+fn add_iso_row<const P: usize>(r: usize, acc: &mut [f64], iso: &[[f64; P]; P]) {
+    let (i, ax) = (r / 3, r % 3);
+    for j in 0..=i {
+        acc[3 * j + ax] += iso[i][j];
     }
 }
 

@@ -169,3 +169,71 @@ fn mass_is_density_times_rest_length() {
     let degenerate = vec![[0.0; 3]; 10];
     assert!(Material::new(&basis, &degenerate, params(1.0, 0.0)).is_err());
 }
+
+/// The rank-vector kernel against a dense reference of the same projected Hessian at a
+/// general state: the kernel's `Σ_k z_k z_kᵀ` and this loop's `Uᵀ G U` sum the same products
+/// in a different order; a few ulps of the largest entry, 1e-12 leaves a margin of ~100.
+const KERNEL_REL: f64 = 1e-12;
+
+/// Away from the rest curvature the Hessian is the projected stretch `a x̂x̂ᵀ + b I` plus the
+/// Gauss–Newton bending `EI w Jᵀ J` (the dropped `Σ (κ − κ₀)·∂²κ` is not zero there, so finite
+/// differences do not apply): against `Σ_points Uᵀ G U` assembled densely, entry by entry, from
+/// the Jacobians of [`curvature`] (checked against finite differences by the force test), bent
+/// in tension and in compression, and straight (`κ = 0`) along x and along −z: checks the
+/// kernel's rank vectors, its row-pair `Z Zᵀ` and the identity part, lower triangle and the
+/// implied upper one.
+#[test]
+fn hessian_is_projected_stretch_plus_gauss_newton_bending_anywhere() {
+    let basis = Basis::bspline(9, 3).unwrap();
+    let (ea, ei) = (100.0, 0.5);
+    let m = Material::new(&basis, &shape(9, 1.0, 0.1), params(ea, ei)).unwrap();
+    let line = |d: [f64; 3]| -> Vec<[f64; 3]> { (0..9).map(|i| d.map(|c| c * i as f64 / 8.0)).collect::<Vec<_>>() };
+    let cases = [shape(9, 1.03, 0.16), shape(9, 0.95, 0.3), line([1.02, 0.0, 0.0]), line([0.0, 0.0, -1.02])];
+    for q in &cases {
+        let n3 = 3 * q.len();
+        let mut dense = vec![vec![0.0; n3]; n3];
+        for pt in &m.pts {
+            let x = combine(pt.first, &pt.d1, 4, q);
+            let y = combine(pt.first, &pt.d2, 4, q);
+            let len = dot(x, x).sqrt();
+            let strain = len / pt.l0 - 1.0;
+            let c = ea * pt.w / pt.l0;
+            let (a, b) = (c / len.max(pt.l0), c * strain.max(0.0) / len);
+            let (_, jx, jy) = curvature(x, y);
+            let cb = ei * pt.w;
+            // G = [[Gxx, Gxy], [Gxyᵀ, Gyy]].
+            let (mut gxx, mut gxy, mut gyy) = ([[0.0; 3]; 3], [[0.0; 3]; 3], [[0.0; 3]; 3]);
+            for u in 0..3 {
+                for v in 0..3 {
+                    let id = if u == v { 1.0 } else { 0.0 };
+                    gxx[u][v] = a * x[u] * x[v] / (len * len) + b * id;
+                    for r in 0..3 {
+                        gxx[u][v] += cb * jx[r][u] * jx[r][v];
+                        gxy[u][v] += cb * jx[r][u] * jy[r][v];
+                        gyy[u][v] += cb * jy[r][u] * jy[r][v];
+                    }
+                }
+            }
+            for i in 0..4 {
+                for j in 0..4 {
+                    let (d1i, d2i, d1j, d2j) = (pt.d1[i], pt.d2[i], pt.d1[j], pt.d2[j]);
+                    for u in 0..3 {
+                        for v in 0..3 {
+                            dense[3 * (pt.first + i) + u][3 * (pt.first + j) + v] += d1i * d1j * gxx[u][v]
+                                + d1i * d2j * gxy[u][v]
+                                + d2i * d1j * gxy[v][u]
+                                + d2i * d2j * gyy[u][v];
+                        }
+                    }
+                }
+            }
+        }
+        let hb = band_hessian(&m, q, false);
+        let scale = dense.iter().map(|r| max_abs(r)).fold(0.0, f64::max);
+        for (i, row) in dense.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                assert!((hb.get(i, j) - v).abs() < KERNEL_REL * scale, "({i}, {j}): {} vs {v}", hb.get(i, j));
+            }
+        }
+    }
+}

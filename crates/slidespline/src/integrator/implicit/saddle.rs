@@ -108,9 +108,13 @@ pub fn solve(
             _ if coupled => {
                 *f = match ws.hbands[b].take() {
                     Some(mut band) if band.n() == 3 * body.len() => {
-                        // Its values, for the sparse path (also on a later solve of this step).
-                        if ws.linear != LinearSolver::Schur {
+                        // Its values, for the sparse path (also on a later solve of this step;
+                        // none when this solve takes the dense path: a later one then stays
+                        // dense too, below).
+                        if use_sparse {
                             super::sparse::coupled_triplets(&band, &mut ws.sparse.coupled_h[b]);
+                        } else {
+                            ws.sparse.coupled_h[b].clear();
                         }
                         if band.factor() {
                             Factor::Coupled(band)
@@ -276,21 +280,7 @@ pub fn solve(
                 continue;
             }
             let k = ws.count[b];
-            ws.gram.clear();
-            ws.gram.resize(k * k, 0.0);
-            let st = &ws.starts[b];
-            let mut m = 0;
-            for (i, yr) in ws.cols[b].chunks_exact(k).enumerate() {
-                while m < k && st[m] <= i {
-                    m += 1;
-                }
-                for c1 in 0..m {
-                    let v = yr[c1];
-                    for (gv, y2) in ws.gram[c1 * k + c1..c1 * k + m].iter_mut().zip(&yr[c1..m]) {
-                        *gv += v * y2;
-                    }
-                }
-            }
+            gram(&ws.cols[b], k, &ws.starts[b], &mut ws.gram);
             let ro = &ws.row_of[b];
             for c1 in 1..k {
                 ws.rhs[ro[c1]] -= ws.gram[c1];
@@ -333,6 +323,54 @@ pub fn solve(
                 }
             }
             out.push(v);
+        }
+    }
+}
+
+/// The upper triangle of `G = Yᵀ Y` (`k × k`, row-major, `G[c1][c2]` for `c1 ≤ c2`) of the
+/// row-major `Y` (`k` columns, column `c` zero above row `starts[c]`, `starts` increasing).
+/// Up to 8 columns every product of a row is accumulated (a fixed width vectorises; the zero
+/// entries add exact zeros, so the sums are the same to the bit as skipping them), beyond
+/// that only the active prefix of each row.
+fn gram(y: &[f64], k: usize, starts: &[usize], g: &mut Vec<f64>) {
+    g.clear();
+    g.resize(k * k, 0.0);
+    fn fixed<const K: usize>(y: &[f64], g: &mut [f64]) {
+        let mut acc = [[0.0; K]; K];
+        for yr in y.chunks_exact(K) {
+            for c1 in 0..K {
+                let v = yr[c1];
+                for c2 in 0..K {
+                    acc[c1][c2] += v * yr[c2];
+                }
+            }
+        }
+        for (row, a) in g.chunks_exact_mut(K).zip(&acc) {
+            row.copy_from_slice(a);
+        }
+    }
+    match k {
+        1 => fixed::<1>(y, g),
+        2 => fixed::<2>(y, g),
+        3 => fixed::<3>(y, g),
+        4 => fixed::<4>(y, g),
+        5 => fixed::<5>(y, g),
+        6 => fixed::<6>(y, g),
+        7 => fixed::<7>(y, g),
+        8 => fixed::<8>(y, g),
+        _ => {
+            let mut m = 0;
+            for (i, yr) in y.chunks_exact(k).enumerate() {
+                while m < k && starts[m] <= i {
+                    m += 1;
+                }
+                for c1 in 0..m {
+                    let v = yr[c1];
+                    for (gv, y2) in g[c1 * k + c1..c1 * k + m].iter_mut().zip(&yr[c1..m]) {
+                        *gv += v * y2;
+                    }
+                }
+            }
         }
     }
 }
