@@ -1,15 +1,17 @@
 """``linear_solver`` with the implicit integrator (issue 14): the implicit step solves its own
 saddle-point system ``[H C^T; C -D]`` (``H = (1 + h gamma) M + h^2 K`` per body) by its dense
-Schur complement (``schur``) or by sparse LDL^T of the whole system (``kkt``; ``auto`` chooses by
-the number of rows), and refuses ``band`` (the explicit system's condensed profile, ``M`` only)
-with an error naming the argument, the world unchanged."""
+Schur complement (``schur``), by sparse LDL^T of the whole system (``kkt``), or, when every
+body's ``H`` is the same ``n x n`` band on x, y and z (curves without a material), by the
+condensed profile path (``band``, O(n + c)); ``auto`` chooses by cost. ``band`` is refused at
+the step for a world with a material curve (its ``H`` couples the axes), with an error naming
+the argument, the world unchanged."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import slidespline as ss
-from tolerance import SADDLE_PATHS_REL, assert_close
+from tolerance import SADDLE_PATHS_REL, assert_close, assert_less
 
 
 def _world(integrator: str) -> ss.World:
@@ -25,18 +27,60 @@ def _world(integrator: str) -> ss.World:
     return w
 
 
-@pytest.mark.parametrize("linear", ["band"])
-def test_implicit_refuses_explicit_system_factorisations(linear):
-    w = _world("implicit")
-    with pytest.raises(ValueError, match="linear_solver.*integrator='implicit'"):
-        w.linear_solver = linear
-    assert w.linear_solver == "auto"
-    ex = _world("explicit")
-    ex.linear_solver = linear
-    with pytest.raises(ValueError, match="integrator"):
-        ex.integrator = "implicit"
-    assert (ex.integrator, ex.linear_solver) == ("explicit", linear)
-    ex.step(5)  # still steps with its explicit factorisation
+def _material_world() -> ss.World:
+    w = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81), integrator="implicit")
+    c = w.add_curve(
+        ss.bspline(np.linspace([0, 0, 0], [1, 0, 0], 12)),
+        density=0.1,
+        stretch_stiffness=100.0,
+        bend_stiffness=1e-5,
+        damping=2.0,
+    )
+    w.add(ss.FixedPoint(c, 0.0))
+    w.add(ss.SlidingPoint(c, s=0.6))
+    return w
+
+
+def test_implicit_band_refuses_a_material_curve_at_the_step():
+    w = _material_world()
+    w.linear_solver = "band"
+    before = w.curves[0].control_points.copy()
+    with pytest.raises(ValueError, match="linear_solver.*'band' with integrator='implicit'.*material"):
+        w.step(1)
+    assert np.array_equal(w.curves[0].control_points, before)
+    w.linear_solver = "schur"
+    w.step(5)  # the same world steps on the Schur path
+
+
+def _long_rope(linear: str, solver: str) -> ss.World:
+    """400 points with the paper's stretch and bend (``H = (1 + h gamma) M + h^2 K``, separable),
+    both ends fixed, five sliding rings, gravity: long runs between the rows."""
+    w = ss.World(timestep=1e-3, gravity=(0.0, 0.0, -9.81), integrator="implicit")
+    w.solver = solver
+    w.linear_solver = linear
+    n = 400
+    x = np.linspace(0.0, 1.0, n)
+    pts = np.stack([x, 0.05 * np.sin(3 * x), np.zeros(n)], axis=1)
+    c = w.add_curve(ss.bspline(pts), mass=0.1, stretch=1.0, bend=1e-3, damping=1.0)
+    w.add(ss.FixedPoint(c, 0.0))
+    w.add(ss.FixedPoint(c, 1.0))
+    rings = [w.add(ss.SlidingPoint(c, s=s)) for s in (0.15, 0.3, 0.5, 0.7, 0.85)]
+    w.step(60)
+    return w, rings
+
+
+@pytest.mark.parametrize("solver", ["epsilon", "exact"])
+def test_implicit_band_matches_the_schur_complement(solver):
+    """The condensed profile path (``band``) and the dense Schur complement (``schur``) solve
+    the same regularised system (the rows' delta from diag(C H^-1 C^T) on both): the same
+    control points and ring parameters after 60 steps to round-off; and the rope sags under
+    gravity (the comparison is not of two states at rest)."""
+    (wb, rb), (ws, rs) = _long_rope("band", solver), _long_rope("schur", solver)
+    qb, qs = wb.curves[0].control_points, ws.curves[0].control_points
+    scale = np.abs(qs).max()
+    assert_close(qb / scale, qs / scale, SADDLE_PATHS_REL, "control points, band vs schur")
+    assert_close([r.s for r in rb], [r.s for r in rs], SADDLE_PATHS_REL, "ring parameters, band vs schur")
+    assert_less(0.0, -qs[:, 2].min(), "the rope sagged (m)")
 
 
 def test_implicit_takes_auto_and_schur_the_same_path():

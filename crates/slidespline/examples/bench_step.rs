@@ -4,6 +4,8 @@
 //!
 //! `bench_step rope N SLIDING [auto|schur|kkt|band] [epsilon|exact]`: the rope of `bench/run.py`'s
 //! sweeps (`line_world`: N control points, SLIDING rings, one end dragged), median µs per step.
+//! `bench_step rope N SLIDING LINEAR SOLVER implicit`: the same rope with the linearly implicit
+//! integrator (`H = (1 + hγ) M`: the rope has no stretch or bend energy).
 //! `bench_step implicit [linear]`: the shoelace with the linearly implicit integrator.
 
 use slidespline::{
@@ -95,10 +97,16 @@ fn main() {
         let sliding: usize = args[2].parse().expect("SLIDING");
         let linear = parse_linear(args.get(3));
         let solver = args.get(4).map_or(SolverKind::Epsilon, |s| s.parse().expect("epsilon or exact"));
+        let integrator = args.get(5).map_or(Integrator::Explicit, |s| s.parse().expect("explicit or implicit"));
         let steps = (2_000_000 / n).clamp(20, 2000);
-        let (t, fast) = time(|| rope(n, sliding, linear, solver), steps, 7);
+        let make = || {
+            let (mut w, end) = rope(n, sliding, linear, solver);
+            w.settings_mut().integrator = integrator;
+            (w, end)
+        };
+        let (t, fast) = time(make, steps, 7);
         println!(
-            "rope n = {n}, {sliding} sliding, {linear:?}, {solver:?}: median {:.2} µs/step (fastest {:.2})",
+            "rope n = {n}, {sliding} sliding, {linear:?}, {solver:?}, {integrator:?}: median {:.2} µs/step (fastest {:.2})",
             t * 1e6,
             fast * 1e6
         );

@@ -529,6 +529,9 @@ impl World {
     fn step_n(&mut self, n: usize) -> Result<()> {
         // Settings changed through `settings_mut` are checked here, before anything moves.
         check_linear_solver(self.settings.integrator, self.settings.linear)?;
+        if self.settings.integrator == Integrator::Implicit && self.settings.linear == LinearSolver::Band {
+            check_band_bodies(&self.bodies)?;
+        }
         let h = self.settings.timestep();
         if let Some(before) = self.guard.probe_before.take() {
             let w = self.probe_energy() - before;
@@ -660,20 +663,34 @@ fn unknown_probe(id: ProbeId) -> Error {
     Error::UnknownHandle(format!("no probe {id} in this world"))
 }
 
-/// The `linear_solver` values an integrator can use. The implicit step solves its own
-/// saddle-point system (`integrator/implicit/`: `H = (1 + hγ) M + h² K` per body, then the
-/// Schur complement `S = C H⁻¹ Cᵀ + D`, or with `kkt` the whole system by sparse `LDLᵀ`), so it
-/// takes `auto`, `schur` and `kkt`; the condensed profile path (`solver/band`) factors the
-/// explicit system (*) with `M` only.
-pub fn check_linear_solver(integrator: Integrator, linear: LinearSolver) -> Result<()> {
-    if integrator == Integrator::Implicit && linear == LinearSolver::Band {
+/// The `linear_solver` values an integrator can use: every one with the explicit step; with
+/// the implicit step (`integrator/implicit/`: `H = (1 + hγ) M + h² K` per body, then the Schur
+/// complement `S = C H⁻¹ Cᵀ + D`, the sparse `LDLᵀ` of the whole system with `kkt`, or the
+/// condensed profile path with `band`) every one too, `band` only for worlds whose bodies are
+/// all curves without a material ([`check_band_bodies`]).
+pub fn check_linear_solver(_integrator: Integrator, _linear: LinearSolver) -> Result<()> {
+    Ok(())
+}
+
+/// `linear_solver="band"` with `integrator="implicit"` factors `[H Cᵀ; C −D]` on the condensed
+/// profile path, which needs each body's `H` to be the same `n × n` band on x, y and z
+/// (`integrator/implicit/band.rs`): refused for a surface and for a curve with a material (its
+/// `H` is a `3n × 3n` block band that changes every step). Curves whose `H` couples the axes
+/// only at some steps (an enabled probe, springs too stiff for their separable bound at this
+/// time step) take the Schur path at those steps.
+fn check_band_bodies(bodies: &BodySet) -> Result<()> {
+    for (k, b) in bodies.as_slice().iter().enumerate() {
+        let why = match b {
+            crate::body::Body::Surface(_) => "a surface",
+            crate::body::Body::Curve(c) if c.material.is_some() => "a curve with a material",
+            crate::body::Body::Curve(_) => continue,
+        };
         return Err(Error::arg(
             "linear_solver",
             format!(
-                "'{}' is not available with integrator='implicit' (the implicit step solves its \
-                 saddle-point system with H = (1 + h gamma) M + h^2 K by its Schur complement or \
-                 by sparse LDL^T); use 'auto', 'schur' or 'kkt', or integrator='explicit'",
-                linear.name()
+                "'band' with integrator='implicit' needs every body's H = (1 + h gamma) M + h^2 K to be the same \
+                 n x n band on x, y and z; body #{k} is {why}, whose H couples the axes (a 3n x 3n block band); \
+                 use 'auto', 'schur' or 'kkt', or integrator='explicit'"
             ),
         ));
     }

@@ -17,6 +17,27 @@ pub const MAX_SUPPORT: usize = MAX_DEGREE + 1;
 /// Highest derivative order an evaluation returns.
 pub const MAX_DERIV: usize = 4;
 
+/// `FALLING[k][m] = m!/(m−k)!` (`0` for `m < k`): the factor of `x^{m−k}` in `d^k/dx^k x^m`.
+const FALLING: [[f64; MAX_SUPPORT]; MAX_DERIV + 1] = {
+    let mut t = [[0.0; MAX_SUPPORT]; MAX_DERIV + 1];
+    let mut k = 0;
+    while k <= MAX_DERIV {
+        let mut m = k;
+        while m < MAX_SUPPORT {
+            let mut f = 1u64;
+            let mut r = m - k + 1;
+            while r <= m {
+                f *= r as u64;
+                r += 1;
+            }
+            t[k][m] = f as f64;
+            m += 1;
+        }
+        k += 1;
+    }
+    t
+};
+
 /// The kind of a spline curve.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CurveKind {
@@ -328,6 +349,18 @@ impl Basis {
         k.saturating_sub(1).min(self.spans() - 1)
     }
 
+    /// [`Basis::span_of`] with a guess: `hint` itself when it contains `s` (two comparisons; the
+    /// span of last step's parameter, which rarely crosses a boundary), else the binary search.
+    /// The same span as [`Basis::span_of`] in every case.
+    #[inline]
+    pub fn span_near(&self, s: f64, hint: usize) -> usize {
+        let n = self.spans();
+        if hint < n && self.breaks[hint] <= s && (hint + 1 == n || s < self.breaks[hint + 1]) {
+            return hint;
+        }
+        self.span_of(s)
+    }
+
     /// First basis function non-zero at `s`; changes only when `s` crosses a span boundary.
     #[inline]
     pub fn first_at(&self, s: f64) -> usize {
@@ -342,7 +375,8 @@ impl Basis {
         self.eval_in_span(span, s, nd)
     }
 
-    /// Like [`Basis::eval`] with a known span.
+    /// Like [`Basis::eval`] with a known span (the falling factorials `m!/(m−k)!` from a table:
+    /// the same exact integers as multiplying them out, so the same values bit for bit).
     pub fn eval_in_span(&self, span: usize, s: f64, nd: usize) -> BasisEval {
         let p1 = self.degree + 1;
         let x = s - self.breaks[span];
@@ -354,11 +388,7 @@ impl Basis {
                 // d^k/dx^k Σ_m c_m x^m = Σ_{m ≥ k} c_m m!/(m−k)! x^{m−k}, by Horner's rule.
                 let mut acc = 0.0;
                 for m in (k..p1).rev() {
-                    let mut f = 1.0;
-                    for r in (m - k + 1)..=m {
-                        f *= r as f64;
-                    }
-                    acc = acc * x + c[m] * f;
+                    acc = acc * x + c[m] * FALLING[k][m];
                 }
                 out.d[k][j] = acc;
             }

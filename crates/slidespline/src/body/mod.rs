@@ -192,6 +192,12 @@ impl Body {
 
     /// Evaluate a term: weights, value and the derivatives along its free parameters (eq. 10).
     pub fn eval_term(&self, t: &Term, free: &FreeVars) -> TermEval {
+        self.eval_term_near(t, free, &mut 0)
+    }
+
+    /// [`Body::eval_term`] with a curve's span guessed from `span` (last step's, updated:
+    /// [`crate::basis::Basis::span_near`]), the same result.
+    pub fn eval_term_near(&self, t: &Term, free: &FreeVars, span: &mut usize) -> TermEval {
         let mut out = TermEval {
             data: TermData { body: t.body, len: 0, idx: [0; MAX_TERM], w: [0.0; MAX_TERM] },
             value: [0.0; 3],
@@ -213,7 +219,9 @@ impl Body {
             Body::Curve(c) => {
                 let (s, f) = param_value(t.param[0], free);
                 let k = t.order[0];
-                let e = c.basis.eval(s, (k + 2).min(MAX_DERIV));
+                let sc = s.clamp(0.0, 1.0);
+                *span = c.basis.span_near(sc, *span);
+                let e = c.basis.eval_in_span(*span, sc, (k + 2).min(MAX_DERIV));
                 out.data.len = e.len;
                 for j in 0..e.len {
                     out.data.idx[j] = e.first + j;

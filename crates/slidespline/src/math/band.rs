@@ -187,6 +187,44 @@ impl BandCholesky {
 }
 
 impl BandCholesky {
+    /// Size `n`.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// The entries of `A⁻¹` inside the band of `A` (selected inversion, Takahashi et al. 1973):
+    /// with `A = L Lᵀ` and `Z = A⁻¹ = L⁻ᵀ L⁻¹`, from the last row up,
+    ///
+    /// ```text
+    /// Z_ij = −(1/L_ii) Σ_{i<k≤i+p} L_ki Z_kj        (i < j ≤ i + p),
+    /// Z_ii = 1/L_ii² − (1/L_ii) Σ_{i<k≤i+p} L_ki Z_ki,
+    /// ```
+    ///
+    /// which read only entries of `Z` inside the band (`|k − j| < p`): `O(n p²)`. The diagonal of
+    /// `C A⁻¹ Cᵀ` for rows `C` that each touch `p + 1` consecutive unknowns then costs `O(p²)`
+    /// per row (the implicit step's `δ` on the profile path).
+    pub fn inverse_band(&self) -> Band {
+        let (n, p) = (self.n, self.p);
+        let mut z = Band::zeros(n, p);
+        for i in (0..n).rev() {
+            let hi = (i + p + 1).min(n);
+            let li = &self.upper[i * p..i * p + (hi - i - 1)];
+            let inv = self.inv_diag[i];
+            for j in (i + 1..hi).rev() {
+                let s: f64 = (i + 1..hi).zip(li).map(|(k, l)| l * z.get(k, j)).sum();
+                let v = -inv * s;
+                let at = z.idx(i, j).expect("in band");
+                z.data[at] = v;
+                let at = z.idx(j, i).expect("in band");
+                z.data[at] = v;
+            }
+            let s: f64 = (i + 1..hi).zip(li).map(|(k, l)| l * z.get(k, i)).sum();
+            let at = z.idx(i, i).expect("in band");
+            z.data[at] = inv * inv - inv * s;
+        }
+        z
+    }
+
     /// [`BandCholesky::solve_rows_in_place`] for a fixed number `K` of right-hand sides (the
     /// three axes of a point), `b` row-major `n × K`: the row updates are then fixed-size and
     /// unrolled.
@@ -232,6 +270,31 @@ mod tests {
     /// `M⁻¹ (M x) = x` for the well-conditioned cubic Gram matrix (condition below 10³):
     /// round-off about 1e-13 on `|x| ≤ 1`.
     const SOLVE_TOL: f64 = 1e-10;
+
+    /// Selected inversion against the full inverse by solves of the unit vectors: both are
+    /// round-off away from `A⁻¹` (condition below 10³ here), so they agree to `SOLVE_TOL`.
+    #[test]
+    fn inverse_band_matches_solves_of_unit_vectors() {
+        let basis = crate::basis::Basis::bspline(25, 3).unwrap();
+        let mut a = basis.gram(0, 0);
+        let k = basis.gram(2, 2);
+        for i in 0..25usize {
+            for j in i.saturating_sub(3)..(i + 4).min(25) {
+                a.add(i, j, 1e-4 * k.get(i, j));
+            }
+        }
+        let llt = BandCholesky::new(&a).unwrap();
+        let z = llt.inverse_band();
+        let scale = (0..25).map(|i| z.get(i, i).abs()).fold(0.0, f64::max);
+        for j in 0..25usize {
+            let mut e = vec![0.0; 25];
+            e[j] = 1.0;
+            llt.solve_rows_in_place(&mut e, 1);
+            for i in j.saturating_sub(3)..(j + 4).min(25) {
+                assert!((z.get(i, j) - e[i]).abs() <= SOLVE_TOL * scale, "Z[{i},{j}] {} vs {}", z.get(i, j), e[i]);
+            }
+        }
+    }
 
     #[test]
     fn band_cholesky_solves_like_the_matrix() {

@@ -99,6 +99,9 @@ pub struct AssembleWs {
     evals: Vec<TermEval>,
     /// `∂(Σ sign V)/∂σ_j` of one constraint.
     dsig: Vec<[f64; 3]>,
+    /// Per term (in the order of evaluation): its curve span at the last step, the guess of
+    /// [`crate::body::Body::eval_term_near`].
+    spans: Vec<usize>,
 }
 
 fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -121,6 +124,7 @@ pub fn assemble(
     rows.terms.clear();
     rows.nrows = 0;
     rows.groups.resize_with(ws.members.len(), Group::default);
+    let mut nterm = 0;
     for (g, cons) in rows.groups.iter_mut().zip(&ws.members) {
         g.reset(cons, 0);
         for &id in cons {
@@ -140,7 +144,11 @@ pub fn assemble(
         evals.clear();
         for &id in cons {
             for t in &set.get(id).expect("live").terms {
-                let te = bodies[t.body].eval_term(t, free);
+                if nterm == ws.spans.len() {
+                    ws.spans.push(0);
+                }
+                let te = bodies[t.body].eval_term_near(t, free, &mut ws.spans[nterm]);
+                nterm += 1;
                 rows.terms.push(te.data);
                 g.terms.push(rows.terms.len() - 1);
                 evals.push(te);

@@ -90,6 +90,7 @@ use super::explicit::BodyState;
 use crate::body::{BodySet, Scratch};
 
 mod assemble;
+mod band;
 pub mod geometric;
 mod newton;
 mod saddle;
@@ -174,8 +175,19 @@ pub struct ImplicitWs {
     mem: Option<MemBuffer>,
     /// The sparse `LDLᵀ` path of the saddle-point solve (`sparse.rs`).
     sparse: sparse::SparseWs,
-    /// The world's `linear_solver`: `Kkt` takes the sparse path, `Auto` chooses it by the
-    /// cost model [`prefer_sparse`], `Schur` keeps the dense Schur complement (set before each
+    /// The condensed profile path (`band.rs`): its structure and buffers, per body `H⁻¹` inside
+    /// the band of `H` (with the factor's key and kinks), the rows' `diag(C H⁻¹ Cᵀ)`, one
+    /// column for a far pair of terms, the right-hand side `M v + h f` and the key of `H`.
+    band: crate::solver::band::BandWs,
+    band_inv: Vec<Option<([f64; 4], Vec<f64>, crate::math::band::Band)>>,
+    band_diag: Vec<f64>,
+    band_col: Vec<f64>,
+    band_rhs: Vec<Vec<[f64; 3]>>,
+    band_key: Vec<usize>,
+    /// The world's `linear_solver`: `Kkt` takes the sparse path, `Band` the condensed profile
+    /// path (`band.rs`) when every `H` is separable, `Auto` chooses between them and the Schur
+    /// complement by the cost models [`prefer_sparse`] and [`crate::solver::prefer_band`] (the
+    /// latter for worlds of curves), `Schur` keeps the dense Schur complement (set before each
     /// solve by the pipeline).
     pub linear: LinearSolver,
 }

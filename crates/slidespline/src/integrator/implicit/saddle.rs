@@ -159,6 +159,23 @@ pub fn solve(
         }
     }
     let ok = !ws.factors.iter().any(|f| matches!(f, Factor::None));
+    // The condensed profile path (`band.rs`) when every H is separable: asked for, or chosen for
+    // a world of curves by the explicit path's cost model (`O(n + c)` against one banded solve
+    // per term).
+    let use_band = match ws.linear {
+        LinearSolver::Band => true,
+        LinearSolver::Auto => {
+            let terms = rows.terms.len();
+            bodies.iter().all(|b| matches!(b, Body::Curve(_)))
+                && crate::solver::prefer_band(terms, points, c, 0)
+                && crate::solver::prefer_band(terms, points, c, crate::solver::band::far_rows_count(bodies, rows))
+        }
+        LinearSolver::Schur | LinearSolver::Kkt => false,
+    };
+    if ok && use_band && super::band::usable(bodies, &ws.factors) {
+        super::band::solve(bodies, forces, rows, h, sol, ws);
+        return;
+    }
     if ok && use_sparse {
         // Coupled bodies factored by an earlier solve of this step without their values kept
         // (the world's linear_solver changed mid-step) stay on the dense path.

@@ -100,6 +100,8 @@ pub const DECOUPLED: f64 = 1e-20;
 #[derive(Default)]
 pub struct BandWs {
     key: Vec<usize>,
+    /// This step's key (its buffer kept).
+    key_new: Vec<usize>,
     st: Structure,
     /// The right-hand side, then the solution: `3 n_pts` primal unknowns (global point order),
     /// then the rows of (*).
@@ -150,21 +152,50 @@ pub fn far_rows_count(bodies: &[Body], rows: &Rows) -> usize {
 /// Solve (*) for `A` (into `sol.acc`) and `λ` (into `sol.lambda`) by the condensed profile
 /// `LDLᵀ` (module docs).
 pub fn solve(bodies: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut Solution, ws: &mut BandWs) {
+    solve_system(bodies, None, forces, rows, sol, ws);
+}
+
+/// The matrix of another system with the structure of (*): the implicit step's
+/// `[H Cᵀ; C −D]` (`integrator/implicit`), `H_b = (1 + hγ) M_b + h² K_b` the same on x, y and z.
+pub struct Matrix<'a> {
+    /// Each body's `n × n` band `H_b`, asked for only when the structure is rebuilt for new
+    /// bodies or a new `key`.
+    pub band: &'a dyn Fn(usize) -> crate::math::band::Band,
+    /// What `H` depends on besides the bodies' sizes, kinks and masses (the step, damping and
+    /// stiffness parameters, as bits): part of the structure's key.
+    pub key: &'a [usize],
+}
+
+/// Solve `[K Cᵀ; C −D] [x; −λ] = [b; E]` by the condensed profile `LDLᵀ` (module docs), with
+/// `K = M` (`matrix = None`: the explicit system (*), `b = B` and the damping folded in as there,
+/// `x = A`) or `K = H` (the implicit step: `b = M v + h f`, `E = e`, `x = v⁺`, `λ = Λ`).
+pub fn solve_system(
+    bodies: &[Body],
+    matrix: Option<Matrix<'_>>,
+    forces: &[Vec<[f64; 3]>],
+    rows: &Rows,
+    sol: &mut Solution,
+    ws: &mut BandWs,
+) {
+    let damped = matrix.is_none();
     let c = rows.nrows;
     sol.lambda.clear();
     sol.lambda.resize(c, 0.0);
     sol.acc.resize_with(bodies.len(), Vec::new);
-    let key = pattern_key(bodies, rows);
+    let mut key = std::mem::take(&mut ws.key_new);
+    let extra = matrix.as_ref().map_or(&[][..], |m| m.key);
+    pattern_key(bodies, extra, rows, &mut key);
     let mut ok = true;
     if ws.key != key {
-        let nb = body_key_len(bodies);
+        let nb = body_key_len(bodies) + extra.len();
         let same_bodies = ws.key.len() >= nb && ws.key[..nb] == key[..nb];
-        match Structure::analyse(bodies, rows, std::mem::take(&mut ws.st), same_bodies) {
+        let band = matrix.as_ref().map(|m| m.band);
+        match Structure::analyse(bodies, rows, std::mem::take(&mut ws.st), same_bodies, band) {
             Some(st) => {
                 ws.st = st;
                 ws.flops = ws.st.profile.flops();
                 ws.analyses += 1;
-                ws.key = key;
+                std::mem::swap(&mut ws.key, &mut key);
             }
             None => {
                 ws.key.clear();
@@ -172,6 +203,7 @@ pub fn solve(bodies: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
             }
         }
     }
+    ws.key_new = key;
     ok = ok && ws.st.factor(rows);
     if !ok {
         for (b, body) in bodies.iter().enumerate() {
@@ -201,7 +233,7 @@ pub fn solve(bodies: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
                 let td = &rows.terms[t];
                 let body = &bodies[td.body.index()];
                 let (gamma, qd) = (body.damping(), body.qd());
-                if gamma == 0.0 {
+                if gamma == 0.0 || !damped {
                     continue;
                 }
                 let coef = &g.c[r * w3 + 3 * kt..r * w3 + 3 * kt + 3];
@@ -223,7 +255,7 @@ pub fn solve(bodies: &[Body], forces: &[Vec<[f64; 3]>], rows: &Rows, sol: &mut S
     let st = &ws.st;
     for (b, body) in bodies.iter().enumerate() {
         let o = 3 * st.offsets[b];
-        let g = body.damping();
+        let g = if damped { body.damping() } else { 0.0 };
         sol.acc[b].clear();
         sol.acc[b].extend(body.qd().iter().enumerate().map(|(i, v)| {
             let x = &ws.x[o + 3 * i..o + 3 * i + 3];

@@ -52,33 +52,57 @@ impl Profile {
     /// they share), then scaled, and `D_k = A_kk − Σ_j W_kj L_kj`. False on a zero or
     /// non-finite pivot.
     pub fn factor(&mut self) -> bool {
-        let n = self.n();
-        for k in 0..n {
-            let fk = self.first[k];
-            let sk = self.start[k];
-            let (done, rest) = self.val.split_at_mut(sk);
-            let row = &mut rest[..k + 1 - fk];
-            for j in fk..k {
-                let fj = self.first[j];
-                let m0 = fk.max(fj);
-                let lj = &done[self.start[j] + m0 - fj..self.start[j] + j - fj];
-                let (wk, tail) = row.split_at_mut(j - fk);
-                let wk = &wk[m0 - fk..];
-                tail[0] -= dot(wk, lj);
-            }
-            let mut d = row[k - fk];
-            for j in fk..k {
-                let w = row[j - fk];
-                let l = w / done[self.start[j + 1] - 1];
-                d -= w * l;
-                row[j - fk] = l;
-            }
-            if !(d != 0.0 && d.is_finite()) {
-                return false;
-            }
-            row[k - fk] = d;
+        (0..self.n()).all(|k| self.factor_row(k))
+    }
+    /// Row `k` of [`Profile::factor`], the rows above it already factored. False on a zero or
+    /// non-finite pivot.
+    ///
+    /// Row `k` of the factor reads only the factored rows `first[k] .. k`, so a row whose
+    /// envelope reaches (directly or through those rows) no row of another kind is a function
+    /// of its own constant values: the condensed path factors such rows once per structure and
+    /// only the others per step ([`Profile::dependents`]), with the same operations in the
+    /// same order — the factor is bit-identical to a full [`Profile::factor`].
+    #[inline]
+    pub fn factor_row(&mut self, k: usize) -> bool {
+        let fk = self.first[k];
+        let sk = self.start[k];
+        let (done, rest) = self.val.split_at_mut(sk);
+        let row = &mut rest[..k + 1 - fk];
+        for j in fk..k {
+            let fj = self.first[j];
+            let m0 = fk.max(fj);
+            let lj = &done[self.start[j] + m0 - fj..self.start[j] + j - fj];
+            let (wk, tail) = row.split_at_mut(j - fk);
+            let wk = &wk[m0 - fk..];
+            tail[0] -= dot(wk, lj);
         }
+        let mut d = row[k - fk];
+        for j in fk..k {
+            let w = row[j - fk];
+            let l = w / done[self.start[j + 1] - 1];
+            d -= w * l;
+            row[j - fk] = l;
+        }
+        if !(d != 0.0 && d.is_finite()) {
+            return false;
+        }
+        row[k - fk] = d;
         true
+    }
+    /// The rows whose factor depends on the rows `seed` (increasing): `seed` itself and every
+    /// row whose envelope `first[k] .. k` holds one of them, transitively (increasing).
+    pub fn dependents(&self, seed: &[bool]) -> Vec<usize> {
+        let mut dep = seed.to_vec();
+        let mut out = Vec::new();
+        for k in 0..self.n() {
+            if !dep[k] {
+                dep[k] = (self.first[k]..k).any(|j| dep[j]);
+            }
+            if dep[k] {
+                out.push(k);
+            }
+        }
+        out
     }
     /// Solve `L D Lᵀ X = B` in place for `B` row-major `n × m` (row `k` holds `m` values).
     pub fn solve_rows(&self, b: &mut [f64], m: usize) {

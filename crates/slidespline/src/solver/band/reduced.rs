@@ -7,10 +7,15 @@ use crate::solver::Rows;
 
 impl Structure {
     /// The reduced profile's values for `rows` (the constant base, then `C` and `−D` of the
-    /// local rows), factored. False on a zero pivot.
+    /// local rows), factored. Only the rows that depend on the constraint rows (`self.dep`) are
+    /// refilled and refactored: the others hold their constant factor since the structure was
+    /// built ([`Structure::fill_base`]). False on a zero pivot.
     pub(super) fn factor(&mut self, rows: &Rows) -> bool {
         let pr = &mut self.profile;
-        pr.val.copy_from_slice(&self.base);
+        for &k in &self.dep {
+            let (a, b) = (pr.start[k], pr.start[k + 1]);
+            pr.val[a..b].copy_from_slice(&self.base[a..b]);
+        }
         for g in &rows.groups {
             if g.nrows == 0 || self.row_pos[g.row0] == usize::MAX {
                 continue;
@@ -36,7 +41,7 @@ impl Structure {
                 }
             }
         }
-        pr.factor()
+        self.dep.iter().all(|&k| pr.factor_row(k))
     }
 
     /// Solve `K_b X = B` in place (`K_b`: mass and local rows; module docs) for `B` with `m`

@@ -47,8 +47,12 @@ pub(super) struct Structure {
     pub(super) far: Vec<usize>,
     pub(super) runs: Vec<Run>,
     pub(super) profile: Profile,
-    /// The reduced matrix without the rows (see [`Structure::fill_base`]).
+    /// The reduced matrix without the rows (see [`Structure::fill_base`]), already factored in
+    /// the profile rows that do not depend on the constraint rows.
     pub(super) base: Vec<f64>,
+    /// The profile rows whose factor depends on the constraint rows (increasing): the only
+    /// ones refilled and refactored per step ([`super::Profile::dependents`]).
+    pub(super) dep: Vec<usize>,
 }
 
 fn mass_band(body: &Body) -> Band {
@@ -95,8 +99,11 @@ pub(super) fn body_key_len(bodies: &[Body]) -> usize {
 
 /// The pattern: bodies' sizes (and a curve's kinks, which rebuild its mass), then per group its
 /// row count and each term's body, first control point and length.
-pub(super) fn pattern_key(bodies: &[Body], rows: &Rows) -> Vec<usize> {
-    let mut key = vec![bodies.len()];
+/// Written into `key` (its buffer reused from step to step); `extra` (what the system's matrix
+/// depends on besides the bodies) follows the bodies' part.
+pub(super) fn pattern_key(bodies: &[Body], extra: &[usize], rows: &Rows, key: &mut Vec<usize>) {
+    key.clear();
+    key.push(bodies.len());
     for b in bodies {
         key.push(b.len());
         if let Body::Curve(c) = b {
@@ -105,6 +112,7 @@ pub(super) fn pattern_key(bodies: &[Body], rows: &Rows) -> Vec<usize> {
             key.push(c.mass.get(0, 0).to_bits() as usize);
         }
     }
+    key.extend_from_slice(extra);
     for g in &rows.groups {
         key.push(usize::MAX);
         key.push(g.nrows);
@@ -113,7 +121,6 @@ pub(super) fn pattern_key(bodies: &[Body], rows: &Rows) -> Vec<usize> {
             key.extend([td.body.index(), td.idx[0], td.len]);
         }
     }
-    key
 }
 
 impl Structure {
@@ -121,9 +128,21 @@ impl Structure {
     /// `old` is the previous structure: its mass copies (if `same_bodies`) and the runs that did
     /// not move are reused, so a parameter crossing a span costs `O(n)` bookkeeping plus the
     /// factors of the runs next to it.
-    pub(super) fn analyse(bodies: &[Body], rows: &Rows, old: Structure, same_bodies: bool) -> Option<Self> {
+    /// `matrix`: each body's block of the system's matrix (`None`: its mass matrix, the explicit
+    /// system (*); the implicit step passes its `H`), read only when the bodies changed.
+    pub(super) fn analyse(
+        bodies: &[Body],
+        rows: &Rows,
+        old: Structure,
+        same_bodies: bool,
+        matrix: Option<&dyn Fn(usize) -> Band>,
+    ) -> Option<Self> {
         let (mass, reach, mut old_runs) = if same_bodies && old.mass.len() == bodies.len() {
             (old.mass, old.reach, old.runs)
+        } else if let Some(m) = matrix {
+            let mass: Vec<Band> = (0..bodies.len()).map(m).collect();
+            let reach = mass.iter().map(Band::bandwidth).collect();
+            (mass, reach, Vec::new())
         } else {
             (bodies.iter().map(mass_band).collect(), bodies.iter().map(mass_reach).collect(), Vec::new())
         };
@@ -220,7 +239,7 @@ impl Structure {
         }
         debug_assert_eq!(next, local.len());
         st.profile = Profile::new(first);
-        st.fill_base();
+        st.fill_base()?;
         Some(st)
     }
 
@@ -278,8 +297,11 @@ impl Structure {
     }
 
     /// The constant part of the reduced matrix into `self.base`: the mass between active points
-    /// minus the runs' Schur complements (constant while the key is unchanged).
-    fn fill_base(&mut self) {
+    /// minus the runs' Schur complements (constant while the key is unchanged), factored in the
+    /// rows that no constraint row reaches (`self.dep` lists the others): a cluster's control
+    /// points precede its rows, so per step only the rows and what follows them in their
+    /// cluster are factored again. `None` on a zero pivot.
+    fn fill_base(&mut self) -> Option<()> {
         let pr = &mut self.profile;
         pr.val.iter_mut().for_each(|v| *v = 0.0);
         for (b, m) in self.mass.iter().enumerate() {
@@ -318,6 +340,22 @@ impl Structure {
                 }
             }
         }
+        let mut seed = vec![false; pr.n()];
+        for &k in &self.row_pos {
+            if k != usize::MAX {
+                seed[k] = true;
+            }
+        }
+        self.dep = pr.dependents(&seed);
+        let mut next = self.dep.iter().peekable();
+        for k in 0..pr.n() {
+            if next.peek() == Some(&&k) {
+                next.next();
+            } else if !pr.factor_row(k) {
+                return None;
+            }
+        }
         self.base.clone_from(&self.profile.val);
+        Some(())
     }
 }
