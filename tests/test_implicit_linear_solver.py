@@ -45,7 +45,8 @@ def test_implicit_band_refuses_a_material_curve_at_the_step():
     w = _material_world()
     w.linear_solver = "band"
     before = w.curves[0].control_points.copy()
-    with pytest.raises(ValueError, match="linear_solver.*'band' with integrator='implicit'.*material"):
+    refused = "linear_solver.*'band' with integrator='implicit'.*material"
+    with pytest.raises(ValueError, match=refused):
         w.step(1)
     assert np.array_equal(w.curves[0].control_points, before)
     w.linear_solver = "schur"
@@ -79,7 +80,8 @@ def test_implicit_band_matches_the_schur_complement(solver):
     qb, qs = wb.curves[0].control_points, ws.curves[0].control_points
     scale = np.abs(qs).max()
     assert_close(qb / scale, qs / scale, SADDLE_PATHS_REL, "control points, band vs schur")
-    assert_close([r.s for r in rb], [r.s for r in rs], SADDLE_PATHS_REL, "ring parameters, band vs schur")
+    sb, ss_ = [r.s for r in rb], [r.s for r in rs]
+    assert_close(sb, ss_, SADDLE_PATHS_REL, "ring parameters, band vs schur")
     assert_less(0.0, -qs[:, 2].min(), "the rope sagged (m)")
 
 

@@ -34,6 +34,10 @@ use crate::body::Body;
 use crate::math::band::Band;
 use crate::solver::{band, Rows, Solution};
 
+/// `H⁻¹` inside the band of `H`, with the key `(h, γ, α, β)` and the kinks of the factor it
+/// was computed from.
+pub(super) type Inverse = ([f64; 4], Vec<f64>, Band);
+
 /// Whether the profile path can take this step: every body a curve whose `H` is separable
 /// (factored as [`Factor::Separable`]).
 pub(super) fn usable(bodies: &[Body], factors: &[Factor]) -> bool {

@@ -179,7 +179,7 @@ pub struct ImplicitWs {
     /// the band of `H` (with the factor's key and kinks), the rows' `diag(C H⁻¹ Cᵀ)`, one
     /// column for a far pair of terms, the right-hand side `M v + h f` and the key of `H`.
     band: crate::solver::band::BandWs,
-    band_inv: Vec<Option<([f64; 4], Vec<f64>, crate::math::band::Band)>>,
+    band_inv: Vec<Option<band::Inverse>>,
     band_diag: Vec<f64>,
     band_col: Vec<f64>,
     band_rhs: Vec<Vec<[f64; 3]>>,
