@@ -465,7 +465,8 @@ def _pull_shoelace(profile, steps: int, settle: int):
     return eyelets, pulled, settled, excess, work
 
 
-def test_shoelace_hand_pulled_fast_does_not_diverge():
+@pytest.mark.parametrize("speed", [1.0, 1.5])
+def test_shoelace_hand_pulled_fast_does_not_diverge(speed):
     """Regression (branch pull): the shoelace's hand ramped 5.4 cm at 1 m/s with h = 1 ms
     raised a DivergenceError at step 24 (at 0.27 m/s: step 176; the middle eyelets' s' flipped
     sign every step, growing to 26/s). Cause: the eyelet's push on its free parameter,
@@ -473,8 +474,10 @@ def test_shoelace_hand_pulled_fast_does_not_diverge():
     bent around the eyelet) reached 21 times the lace's tangential inertia over h^2
     (integrator/implicit/geometric.rs). With it in the s-block the pull finishes: eyelets 2-6
     hold the lace to PULL_RESIDUAL while pulled and to the scene's bound once settled, and the
-    energy stays below the hand's work."""
-    speed, h = 1.0, 1e-3
+    energy stays below the hand's work. At 1.5 m/s (session 4): with the term linearised
+    about the last step's force without LAG_SAFETY the run diverged at step 32; with it the
+    residual is 6.9e-4 m and the energy gain 1.2 % of the work (bench/RESULTS.md)."""
+    h = 1e-3
     steps = round(HAND_PULL / (speed * h))
     ramp = lambda k: min(HAND_PULL, speed * h * (k + 1))  # noqa: E731
     eyelets, pulled, settled, excess, work = _pull_shoelace(ramp, steps, 200)

@@ -551,7 +551,8 @@ BATCH_MOVED = 1e-6
 # --- branch pull: the shoelace's hand pulled fast (tests/test_implicit.py) -----------------
 #: Eyelets 2-6 while the hand is pulled 5.4 cm at 1 m/s with h = 1 ms (implicit, epsilon):
 #: the viewer's 1 mm (EDIT_REACHED: the eyelet rings are 4 mm); measured 5.3e-4 m with the
-#: sliding points' geometric stiffness (the scene's SHOELACE_RESIDUAL, 2e-4 for its slow
+#: sliding points' geometric stiffness (session 4, about the last step's force x LAG_SAFETY:
+#: 4.0e-4 m at 1 m/s, 6.9e-4 m at 1.5 m/s; the scene's SHOELACE_RESIDUAL, 2e-4 for its slow
 #: scripted pull, is NOT met at 1 m/s: stated). Before the fix: DivergenceError at step 24.
 PULL_RESIDUAL = 1e-3
 #: ... and once the pull has stopped and the lace has settled (200 steps, 0.2 s, damping 2/s),

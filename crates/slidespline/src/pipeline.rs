@@ -183,6 +183,17 @@ fn implicit_stages(
         crate::solver::SolverKind::Epsilon => slide::RateOf::ImplicitEpsilon,
         crate::solver::SolverKind::Exact => slide::RateOf::ImplicitExact,
     };
+    // The sliding points' `λ · P''(s)` in the `s`-block (implicit/geometric.rs), linearised
+    // about the last step's force, which the world's state holds (`World::state`): one solve.
+    // A sliding point without a last force (first step, just added, an old file's state):
+    // `λ` from one predictor solve of this step without the term (not with obstacles: it would
+    // move the contacts' active set).
+    let mut predict = false;
+    if geometric_on(settings) {
+        predict = ws.geometric.measure(bodies, set, contacts) && contacts.is_empty();
+    } else {
+        ws.geometric.clear();
+    }
     for pass in 0.. {
         if pass > 0 {
             // A slipping ring whose friction was not admissible: solved again (`slide::revise`).
@@ -195,14 +206,10 @@ fn implicit_stages(
             ws.implicit.newton.history.clear();
             implicit::prepare(&mut ws.rows, set.free(), settings.solver, h, beta);
             slide::implicit_rhs(&mut ws.rows, set.free());
-            if geometric_on(settings) && contacts.is_empty() {
-                // The sliding points' `λ · P''(s)` in the `s`-block (implicit/geometric.rs), `λ`
-                // from a first solve of this step without it (the step depends on its state only).
+            if pass == 0 && predict {
                 ws.geometric.clear();
-                for _ in 0..implicit::geometric::PREDICTOR_SOLVES {
-                    implicit_solve(bodies, set, contacts, settings, ws);
-                    ws.geometric.measure(bodies, set, contacts);
-                }
+                implicit_solve(bodies, set, contacts, settings, ws);
+                ws.geometric.measure(bodies, set, contacts);
             }
             implicit_solve(bodies, set, contacts, settings, ws);
         } else {
@@ -253,8 +260,10 @@ fn implicit_stages(
 }
 
 /// Whether the sliding points' geometric stiffness applies
-/// (`integrator/implicit/geometric.rs`): the linearly implicit step with `epsilon`, in a world
-/// without obstacles (the predictor solves would move the contacts' active set: not done).
+/// (`integrator/implicit/geometric.rs`): the linearly implicit step with `epsilon`. With
+/// obstacles too: its `λ` is the last step's (state), so the contacts' active-set solves see
+/// one fixed `s`-block (session 3's predictor solves, which would have moved the active set,
+/// kept it off there).
 fn geometric_on(settings: &Settings) -> bool {
     settings.solver == SolverKind::Epsilon && settings.newton_iterations() == 1
 }
@@ -270,7 +279,7 @@ fn implicit_solve(
 ) {
     let (h, beta) = (settings.timestep(), settings.drift());
     // Contact (`crate::contact`): repeated with the active contact rows until they settle.
-    let geometric = geometric_on(settings) && contacts.is_empty();
+    let geometric = geometric_on(settings);
     let geo = &mut ws.geometric;
     let implicit_ws = &mut ws.implicit;
     implicit_ws.linear = settings.linear;

@@ -32,6 +32,19 @@ pub struct State {
     pub free: FreeVars,
     /// Per body: the kink knots of a curve (issue 15), empty otherwise.
     pub kinks: Vec<Vec<f64>>,
+    /// The force (N) each constraint applied to its first body in the last step (the solved
+    /// multiplier's part, [`ContactSet::constraint_force`]): the next implicit step linearises
+    /// the sliding points' `λ · P''(s)` about it (`integrator/implicit/geometric.rs`), so a
+    /// restored state continues bit-for-bit. Empty for a world that has not stepped (and for
+    /// a scene file saved before it was kept: its first step then runs without that term).
+    pub forces: Vec<(ConstraintId, [f64; 3])>,
+    /// The contacts' warm start of the next step ([`ContactSet::warm_start`]: each candidate's
+    /// closest-point parameter, stick/slip mode and slip direction), which decides where the
+    /// next step's active-set solve starts and so its result.
+    pub contacts: Vec<crate::contact::WarmStart>,
+    /// Per constraint with friction or a drive: its free parameters' stick/slip state and
+    /// the known force it applied in the last step ([`crate::constraint::slide`]).
+    pub slides: Vec<(ConstraintId, Vec<crate::constraint::slide::VarSlide>, [f64; 3])>,
 }
 
 /// A simulation world.
@@ -355,6 +368,23 @@ impl World {
         let a = c.slide.applied;
         Ok([f[0] + a[0], f[1] + a[1], f[2] + a[2]])
     }
+    /// The force (N) a constraint's multiplier applied to its first body in the last step
+    /// (without friction and drive: what [`State::forces`] holds).
+    pub fn last_force(&self, id: ConstraintId) -> Result<[f64; 3]> {
+        self.constraints.get(id)?;
+        Ok(self.contacts.constraint_force(id))
+    }
+    /// Set that force (a reload of a saved state: the next implicit step's geometric
+    /// stiffness reads it). Refused (world unchanged) for an unknown constraint or a force
+    /// that is not finite.
+    pub fn set_last_force(&mut self, id: ConstraintId, force: [f64; 3]) -> Result<()> {
+        self.constraints.get(id)?;
+        if !force.iter().all(|x| x.is_finite()) {
+            return Err(Error::arg("last_force", format!("must be finite, got {force:?}")));
+        }
+        self.contacts.set_constraint_force(id, force);
+        Ok(())
+    }
     /// Whether the curve may kink at this constraint.
     pub fn kink(&self, id: ConstraintId) -> Result<bool> {
         Ok(self.constraints.get(id)?.kink)
@@ -484,6 +514,14 @@ impl World {
                     _ => Vec::new(),
                 })
                 .collect(),
+            forces: self.contacts.constraint_forces().to_vec(),
+            contacts: self.contacts.warm_start(),
+            slides: self
+                .constraints
+                .iter()
+                .filter(|(_, c)| !c.slide.vars.is_empty() || c.slide.applied != [0.0; 3])
+                .map(|(id, c)| (id, c.slide.vars.clone(), c.slide.applied))
+                .collect(),
         }
     }
     /// Put a state back (taken from this world).
@@ -497,10 +535,21 @@ impl World {
                 return Err(Error::arg("snapshot", "was taken from a world whose bodies have other sizes"));
             }
         }
+        if s.forces.iter().any(|(_, f)| !f.iter().all(|x| x.is_finite())) {
+            return Err(Error::arg("snapshot", "holds a constraint force that is not finite"));
+        }
         if !self.constraints.restore_free(&s.free) {
             return Err(other());
         }
         self.guard.reset();
+        self.contacts.set_constraint_forces(&s.forces);
+        // The warm start of the obstacles that still exist (one removed since has no contacts).
+        let warm: Vec<_> = s.contacts.iter().filter(|w| self.contacts.get(w.obstacle).is_ok()).copied().collect();
+        if self.contacts.set_warm_start(&warm).is_err() {
+            // Not finite: not from a state of a world (the next step detects from scratch).
+            self.contacts.set_warm_start(&[]).expect("an empty warm start");
+        }
+        self.constraints.restore_slides(&s.slides);
         self.time = s.time;
         for (k, (b, (q, qd))) in self.bodies.as_mut_slice().iter_mut().zip(&s.bodies).enumerate() {
             // The saved control points belong to the basis with the saved kink knots.

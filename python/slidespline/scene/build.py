@@ -113,6 +113,9 @@ def _build(spec: dict, source: str):
             call(path + ".active", setattr, obj, "active", False)
         if "state" in c:
             call(path + ".state", obj._restore_free_state, c["state"], _entry=c)
+        if "last_force" in c:
+            force = [float(x) for x in c["last_force"]]
+            call(path + ".last_force", world._core.set_last_force, obj._id, force, _entry=c)
         handles[c["name"]] = obj
 
     for i, p in enumerate(spec["probes"]):

@@ -16,6 +16,7 @@ _COMMON_CONSTRAINT_KEYS = {
     "name": "a name",
     "active": "true/false",
     "state": "a table with s, s_velocity, pinned, exited (the free parameters' saved state)",
+    "last_force": "the force (N, 3 numbers) it applied in the last step (saved state)",
 }
 _FREE_STATE_KEYS = {
     "s": "the free parameters' values",
@@ -179,6 +180,9 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
     out["active"] = ck.boolean(c.get("active", True), path + ".active")
     if "state" in c:
         out["state"] = _free_state(c["state"], path + ".state", ck)
+    if "last_force" in c:
+        kp = path + ".last_force"
+        out["last_force"] = ck.numbers(c["last_force"], kp, min_count=3, max_count=3)
     for f in kind.fields:  # bodies first: where a parameter lies depends on them
         if f.check in ("body", "curve", "surface") and f.key in c:
             kp = _join(path, f.key)

@@ -88,6 +88,12 @@ def _constraint_spec(h, name: str, name_of) -> dict:
         st = h.free_state
         if any(st["s_velocity"]) or any(st["pinned"]) or any(st["exited"]):
             out["state"] = {k: [type(x)(x) for x in v] for k, v in st.items()}
+    # The force its multiplier applied in the last step: the next implicit step linearises the
+    # sliding points' geometric stiffness about it (integrator/implicit/geometric.rs), so the
+    # reload continues bit-for-bit. Not written before the first step (zero).
+    force = [float(x) for x in h._world._core.last_force(h._id)]
+    if any(force):
+        out["last_force"] = force
     return out
 
 

@@ -128,6 +128,15 @@ impl World {
         let state = slidespline::FreeState { value, velocity, pinned, exited };
         self.inner.set_free_state(cid(id), which, state).map_err(py_err)
     }
+    /// The force (N) a constraint's multiplier applied in the last step, without friction and
+    /// drive (part of the state: the next implicit step's geometric stiffness reads it).
+    fn last_force(&self, id: usize) -> PyResult<[f64; 3]> {
+        self.inner.last_force(cid(id)).map_err(py_err)
+    }
+    /// Set it, as a saved world had it.
+    fn set_last_force(&mut self, id: usize, force: [f64; 3]) -> PyResult<()> {
+        self.inner.set_last_force(cid(id), force).map_err(py_err)
+    }
     fn constraint_ids(&self) -> Vec<usize> {
         self.inner.constraint_ids().into_iter().map(cid_out).collect()
     }

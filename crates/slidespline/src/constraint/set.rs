@@ -285,6 +285,18 @@ impl ConstraintSet {
     pub(crate) fn restore_free(&mut self, saved: &FreeVars) -> bool {
         self.free.copy_values_from(saved)
     }
+    /// Put back the stick/slip state and known force of the constraints with friction or a
+    /// drive (`World::restore`). A constraint whose friction or drive was switched on or off
+    /// since (other number of states) keeps its own.
+    pub(crate) fn restore_slides(&mut self, saved: &[(ConstraintId, Vec<super::slide::VarSlide>, [f64; 3])]) {
+        for (id, vars, applied) in saved {
+            let Ok(c) = self.get_mut(*id) else { continue };
+            if c.slide.vars.len() == vars.len() {
+                c.slide.vars.clone_from(vars);
+                c.slide.applied = *applied;
+            }
+        }
+    }
 
     /// `g` of a constraint now (per row).
     pub fn residual_rows(&self, bodies: &BodySet, id: ConstraintId) -> Result<Vec<f64>> {

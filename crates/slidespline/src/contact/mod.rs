@@ -348,4 +348,21 @@ impl ContactSet {
     pub fn constraint_force(&self, id: ConstraintId) -> [f64; 3] {
         self.constraint_forces.iter().find(|(c, _)| *c == id).map_or([0.0; 3], |(_, f)| *f)
     }
+    /// Every constraint's force of the last step (part of the world's state: the next
+    /// implicit step's geometric stiffness reads it, `integrator/implicit/geometric.rs`).
+    pub fn constraint_forces(&self) -> &[(ConstraintId, [f64; 3])] {
+        &self.constraint_forces
+    }
+    /// Put back the last step's forces of a snapshot (`World::restore`).
+    pub(crate) fn set_constraint_forces(&mut self, forces: &[(ConstraintId, [f64; 3])]) {
+        self.constraint_forces.clear();
+        self.constraint_forces.extend_from_slice(forces);
+    }
+    /// Set one constraint's force of the last step (a scene file's reload).
+    pub(crate) fn set_constraint_force(&mut self, id: ConstraintId, f: [f64; 3]) {
+        match self.constraint_forces.iter_mut().find(|(c, _)| *c == id) {
+            Some((_, g)) => *g = f,
+            None => self.constraint_forces.push((id, f)),
+        }
+    }
 }

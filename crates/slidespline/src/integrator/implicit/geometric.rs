@@ -27,12 +27,32 @@
 //! `e = −β g/h − Ls σ̇'` and in the recovery `σ̇⁺ = σ̇' + Ls_jᵀ Λ / ε'_j`: `D` gains
 //! `(1/ε'_j − 1/ε_j) Ls_j Ls_jᵀ`. The momentum `ε_j σ̇` is kept (nothing is damped: an
 //! undamped implicit spring, dissipating `½ h² k (σ̇⁺)²`-order energy as backward Euler does
-//! on the curve's own stiffness). `λ` is the constraint's force from a predictor solve of the
-//! same step without the term (`ContactSet::constraint_force`), the linearisation point of
-//! `λ · P''` (a quasi-Newton step: the term only weights the `s`-block, the rows stay exact);
-//! not the last step's force, which a saved and reloaded scene does not hold. `k` is
-//! projected on `k ≥ 0` (a sliding point on the outside of a bend would soften `s`; clamped as
-//! the compressed stretch Hessian is, `force::material`).
+//! on the curve's own stiffness). `λ` is the constraint's force of the **last step**
+//! (`ContactSet::constraint_force`), the linearisation point of `λ · P''` (a quasi-Newton step:
+//! the term only weights the `s`-block, the rows stay exact), with `P''` at the current `s_j`.
+//! That force is part of the world's state (`World::state`, `State::forces`; the scene files'
+//! `last_force`), so a restored or reloaded world continues bit-for-bit, and the step solves
+//! its system once. (Session 3 took `λ` from two predictor solves of the same step instead, to
+//! depend on the old state only: three solves per step, 21–23 µs instead of 9–10 on the
+//! shoelace-like step; bench/RESULTS.md, session 4.) A step where an active sliding point has
+//! no force of a last step (a world's first step, a sliding point just added or enabled, a
+//! scene file saved without `last_force`) takes it from one predictor solve of the same step
+//! without the term first (in a world without obstacles; with obstacles `k = 0` for that
+//! step): measured, a shoelace pulled at 1 m/s and reloaded mid-pull without its forces
+//! diverged two steps later with `k = 0`. `k` is projected on `k ≥ 0` (a sliding point on the
+//! outside of a bend would soften `s`; clamped as the compressed stretch Hessian is,
+//! `force::material`).
+//!
+//! **The lag, and the factor [`LAG_SAFETY`].** A linearly implicit step with a stiffness `k̃`
+//! in place of the true `k` never gains energy on that spring when `k̃ ≥ ½ k` (module docs of
+//! [`super`]: `E⁺ − E = −h² σ̇⁺ (k̃ − ½ k) σ̇⁺ − …`). Last step's force lags this step's: on
+//! the shoelace pulled at 1.5 m/s the eyelets' force grows by ×2–4 from one step to the next
+//! (eyelet 5: 0.31, 1.24, 4.13, 8.43 N over steps 1–4), so `k̃ = k(λ_{n−1})` breaks the
+//! condition and the run diverged at step 32 (bench/RESULTS.md, session 4). `k̃ = 2 k(λ_{n−1})`
+//! keeps it for a growth up to ×4 per step; its price is the extra backward-Euler damping
+//! `h (k̃ − k)` on `σ̇` where `λ` is steady (measured: the hand's work over the 0.27 m/s ramp
+//! 0.54 J instead of 0.40 J; the eyelets' residual and the energy balance stay within the
+//! test's bounds at every ramp speed tried, 0.27–1.5 m/s).
 //!
 //! Scope: curve `SlidingPoint`s under the `epsilon` resolution with the linearly implicit step
 //! (`newton_iterations = 1`). `exact` (`Lsᵀ Λ = 0`, no `s`-mass) and the explicit integrator are
@@ -44,16 +64,15 @@ use crate::contact::ContactSet;
 use crate::solver::{Recover, Rows, Solution};
 use crate::term::FreeVarId;
 
-/// Solves of a step before its final one: the first without the term, each next one with `k`
-/// from the force of the one before (the first one's `λ` alone, from the explicit-in-`s` system,
-/// carries its period-2 error: measured worse than the last step's force).
-pub const PREDICTOR_SOLVES: usize = 2;
+/// `k̃ = LAG_SAFETY · max(0, −λ_{n−1} · P''(s_n))` (module docs: the last step's force lags
+/// this step's by up to ×4 on a fast pull; the energy condition `k̃ ≥ ½ k` then needs 2).
+pub const LAG_SAFETY: f64 = 2.0;
 
 /// One curve sliding point's parameter in this step.
 #[derive(Clone, Copy, Debug)]
 struct Slide {
     id: FreeVarId,
-    /// `k_j = max(0, −λ · P''(s_j))`, N m per unit parameter².
+    /// `k̃_j = LAG_SAFETY · max(0, −λ · P''(s_j))`, N m per unit parameter².
     k: f64,
     /// `σ̇_j` at the start of the step.
     v: f64,
@@ -68,30 +87,35 @@ pub struct Geometric {
 }
 
 impl Geometric {
-    /// No sliding point weighted (the predictor solve of [`Geometric::measure`]'s `λ`).
+    /// No sliding point weighted (the geometric term off for this step).
     pub fn clear(&mut self) {
         self.slides.clear();
         self.shift.clear();
     }
 
-    /// `k_j` of every curve sliding point from its constraint force of the predictor solve
-    /// (this step's system without the term; `ContactSet::constraint_force`).
-    pub fn measure(&mut self, bodies: &BodySet, set: &ConstraintSet, contacts: &ContactSet) {
+    /// `k_j` of every curve sliding point from its constraint force of the last step
+    /// (`ContactSet::constraint_force`, part of the world's state) and `P''(s_j)` now. True if
+    /// an active one has no force of a last step (a world's first step, a sliding point just
+    /// added or enabled, a state without forces: a scene file saved before they were kept).
+    pub fn measure(&mut self, bodies: &BodySet, set: &ConstraintSet, contacts: &ContactSet) -> bool {
         self.slides.clear();
+        let mut missing = false;
         for (id, c) in set.iter() {
-            if c.kind != Kind::SlidingPoint || !c.enabled {
+            if c.kind != Kind::SlidingPoint || !set.is_active(id).unwrap_or(false) {
                 continue;
             }
+            missing |= !contacts.constraint_forces().iter().any(|(k, _)| *k == id);
             let [fid] = c.owns[..] else { continue };
             let Some(fv) = set.free().get(fid.0) else { continue };
             let Ok(curve) = bodies.curve(fv.body) else { continue };
             let f = contacts.constraint_force(id);
             let p2 = curve.eval(fv.value, 2);
-            let k = -(p2[0] * f[0] + p2[1] * f[1] + p2[2] * f[2]);
+            let k = -LAG_SAFETY * (p2[0] * f[0] + p2[1] * f[1] + p2[2] * f[2]);
             if k > 0.0 && k.is_finite() {
                 self.slides.push(Slide { id: fid, k, v: fv.velocity });
             }
         }
+        missing
     }
 
     /// After the `epsilon` transform: `ε_j → ε_j + h² k_j` in `D`, `σ̇ → σ̇'` in `e` (module docs).
