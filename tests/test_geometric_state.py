@@ -178,3 +178,46 @@ def test_restore_with_contacts_reproduces_the_run(solver):
     w.restore(snap)
     again = run()
     assert np.array_equal(first, again), f"max |diff| {np.max(np.abs(first - again)):.3e}"
+
+
+def _slipping_cable_routing():
+    """The shipped cable-routing scene after 300 steps: two of its friction clips slip with
+    s' = 0 at that instant (a reload that infers the state from s' makes them stuck)."""
+    sc = ss.load_scene("cable-routing")
+    sc.advance(steps=300)
+    clips = [sc.objects[f"clip{k}"] for k in range(1, 5)]
+    assert any(not c.stuck[0] and c.free_velocities[0] == 0.0 for c in clips)
+    return sc, clips
+
+
+def test_the_friction_state_is_saved_in_scene_files(tmp_path):
+    """Regression (issue 10, found on main): a sliding point's stick/slip state was not saved,
+    so a clip slipping at the save reloaded stuck and the continuation differed (7e-4 m after
+    200 steps). Now each constraint with friction writes ``slide_state``: same states, and the
+    next 200 steps agree bit for bit."""
+    sc, clips = _slipping_cable_routing()
+    path = ss.save_scene(sc, tmp_path / "cable.toml")
+    sc2 = ss.load_scene(path)
+    clips2 = [sc2.objects[f"clip{k}"] for k in range(1, 5)]
+    assert [c.stuck for c in clips2] == [c.stuck for c in clips]
+    a, b = [], []
+    for _ in range(200):
+        sc.world.step(1)
+        sc2.world.step(1)
+        a.append(np.concatenate([x.control_points.ravel() for x in sc.world.bodies]))
+        b.append(np.concatenate([x.control_points.ravel() for x in sc2.world.bodies]))
+    assert np.array_equal(np.array(a), np.array(b)), (
+        f"max |diff| {np.max(np.abs(np.subtract(a, b)))}"
+    )
+
+
+def test_a_bad_slide_state_names_its_key(tmp_path):
+    sc, _ = _slipping_cable_routing()
+    text = ss.save_scene(sc, tmp_path / "w.toml").read_text()
+    lines = text.splitlines()
+    head = lines.index("[constraints.slide_state]")
+    k = next(i for i in range(head, len(lines)) if lines[i].startswith("normal = "))
+    lines[k] = "normal = [0.0, 1.0]"  # two entries for one free parameter
+    (tmp_path / "bad.toml").write_text("\n".join(lines))
+    with pytest.raises(ss.SceneError, match=r"constraints\[\d+\]\.slide_state\.normal.*1 entries"):
+        ss.load_scene(tmp_path / "bad.toml")

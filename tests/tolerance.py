@@ -570,6 +570,11 @@ PULL_ENERGY_EXCESS_REL = 2e-2
 #: factorisations' round-off (~1e-16 x cond, cond <~ 1e5 here) carried over tens of steps
 #: (measured 1e-12 to 1e-15 relative in the Rust test integrator/implicit/tests.rs).
 SADDLE_PATHS_REL = 1e-9
+#: ... the contacts' normal forces of the two paths with a sliding ring under `epsilon` (session
+#: 4: the ring's geometric stiffness, now on with obstacles, reads the last step's force, so the
+#: paths' round-off also feeds back through it): measured relative 5.7e-15 after 5 steps,
+#: 2.2e-9 after 20 (a transient: contacts switching), 2.8e-11 after 60; 1e-8 leaves a factor 4.
+SADDLE_PATHS_GEOMETRIC_REL = 1e-8
 
 # --- issue 10 scenes: cable-routing, lace-on-shoe (tests/test_scenes_routing.py) ------------
 #: Residual of every clip and eyelet of the two scenes, sampled every 50 ms over the run: the

@@ -441,7 +441,10 @@ class World:
         return dict(self._core.energies())
 
     def snapshot(self) -> Any:
-        """The full mutable state (control points, velocities, free parameters, time)."""
+        """The full mutable state: control points, velocities, free parameters, time, and what
+        the next step reads of the last one (each constraint's force, which the implicit step's
+        sliding points linearise about; the contacts' warm start; the friction stick/slip
+        state), so that a restored world continues bit for bit."""
         return self._core.snapshot()
 
     def restore(self, snapshot: Any) -> None:

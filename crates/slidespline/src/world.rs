@@ -385,6 +385,16 @@ impl World {
         self.contacts.set_constraint_force(id, force);
         Ok(())
     }
+    /// The stick/slip state of a constraint's free parameters (empty without friction or a
+    /// drive): part of the state ([`State::slides`]).
+    pub fn slide_state(&self, id: ConstraintId) -> Result<Vec<crate::constraint::slide::VarSlide>> {
+        Ok(self.constraints.get(id)?.slide.vars.clone())
+    }
+    /// Set it, as a saved world had it (refused, world unchanged, for another number of entries
+    /// or values that are not finite).
+    pub fn set_slide_state(&mut self, id: ConstraintId, vars: &[crate::constraint::slide::VarSlide]) -> Result<()> {
+        self.constraints.set_slide_vars(id, vars)
+    }
     /// Whether the curve may kink at this constraint.
     pub fn kink(&self, id: ConstraintId) -> Result<bool> {
         Ok(self.constraints.get(id)?.kink)

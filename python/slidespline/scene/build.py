@@ -116,6 +116,11 @@ def _build(spec: dict, source: str):
         if "last_force" in c:
             force = [float(x) for x in c["last_force"]]
             call(path + ".last_force", world._core.set_last_force, obj._id, force, _entry=c)
+        if "slide_state" in c:
+            st = c["slide_state"]
+            keys = ("stuck", "dir", "normal", "tangential", "broke")
+            rows = [tuple(st[k][i] for k in keys) for i in range(len(st["stuck"]))]
+            call(path + ".slide_state", world._core.set_slide_state, obj._id, rows, _entry=c)
         handles[c["name"]] = obj
 
     for i, p in enumerate(spec["probes"]):

@@ -17,6 +17,14 @@ _COMMON_CONSTRAINT_KEYS = {
     "active": "true/false",
     "state": "a table with s, s_velocity, pinned, exited (the free parameters' saved state)",
     "last_force": "the force (N, 3 numbers) it applied in the last step (saved state)",
+    "slide_state": "a table with stuck, dir, normal, tangential, broke (friction state)",
+}
+_SLIDE_STATE_KEYS = {
+    "stuck": "true/false per free parameter (held by friction)",
+    "dir": "the sign of s' friction opposes while slipping",
+    "normal": "f_n of the last step (N)",
+    "tangential": "f_t of the last step (N)",
+    "broke": "true/false per free parameter (broke loose in the last step)",
 }
 _FREE_STATE_KEYS = {
     "s": "the free parameters' values",
@@ -165,6 +173,24 @@ def _free_state(st, path, ck: _Checker) -> dict:
     return out
 
 
+def _slide_state(st, path, ck: _Checker) -> dict:
+    """A constraint's saved friction ``slide_state``: equal-length arrays (at most one per free
+    parameter); the engine checks their number against the constraint's."""
+    ck.table(st, path, _SLIDE_STATE_KEYS, tuple(_SLIDE_STATE_KEYS))
+    out = {}
+    for k in ("dir", "normal", "tangential"):
+        out[k] = ck.numbers(st[k], _join(path, k), max_count=_MAX_FREE)
+    for k in ("stuck", "broke"):
+        v = st[k]
+        if not isinstance(v, list) or len(v) > _MAX_FREE:
+            ck.fail(_join(path, k), f"expected an array of at most {_MAX_FREE} true/false")
+        out[k] = [ck.boolean(x, _join(_join(path, k), i)) for i, x in enumerate(v)]
+    for k in _SLIDE_STATE_KEYS:
+        if len(out[k]) != len(out["stuck"]):
+            ck.fail(_join(path, k), f"expected {len(out['stuck'])} entries (one per stuck)")
+    return out
+
+
 def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dict:
     """One [[constraints]] table, checked field by field as its registry entry declares."""
     if not isinstance(c, dict):
@@ -180,6 +206,8 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
     out["active"] = ck.boolean(c.get("active", True), path + ".active")
     if "state" in c:
         out["state"] = _free_state(c["state"], path + ".state", ck)
+    if "slide_state" in c:
+        out["slide_state"] = _slide_state(c["slide_state"], path + ".slide_state", ck)
     if "last_force" in c:
         kp = path + ".last_force"
         out["last_force"] = ck.numbers(c["last_force"], kp, min_count=3, max_count=3)

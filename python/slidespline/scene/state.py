@@ -94,6 +94,12 @@ def _constraint_spec(h, name: str, name_of) -> dict:
     force = [float(x) for x in h._world._core.last_force(h._id)]
     if any(force):
         out["last_force"] = force
+    # Friction or a drive: each free parameter's stick/slip state (a slipping ring at rest
+    # would reload stuck), the last step's f_n and f_t its friction starts from.
+    slide = h._world._core.slide_state(h._id)
+    if slide:
+        keys = ("stuck", "dir", "normal", "tangential", "broke")
+        out["slide_state"] = {k: [type(v[i])(v[i]) for v in slide] for i, k in enumerate(keys)}
     return out
 
 

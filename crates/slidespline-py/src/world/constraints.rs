@@ -137,6 +137,26 @@ impl World {
     fn set_last_force(&mut self, id: usize, force: [f64; 3]) -> PyResult<()> {
         self.inner.set_last_force(cid(id), force).map_err(py_err)
     }
+    /// The stick/slip state of a constraint's free parameters: `(stuck, dir, normal,
+    /// tangential, broke)` per parameter (empty without friction or a drive).
+    fn slide_state(&self, id: usize) -> PyResult<Vec<(bool, f64, f64, f64, bool)>> {
+        let v = self.inner.slide_state(cid(id)).map_err(py_err)?;
+        Ok(v.iter().map(|s| (s.stuck, s.dir, s.normal, s.tangential, s.broke)).collect())
+    }
+    /// Set it, as a saved world had it.
+    fn set_slide_state(&mut self, id: usize, state: Vec<(bool, f64, f64, f64, bool)>) -> PyResult<()> {
+        let vars: Vec<_> = state
+            .into_iter()
+            .map(|(stuck, dir, normal, tangential, broke)| slidespline::constraint::slide::VarSlide {
+                stuck,
+                dir,
+                normal,
+                tangential,
+                broke,
+            })
+            .collect();
+        self.inner.set_slide_state(cid(id), &vars).map_err(py_err)
+    }
     fn constraint_ids(&self) -> Vec<usize> {
         self.inner.constraint_ids().into_iter().map(cid_out).collect()
     }

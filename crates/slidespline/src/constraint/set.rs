@@ -285,6 +285,26 @@ impl ConstraintSet {
     pub(crate) fn restore_free(&mut self, saved: &FreeVars) -> bool {
         self.free.copy_values_from(saved)
     }
+    /// Set the stick/slip state of a constraint's free parameters (a reload): one entry per
+    /// state it has (friction or a drive on), finite values.
+    pub(crate) fn set_slide_vars(&mut self, id: ConstraintId, vars: &[super::slide::VarSlide]) -> Result<()> {
+        let c = self.get(id)?;
+        if vars.len() != c.slide.vars.len() {
+            return Err(Error::arg(
+                "slide_state",
+                format!(
+                    "this constraint has {} stick/slip states (friction or a drive on), got {}",
+                    c.slide.vars.len(),
+                    vars.len()
+                ),
+            ));
+        }
+        if !vars.iter().all(|v| v.dir.is_finite() && v.normal.is_finite() && v.tangential.is_finite()) {
+            return Err(Error::arg("slide_state", "dir, normal and tangential must be finite"));
+        }
+        self.get_mut(id)?.slide.vars.copy_from_slice(vars);
+        Ok(())
+    }
     /// Put back the stick/slip state and known force of the constraints with friction or a
     /// drive (`World::restore`). A constraint whose friction or drive was switched on or off
     /// since (other number of states) keeps its own.
