@@ -558,7 +558,8 @@ BATCH_MOVED = 1e-6
 # --- branch pull: the shoelace's hand pulled fast (tests/test_implicit.py) -----------------
 #: Eyelets 2-6 while the hand is pulled 5.4 cm at 1 m/s with h = 1 ms (implicit, epsilon):
 #: the viewer's 1 mm (EDIT_REACHED: the eyelet rings are 4 mm); measured 5.3e-4 m with the
-#: sliding points' geometric stiffness (the scene's SHOELACE_RESIDUAL, 2e-4 for its slow
+#: sliding points' geometric stiffness (session 4, about the last step's force x LAG_SAFETY:
+#: 4.0e-4 m at 1 m/s, 6.9e-4 m at 1.5 m/s; the scene's SHOELACE_RESIDUAL, 2e-4 for its slow
 #: scripted pull, is NOT met at 1 m/s: stated). Before the fix: DivergenceError at step 24.
 PULL_RESIDUAL = 1e-3
 #: ... and once the pull has stopped and the lace has settled (200 steps, 0.2 s, damping 2/s),
@@ -576,6 +577,11 @@ PULL_ENERGY_EXCESS_REL = 2e-2
 #: factorisations' round-off (~1e-16 x cond, cond <~ 1e5 here) carried over tens of steps
 #: (measured 1e-12 to 1e-15 relative in the Rust test integrator/implicit/tests.rs).
 SADDLE_PATHS_REL = 1e-9
+#: ... the contacts' normal forces of the two paths with a sliding ring under `epsilon` (session
+#: 4: the ring's geometric stiffness, now on with obstacles, reads the last step's force, so the
+#: paths' round-off also feeds back through it): measured relative 5.7e-15 after 5 steps,
+#: 2.2e-9 after 20 (a transient: contacts switching), 2.8e-11 after 60; 1e-8 leaves a factor 4.
+SADDLE_PATHS_GEOMETRIC_REL = 1e-8
 
 # --- issue 10 scenes: cable-routing, lace-on-shoe (tests/test_scenes_routing.py) ------------
 #: Residual of every clip and eyelet of the two scenes, sampled every 50 ms over the run: the
