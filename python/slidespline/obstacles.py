@@ -3,9 +3,10 @@
 ``world.add(ss.Cylinder(center=..., axis=..., radius=..., length=..., friction=0.3))``. A curve
 touches an obstacle where ``gap = φ(P(s)) − r = 0`` (``r`` the curve's ``radius``, 0 without a
 material); the contact points are the closest points of each piece of each knot span (see
-``docs/contact.md``). Every field (the pose included) can be set while the world runs; the
-obstacle then jumps there (it has no velocity of its own). ``obstacle.contacts`` lists the live
-contacts of the last step.
+``docs/contact.md``). A surface touches it where ``gap = φ(P(u, v)) − t/2 = 0`` (``t`` its
+``thickness``, 0 without a material), at the closest points of the pieces of each knot cell.
+Every field (the pose included) can be set while the world runs; the obstacle then jumps there
+(it has no velocity of its own). ``obstacle.contacts`` lists the live contacts of the last step.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 from ._convert import _array, _number, _vec3
 
 if TYPE_CHECKING:
-    from .bodies import Curve
+    from .bodies import Curve, Surface
     from .world import World
 
 
@@ -27,9 +28,12 @@ class Contact:
     """One live contact of the last step: the curve, the closest point's parameter ``s``, the
     point ``P(s)`` and the obstacle's outward ``normal`` there, the ``gap`` (m) at the start
     of the step, its ``mode`` (``"normal"``, ``"stick"`` or ``"slip"``), and the forces the
-    obstacle applies to the curve (N): ``normal_force`` (scalar) and ``friction_force``."""
+    obstacle applies to the curve (N): ``normal_force`` (scalar) and ``friction_force``.
 
-    curve: Curve
+    A surface's contact has ``curve=None``, ``surface`` the surface and ``uv`` its closest
+    point's ``(u, v)`` (``s`` is then ``u``)."""
+
+    curve: Curve | None
     s: float
     point: np.ndarray
     normal: np.ndarray
@@ -37,6 +41,8 @@ class Contact:
     mode: str
     normal_force: float
     friction_force: np.ndarray
+    surface: Surface | None = None
+    uv: tuple[float, float] | None = None
 
 
 def _rotation(name: str, value: Any) -> tuple | None:
@@ -112,12 +118,14 @@ class Obstacle:
         """Live contacts (pushing) of the last step."""
         if self._world is None:
             return []
-        curves = self._world._curve_handles()
+        bodies = {b._id: b for b in self._world.bodies}
         out = []
         for c in self._world._core.contacts(self._id):
+            body = bodies[c["curve"]]
+            uv = c["uv"]
             out.append(
                 Contact(
-                    curve=curves[c["curve"]],
+                    curve=body if uv is None else None,
                     s=c["s"],
                     point=np.array(c["point"]),
                     normal=np.array(c["normal"]),
@@ -125,6 +133,8 @@ class Obstacle:
                     mode=c["mode"],
                     normal_force=c["normal_force"],
                     friction_force=np.array(c["friction_force"]),
+                    surface=None if uv is None else body,
+                    uv=None if uv is None else (float(uv[0]), float(uv[1])),
                 )
             )
         return out

@@ -54,6 +54,7 @@ pub fn contact_dict<'py>(py: Python<'py>, c: &Contact) -> PyResult<Bound<'py, Py
     let d = PyDict::new(py);
     d.set_item("curve", c.body.index())?;
     d.set_item("s", c.s)?;
+    d.set_item("uv", c.uv)?;
     d.set_item("point", c.point)?;
     d.set_item("normal", c.normal)?;
     d.set_item("gap", c.gap)?;

@@ -75,7 +75,8 @@ _COMMON = {
 _STATE_KEYS = {
     "curve": "an array of body names",
     "piece": "an array of integers (span x subdivisions + k)",
-    "s": "an array of curve parameters",
+    "s": "an array of curve parameters (a surface's u)",
+    "v": "an array of surface parameters v (surface contacts; absent: all 0)",
     "mode": "an array of 'off', 'normal', 'stick' or 'slip'",
     "slip_dir": "an array of [x, y, z]",
     "slip_normal": "an array of numbers (N)",
@@ -91,7 +92,7 @@ def obstacle_keys(kind: str) -> dict[str, str]:
 def _validate_state(st, path: str, ck: _Checker, bodies) -> dict:
     from . import limits as L
 
-    ck.table(st, path, _STATE_KEYS, tuple(_STATE_KEYS))
+    ck.table(st, path, _STATE_KEYS, tuple(k for k in _STATE_KEYS if k != "v"))
     curves = st["curve"]
     if not isinstance(curves, list):
         ck.fail(path + ".curve", "expected an array of body names")
@@ -109,6 +110,10 @@ def _validate_state(st, path: str, ck: _Checker, bodies) -> dict:
         for i, v in enumerate(_list(st, "piece", n, ck, path))
     ]
     out["s"] = [ck.param(v, f"{path}.s[{i}]") for i, v in enumerate(_list(st, "s", n, ck, path))]
+    if "v" in st:
+        out["v"] = [
+            ck.param(v, f"{path}.v[{i}]") for i, v in enumerate(_list(st, "v", n, ck, path))
+        ]
     out["mode"] = [
         ck.string(v, f"{path}.mode[{i}]", MODES)
         for i, v in enumerate(_list(st, "mode", n, ck, path))
@@ -175,10 +180,11 @@ def warm_entries(o: dict, ident: int, curve_id) -> list:
     st = o.get("state")
     if not st:
         return []
+    vs = st.get("v", [0.0] * len(st["s"]))
     return [
-        (ident, curve_id(c), p, s, m, tuple(d), f)
-        for c, p, s, m, d, f in zip(
-            st["curve"], st["piece"], st["s"], st["mode"], st["slip_dir"], st["slip_normal"]
+        (ident, curve_id(c), p, s, v, m, tuple(d), f)
+        for c, p, s, v, m, d, f in zip(
+            st["curve"], st["piece"], st["s"], vs, st["mode"], st["slip_dir"], st["slip_normal"]
         )
     ]
 
@@ -187,7 +193,7 @@ def obstacle_state(entries: list, curve_name) -> dict | None:
     """``state`` of one obstacle from the engine's warm-start dicts of its contacts."""
     if not entries:
         return None
-    return {
+    out = {
         "curve": [curve_name(e["curve"]) for e in entries],
         "piece": [int(e["piece"]) for e in entries],
         "s": [float(e["s"]) for e in entries],
@@ -195,6 +201,10 @@ def obstacle_state(entries: list, curve_name) -> dict | None:
         "slip_dir": [[float(x) for x in e["slip_dir"]] for e in entries],
         "slip_normal": [float(e["slip_normal"]) for e in entries],
     }
+    # a surface contact's v (only when one is not 0: files of curves keep their text)
+    if any(float(e["v"]) != 0.0 for e in entries):
+        out["v"] = [float(e["v"]) for e in entries]
+    return out
 
 
 def obstacle_spec(h, name: str, color: str | None = None, state: dict | None = None) -> dict:

@@ -145,7 +145,7 @@ def world_spec(world, names: dict | None = None) -> dict:
     warm: dict = {}
     for e in world._core.contact_warm_start():
         warm.setdefault(e["obstacle"], []).append(e)
-    curves = world._curve_handles()
+    curves = {b._id: b for b in world.bodies}  # a contact's body: a curve or a surface
     obstacles = [
         obstacle_spec(
             h,

@@ -45,7 +45,7 @@ impl World {
         self.inner.contacts_mut().set_subdivisions(m).map_err(py_err)
     }
     /// The contacts' warm start for the next step: one dict per candidate (obstacle, curve,
-    /// piece, s, mode, slip_dir, slip_normal).
+    /// piece, s, v, mode, slip_dir, slip_normal).
     fn contact_warm_start<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let mut out = Vec::new();
         for w in self.inner.contacts().warm_start() {
@@ -54,6 +54,7 @@ impl World {
             d.set_item("curve", w.body.index())?;
             d.set_item("piece", w.piece)?;
             d.set_item("s", w.s)?;
+            d.set_item("v", w.v)?;
             d.set_item("mode", w.mode.name())?;
             d.set_item("slip_dir", w.slip_dir)?;
             d.set_item("slip_normal", w.slip_normal)?;
@@ -61,14 +62,15 @@ impl World {
         }
         Ok(out)
     }
-    /// Set the warm start: tuples (obstacle, curve, piece, s, mode, slip_dir, slip_normal).
+    /// Set the warm start: tuples (obstacle, curve, piece, s, v, mode, slip_dir, slip_normal)
+    /// (`v` a surface contact's second parameter, 0 on a curve).
     #[allow(clippy::type_complexity)]
     fn set_contact_warm_start(
         &mut self,
-        items: Vec<(usize, usize, usize, f64, String, [f64; 3], f64)>,
+        items: Vec<(usize, usize, usize, f64, f64, String, [f64; 3], f64)>,
     ) -> PyResult<()> {
         let mut ws = Vec::with_capacity(items.len());
-        for (o, b, piece, s, mode, slip_dir, slip_normal) in items {
+        for (o, b, piece, s, v, mode, slip_dir, slip_normal) in items {
             let mode = slidespline::contact::Mode::from_name(&mode).map_err(py_err)?;
             if b >= self.inner.bodies().len() {
                 return Err(pyo3::exceptions::PyValueError::new_err(format!("curve: no body {b} in this world")));
@@ -78,6 +80,7 @@ impl World {
                 obstacle: crate::obstacles::oid(o),
                 piece,
                 s,
+                v,
                 mode,
                 slip_dir,
                 slip_normal,

@@ -78,7 +78,8 @@ impl Contact {
         } else {
             self.slip_dir
         };
-        Memory { s: self.s, mode: self.mode, slip_dir, slip_normal: self.slip_normal }
+        let v = self.uv.map_or(0.0, |x| x[1]);
+        Memory { s: self.s, v, mode: self.mode, slip_dir, slip_normal: self.slip_normal }
     }
 }
 
@@ -102,7 +103,13 @@ impl ContactSet {
         }
         let m = self.subdivisions;
         for (bi, body) in bodies.as_slice().iter().enumerate() {
-            let Body::Curve(curve) = body else { continue };
+            let curve = match body {
+                Body::Curve(c) => c,
+                Body::Surface(sf) => {
+                    self.detect_surface(bi, sf, h);
+                    continue;
+                }
+            };
             let r = curve.material().map_or(0.0, |mat| mat.radius);
             let breaks = curve.basis.breaks().to_vec();
             for span in 0..curve.basis.spans() {
@@ -154,7 +161,8 @@ impl ContactSet {
                         }
                         let t1 = perpendicular(n);
                         let t2 = cross(n, t1);
-                        let mem = mem.unwrap_or(Memory { s, mode: Mode::Off, slip_dir: [0.0; 3], slip_normal: 0.0 });
+                        let mem =
+                            mem.unwrap_or(Memory { s, v: 0.0, mode: Mode::Off, slip_dir: [0.0; 3], slip_normal: 0.0 });
                         let mut mode = mem.mode;
                         // A contact keeps its mode only while its friction allows it.
                         if ob.friction == 0.0 && matches!(mode, Mode::Stick | Mode::Slip) {
@@ -167,6 +175,7 @@ impl ContactSet {
                             body: BodyId::new(bi),
                             piece,
                             s,
+                            uv: None,
                             point: p,
                             normal: n,
                             gap,

@@ -57,13 +57,17 @@
 //! (warm start, matched by curve, obstacle and piece), so a resting or steadily sliding rope
 //! takes one solve per step.
 //!
-//! Not in this slice: surfaces, curve–curve contact, moving obstacles' velocity (a pose
+//! Surfaces: the same rows, friction and solve, with contact points placed per knot cell
+//! ([`surface`]). Not in this slice: curve–curve contact, moving obstacles' velocity (a pose
 //! change is a jump of the gap, corrected at the rate `β`). Friction and drive at sliding
 //! points: `constraint::slide`.
 
 mod detect;
 pub mod shapes;
 mod solve;
+pub mod surface;
+#[cfg(test)]
+mod surface_tests;
 #[cfg(test)]
 mod tests;
 
@@ -137,8 +141,10 @@ pub struct Contact {
     pub body: BodyId,
     /// The piece along the curve (span · subdivisions + k).
     pub piece: usize,
-    /// The closest point's parameter.
+    /// The closest point's parameter (a surface's `u`).
     pub s: f64,
+    /// A surface's closest point `(u, v)` ([`surface`]); `None` on a curve.
+    pub uv: Option<[f64; 2]>,
     /// `P(s)` at the start of the step.
     pub point: [f64; 3],
     /// Outward normal of the obstacle there.
@@ -173,6 +179,8 @@ pub struct Contact {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Memory {
     s: f64,
+    /// A surface contact's `v` (0 on a curve).
+    v: f64,
     mode: Mode,
     slip_dir: [f64; 3],
     slip_normal: f64,
@@ -189,8 +197,10 @@ pub struct WarmStart {
     pub obstacle: ObstacleId,
     /// The piece along the curve (span · subdivisions + k).
     pub piece: usize,
-    /// The closest point's parameter (the start of the next search).
+    /// The closest point's parameter (the start of the next search; a surface's `u`).
     pub s: f64,
+    /// A surface contact's `v` (0 on a curve).
+    pub v: f64,
     /// Its mode.
     pub mode: Mode,
     /// Direction of the friction force of a slipping contact.
@@ -316,6 +326,7 @@ impl ContactSet {
             obstacle: ObstacleId::from_raw(o),
             piece,
             s: m.s,
+            v: m.v,
             mode: m.mode,
             slip_dir: m.slip_dir,
             slip_normal: m.slip_normal,
@@ -333,11 +344,14 @@ impl ContactSet {
         let mut map = HashMap::new();
         for w in items {
             self.get(w.obstacle)?;
-            let finite = w.s.is_finite() && w.slip_normal.is_finite() && w.slip_dir.iter().all(|x| x.is_finite());
+            let finite = w.s.is_finite()
+                && w.v.is_finite()
+                && w.slip_normal.is_finite()
+                && w.slip_dir.iter().all(|x| x.is_finite());
             if !finite {
-                return Err(Error::arg("warm_start", "s, slip_dir and slip_normal must be finite"));
+                return Err(Error::arg("warm_start", "s, v, slip_dir and slip_normal must be finite"));
             }
-            let m = Memory { s: w.s, mode: w.mode, slip_dir: w.slip_dir, slip_normal: w.slip_normal };
+            let m = Memory { s: w.s, v: w.v, mode: w.mode, slip_dir: w.slip_dir, slip_normal: w.slip_normal };
             map.insert((w.body.index(), w.obstacle.to_raw(), w.piece), m);
         }
         self.restored = Some(map);

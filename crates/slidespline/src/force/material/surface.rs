@@ -69,7 +69,7 @@ pub struct SurfaceMaterialParams {
     pub poisson: f64,
     /// Bending stiffness `D` (N·m); for a homogeneous plate `E t³ / (12 (1 − ν²))`.
     pub bend_stiffness: f64,
-    /// Thickness `t` (m): drawing now, contact later.
+    /// Thickness `t` (m): drawing, and contact (`gap = φ − t/2`, `contact::surface`).
     pub thickness: f64,
 }
 
