@@ -223,3 +223,24 @@ def test_scene_obstacles_act_on_surfaces_and_save_their_state(tmp_path):
     sc.advance(steps=50)
     sc2.advance(steps=50)
     np.testing.assert_array_equal(sc2.bodies["cloth"].control_points, cloth.control_points)
+
+
+def test_cloth_drape_scene_comes_to_rest_on_the_ball():
+    """``cloth-drape``: a 0.2 m cloth (0.2 kg/m², t = 2 mm) falls onto a ball of radius 0.06 m
+    on a table. At the end it is at rest, no sample of its slab is deeper than 1 % of t in the
+    ball or the table (closed-form distances, 81 × 81 samples), and the contact forces
+    (normal + friction, as vectors) sum to its weight ρ A g within 0.5 %."""
+    sc = ss.load_scene("cloth-drape")
+    sc.run()
+    cloth = sc.bodies["cloth"]
+    assert_less(float(np.abs(cloth.velocities).max()), REST_SPEED, "cloth speed at rest (m/s)")
+    ball = _penetration(cloth, lambda p: np.linalg.norm(p - [0.0, 0.0, 0.06], axis=1) - 0.06)
+    assert_less(ball, CONTACT_PENETRATION_REL, "penetration / t into the ball")
+    assert_less(_penetration(cloth, lambda p: p[:, 2]), CONTACT_PENETRATION_REL, "into the table")
+    contacts = sc.obstacles["ball"].contacts + sc.obstacles["table"].contacts
+    assert len(sc.obstacles["ball"].contacts) > 0
+    total = sum(c.normal_force * c.normal + c.friction_force for c in contacts)
+    weight = 0.2 * 0.2 * 0.2 * G
+    assert_close(
+        total, [0.0, 0.0, weight], CONTACT_FORCE_SUM_REL * weight, "Σ contact forces vs weight"
+    )
