@@ -239,6 +239,35 @@ class _Sliding(Constraint):
         return [float(x) for x in self._info().get("tangential_force", [])]
 
     @property
+    def friction_state(self) -> dict[str, list]:
+        """The friction state the next step reads (issue 10, constraint/slide.rs), one entry per
+        free parameter: ``stuck`` (held by friction), ``dir`` (the sign of ``ṡ`` a slipping
+        ring's friction opposes: -1, 0, 1), ``normal`` (``f_n``, N, of the last step: a slipping
+        ring's Coulomb force ``μ f_n`` uses it), ``tangential`` (``f_t``, N), and ``applied``
+        (N, 3 numbers: the known force of friction and drive in the last step). Empty lists
+        without friction or drive. Part of the saved state of a scene file."""
+        info = self._info()
+        return {
+            "stuck": [bool(x) for x in info.get("stuck", [])],
+            "dir": [float(x) for x in info.get("slip_dir", [])],
+            "normal": [float(x) for x in info.get("normal_force", [])],
+            "tangential": [float(x) for x in info.get("tangential_force", [])],
+            "applied": [float(x) for x in info.get("applied_force", [0.0, 0.0, 0.0])],
+        }
+
+    def _restore_friction_state(self, state: dict[str, list]) -> None:
+        """Put back a saved :attr:`friction_state` (scene loading); the engine checks it."""
+        self._require_world("friction_state")
+        self._world._core.set_slide_state(
+            self._id,
+            [bool(x) for x in state["stuck"]],
+            [float(x) for x in state["dir"]],
+            [float(x) for x in state["normal"]],
+            [float(x) for x in state["tangential"]],
+            [float(x) for x in state["applied"]],
+        )
+
+    @property
     def on_exit(self) -> str:
         """ "release" or "clamp": what happens when a free parameter reaches 0 or 1."""
         return self._on_exit

@@ -58,6 +58,8 @@ pub fn info<'py>(py: Python<'py>, w: &World, id: usize) -> PyResult<Bound<'py, P
     d.set_item("stuck", sl.vars.iter().map(|v| v.stuck).collect::<Vec<_>>())?;
     d.set_item("normal_force", sl.vars.iter().map(|v| v.normal).collect::<Vec<_>>())?;
     d.set_item("tangential_force", sl.vars.iter().map(|v| v.tangential).collect::<Vec<_>>())?;
+    d.set_item("slip_dir", sl.vars.iter().map(|v| v.dir).collect::<Vec<_>>())?;
+    d.set_item("applied_force", sl.applied)?;
     Ok(d)
 }
 

@@ -141,7 +141,7 @@ pub fn step(
         // A slipping ring whose friction was not admissible is solved again (`slide::revise`).
         if !slides
             || pass == slide::MAX_REVISIONS
-            || !slide::revise(set, &ws.rows, &ws.sol, 1.0, slide::RateOf::Explicit(h))
+            || !slide::revise(set, bodies, &ws.rows, &ws.sol, 1.0, slide::RateOf::Explicit(h))
         {
             break;
         }
@@ -242,7 +242,7 @@ fn implicit_stages(
             }
             ws.implicit.newton.end(bodies, set.free_mut());
         }
-        if !slides || pass == slide::MAX_REVISIONS || !slide::revise(set, &ws.rows, &ws.sol, 1.0 / h, rate) {
+        if !slides || pass == slide::MAX_REVISIONS || !slide::revise(set, bodies, &ws.rows, &ws.sol, 1.0 / h, rate) {
             break;
         }
     }

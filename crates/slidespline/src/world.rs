@@ -354,6 +354,16 @@ impl World {
         self.guard.reset();
         self.constraints.set_friction(id, &self.bodies, mu)
     }
+    /// Set a constraint's friction state (stick/slip, slip direction, last `f_n`, `f_t`, known
+    /// force), as a saved world had it ([`ConstraintSet::set_slide_state`]).
+    pub fn set_slide_state(
+        &mut self,
+        id: ConstraintId,
+        vars: &[crate::constraint::slide::VarSlide],
+        applied: [f64; 3],
+    ) -> Result<()> {
+        self.constraints.set_slide_state(id, vars, applied)
+    }
     /// Drive the free parameters of a constraint: a speed (m/s) or a force (N) along the curve
     /// ([`crate::constraint::slide`]).
     pub fn set_drive(&mut self, id: ConstraintId, drive: crate::constraint::slide::Drive) -> Result<()> {

@@ -116,6 +116,11 @@ def _build(spec: dict, source: str):
         if "last_force" in c:
             force = [float(x) for x in c["last_force"]]
             call(path + ".last_force", world._core.set_last_force, obj._id, force, _entry=c)
+        if "friction_state" in c:
+            # After friction, drive and state: setting friction starts every parameter stuck
+            # (at rest) or slipping (moving); the saved stick/slip state replaces that.
+            fs = c["friction_state"]
+            call(path + ".friction_state", obj._restore_friction_state, fs, _entry=c)
         handles[c["name"]] = obj
 
     for i, p in enumerate(spec["probes"]):

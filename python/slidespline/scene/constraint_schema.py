@@ -17,12 +17,20 @@ _COMMON_CONSTRAINT_KEYS = {
     "active": "true/false",
     "state": "a table with s, s_velocity, pinned, exited (the free parameters' saved state)",
     "last_force": "the force (N, 3 numbers) it applied in the last step (saved state)",
+    "friction_state": "a table with stuck, dir, normal, tangential, applied (saved friction state)",
 }
 _FREE_STATE_KEYS = {
     "s": "the free parameters' values",
     "s_velocity": "their rates (1/s)",
     "pinned": "true/false per parameter (held at an end, on_exit = clamp)",
     "exited": "true/false per parameter (left [0, 1], on_exit = release)",
+}
+_FRICTION_STATE_KEYS = {
+    "stuck": "true/false per free parameter (held by friction)",
+    "dir": "per free parameter: the slip direction friction opposes (-1, 0 or 1)",
+    "normal": "per free parameter: the last step's normal force f_n (N)",
+    "tangential": "per free parameter: the last step's force along the curve f_t (N)",
+    "applied": "the known force (N, 3 numbers) of friction and drive in the last step",
 }
 #: A constraint owns at most four free parameters (a link sliding on two surfaces).
 _MAX_FREE = 4
@@ -165,6 +173,23 @@ def _free_state(st, path, ck: _Checker) -> dict:
     return out
 
 
+def _friction_state(st, path, ck: _Checker) -> dict:
+    """A constraint's saved ``friction_state`` (issue 10, constraint/slide.rs): equal-length
+    arrays, one entry per free parameter; the engine checks the values."""
+    ck.table(st, path, _FRICTION_STATE_KEYS, tuple(_FRICTION_STATE_KEYS))
+    v = st["stuck"]
+    if not isinstance(v, list) or len(v) > _MAX_FREE:
+        ck.fail(path + ".stuck", f"expected an array of at most {_MAX_FREE} true/false")
+    out: dict = {"stuck": [ck.boolean(x, _join(path + ".stuck", i)) for i, x in enumerate(v)]}
+    for k in ("dir", "normal", "tangential"):
+        out[k] = ck.numbers(st[k], _join(path, k), max_count=_MAX_FREE)
+        if len(out[k]) != len(out["stuck"]):
+            n = len(out["stuck"])
+            ck.fail(_join(path, k), f"expected {n} entries (one per value of stuck)")
+    out["applied"] = ck.numbers(st["applied"], path + ".applied", min_count=3, max_count=3)
+    return out
+
+
 def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dict:
     """One [[constraints]] table, checked field by field as its registry entry declares."""
     if not isinstance(c, dict):
@@ -183,6 +208,8 @@ def _validate_constraint(c, path, ck: _Checker, body_n: dict, index: int) -> dic
     if "last_force" in c:
         kp = path + ".last_force"
         out["last_force"] = ck.numbers(c["last_force"], kp, min_count=3, max_count=3)
+    if "friction_state" in c:
+        out["friction_state"] = _friction_state(c["friction_state"], path + ".friction_state", ck)
     for f in kind.fields:  # bodies first: where a parameter lies depends on them
         if f.check in ("body", "curve", "surface") and f.key in c:
             kp = _join(path, f.key)

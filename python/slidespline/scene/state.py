@@ -94,6 +94,12 @@ def _constraint_spec(h, name: str, name_of) -> dict:
     force = [float(x) for x in h._world._core.last_force(h._id)]
     if any(force):
         out["last_force"] = force
+    # The friction state (issue 10): stuck or slipping, the slip direction, the last step's
+    # f_n (a slipping ring's Coulomb force uses it) and f_t, the known force: without it a ring
+    # that slips at the save would reload stuck and the continuation would differ.
+    fs = h.friction_state if hasattr(h, "friction_state") else None
+    if fs and fs["stuck"]:
+        out["friction_state"] = fs
     return out
 
 

@@ -128,6 +128,37 @@ impl World {
         let state = slidespline::FreeState { value, velocity, pinned, exited };
         self.inner.set_free_state(cid(id), which, state).map_err(py_err)
     }
+    /// The friction state of a constraint's free parameters, as a saved world had it (issue
+    /// 10): per free parameter `stuck`, the slip direction `dir` (−1, 0, 1), the last step's
+    /// `normal` (f_n, N) and `tangential` (f_t, N), and the known force `applied` (N).
+    fn set_slide_state(
+        &mut self,
+        id: usize,
+        stuck: Vec<bool>,
+        dir: Vec<f64>,
+        normal: Vec<f64>,
+        tangential: Vec<f64>,
+        applied: [f64; 3],
+    ) -> PyResult<()> {
+        let n = stuck.len();
+        if dir.len() != n || normal.len() != n || tangential.len() != n {
+            return Err(py_err(slidespline::Error::arg(
+                "friction_state",
+                "stuck, dir, normal and tangential must have one entry per free parameter each",
+            )));
+        }
+        let vars: Vec<_> = (0..n)
+            .map(|k| slidespline::constraint::slide::VarSlide {
+                stuck: stuck[k],
+                dir: dir[k],
+                normal: normal[k],
+                tangential: tangential[k],
+                broke: false,
+                caught: false,
+            })
+            .collect();
+        self.inner.set_slide_state(cid(id), &vars, applied).map_err(py_err)
+    }
     /// The force (N) a constraint's multiplier applied in the last step, without friction and
     /// drive (part of the state: the next implicit step's geometric stiffness reads it).
     fn last_force(&self, id: usize) -> PyResult<[f64; 3]> {

@@ -256,7 +256,8 @@ impl ConstraintSet {
         Ok(())
     }
     /// Set the whole state of one of a constraint's free variables (`which` = 0 or 1): value,
-    /// rate and the end-of-domain flags, as a saved world had them. `pinned` (held at an end)
+    /// rate and the end-of-domain flags, as a saved world had them (a parameter with friction
+    /// starts stuck at rest, slipping when moving). `pinned` (held at an end)
     /// needs `on_exit = clamp` and a value of 0 or 1; `exited` needs `on_exit = release`.
     /// Nothing changes on error.
     pub fn set_free_state(&mut self, id: ConstraintId, which: usize, state: FreeState) -> Result<()> {
@@ -278,6 +279,16 @@ impl ConstraintSet {
         v.velocity = state.velocity;
         v.pinned = state.pinned;
         v.exited = state.exited;
+        // Friction (issue 10): the parameter's stick/slip state follows its new rate, as
+        // setting the friction starts it (at rest: stuck; moving: slipping along `sign σ̇`);
+        // a saved friction state is set after this ([`Self::set_slide_state`]).
+        let c = self.constraints.get_mut(id.0).expect("live");
+        if let Some(k) = c.owns.iter().position(|x| *x == f) {
+            if let Some(sl) = c.slide.vars.get_mut(k) {
+                sl.stuck = state.velocity == 0.0;
+                sl.dir = state.velocity.signum();
+            }
+        }
         Ok(())
     }
     /// Put back free-variable values from a copy of this set's store; false if the store's
@@ -296,6 +307,45 @@ impl ConstraintSet {
                 c.slide.applied = *applied;
             }
         }
+    }
+    /// Set the friction state of a constraint's free parameters, as a saved world had them
+    /// (a scene file's reload; issue 10): per free parameter stuck or slipping, the slip
+    /// direction, the last step's `f_n` and `f_t`, and the known force of the last step. One
+    /// entry per free parameter of a constraint with friction or a drive; `dir` is −1, 0 or 1,
+    /// `normal ≥ 0`, all finite. Nothing changes on error.
+    pub fn set_slide_state(
+        &mut self,
+        id: ConstraintId,
+        vars: &[super::slide::VarSlide],
+        applied: [f64; 3],
+    ) -> Result<()> {
+        let c = self.get(id)?;
+        if c.slide.vars.len() != vars.len() {
+            return Err(Error::arg(
+                "friction_state",
+                format!(
+                    "this constraint has {} free parameters with friction or a drive, got {}",
+                    c.slide.vars.len(),
+                    vars.len()
+                ),
+            ));
+        }
+        for v in vars {
+            error::finite("friction_state.tangential", v.tangential)?;
+            error::non_negative("friction_state.normal", v.normal)?;
+            if !(v.dir == -1.0 || v.dir == 0.0 || v.dir == 1.0) {
+                return Err(Error::arg("friction_state.dir", format!("must be -1, 0 or 1, got {}", v.dir)));
+            }
+        }
+        for x in applied {
+            error::finite("friction_state.applied", x)?;
+        }
+        let c = self.get_mut(id)?;
+        for (s, v) in c.slide.vars.iter_mut().zip(vars) {
+            *s = super::slide::VarSlide { broke: false, caught: false, ..*v };
+        }
+        c.slide.applied = applied;
+        Ok(())
     }
 
     /// `g` of a constraint now (per row).

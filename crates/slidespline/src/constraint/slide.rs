@@ -30,6 +30,16 @@
 //!   instead (held at rest, the step solved again: friction never reverses the sliding, so it
 //!   only takes energy out); when `σ̇_j` turns to zero or against it at the end of a step, the
 //!   same: `σ̇_j = 0`, stick.
+//! * **stick test** (session 4): a slipping ring also sticks when its slip **decelerates**
+//!   (`|σ̇⁺_j| < |σ̇_j|`) to below [`STICK_SPEED`] (`|σ̇⁺_j| |P'|`). Decelerating means, in the
+//!   step's linear model, that the force along the curve that holds the ring at rest — without
+//!   the impulse that stops the rest of its slip — is within `μ f_n`: with mobility `w`
+//!   (`Δσ̇⁺ = h w Δf_t`), the slip solve has `F_d − μ f_n = (σ̇⁺ − σ̇)/(h w)` for the pull `F_d`
+//!   it resists. The ring is then held and the step solved again (one extra solve, in the step
+//!   where it sticks only); that step's held `|f_t|` (which contains the impulse) is not tested,
+//!   the next steps' are, as for any stuck ring: `|f_t| > μ f_n` breaks it loose again. Without
+//!   it a slip whose pull relaxes towards `μ f_n` (a damped approach) is only caught when it
+//!   reverses, which it may never do.
 //!
 //! `σ̇ > 0` means the material passes the ring towards `s = 0` (the ring moves towards
 //! `s = 1`), so friction on the material is `+μ f_n t` then: it opposes the material's motion.
@@ -58,6 +68,11 @@ pub const STICK_REL: f64 = 1e-9;
 pub const NORMAL_DROP_REL: f64 = 0.5;
 /// At most this many extra solves of one step ([`revise`]).
 pub const MAX_REVISIONS: usize = 8;
+/// The stick test's speed (m/s of material through the ring, `|σ̇⁺| |P'(σ)|`): a slipping
+/// ring whose slip decelerates below it is caught ([`revise`]). 0.1 mm/s: the creep that
+/// `lace-on-shoe`'s top eyelets kept (0.036–0.064 mm/s at t = 2–3 s) is below it, the shoelace
+/// bench's dragged eyelets (0.2 m/s hand) are three orders of magnitude above it.
+pub const STICK_SPEED: f64 = 1e-4;
 
 /// How the step's solution gives the new rate `σ̇⁺` of a free parameter from its entry `a` of
 /// `sol.sigma_acc`.
@@ -96,6 +111,8 @@ pub struct VarSlide {
     pub tangential: f64,
     /// Broke loose in this step's solve (it slips from the next step on).
     pub broke: bool,
+    /// Caught by the stick test in this step ([`revise`]; cleared at the end of the step).
+    pub caught: bool,
 }
 
 /// Friction and drive of one constraint's free parameters.
@@ -300,7 +317,14 @@ pub(crate) fn any_on(set: &ConstraintSet) -> bool {
 /// impulsive normal force of one step must not become the friction of the next), or its new
 /// rate `σ̇⁺` points against its slip direction (the friction would reverse the sliding and
 /// feed energy in: it sticks instead, held at rest from this step on).
-pub(crate) fn revise(set: &mut ConstraintSet, rows: &Rows, sol: &Solution, scale: f64, rate: RateOf) -> bool {
+pub(crate) fn revise(
+    set: &mut ConstraintSet,
+    bodies: &BodySet,
+    rows: &Rows,
+    sol: &Solution,
+    scale: f64,
+    rate: RateOf,
+) -> bool {
     let slipping = |c: &Constraint, k: usize| {
         c.slide.friction > 0.0 && c.slide.speed().is_none() && c.slide.vars.get(k).is_some_and(|s| !s.stuck)
     };
@@ -367,10 +391,27 @@ pub(crate) fn revise(set: &mut ConstraintSet, rows: &Rows, sol: &Solution, scale
                 v.held = true;
                 v.velocity = 0.0;
                 again = true;
+            } else if next.abs() < v.velocity.abs() && slip_speed(bodies, v, next) <= STICK_SPEED {
+                // The stick test: decelerating, so the force along the curve that holds the
+                // ring at rest (without the impulse that stops the rest of its slip) is within
+                // μ f_n, and slow enough that stopping it is below the test's resolution.
+                s.stuck = true;
+                s.caught = true;
+                v.held = true;
+                v.velocity = 0.0;
+                again = true;
             }
         }
     }
     again
+}
+
+/// The speed (m/s) of material through the ring at the rate `rate` of free variable `v`:
+/// `|rate| |P'(σ)|` (infinite off a curve: never caught).
+fn slip_speed(bodies: &BodySet, v: &crate::term::FreeVar, rate: f64) -> f64 {
+    let Ok(Body::Curve(curve)) = bodies.get(v.body) else { return f64::INFINITY };
+    let d = curve.eval(v.value, 1);
+    rate.abs() * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
 /// The implicit step's first right-hand side: a held parameter's rate enters the position-level
@@ -433,7 +474,11 @@ pub(crate) fn after_solve(set: &mut ConstraintSet, rows: &Rows, sol: &Solution, 
             s.tangential = ft + push;
         } else if s.stuck {
             s.tangential = ft + push;
-            if held && ft.abs() > mu * fnorm * (1.0 + STICK_REL) {
+            // Not in the step that caught it (the stick test, [`revise`]): that solve's f_t
+            // also stops what was left of the slip (≤ STICK_SPEED), an impulse, not a force
+            // the ring must resist. From the next step on, the held solve's |f_t| > μ f_n
+            // breaks it loose as any stuck ring.
+            if held && !s.caught && ft.abs() > mu * fnorm * (1.0 + STICK_REL) {
                 s.stuck = false;
                 s.broke = true;
                 s.dir = ft.signum();
@@ -459,6 +504,7 @@ pub(crate) fn after_step(set: &mut ConstraintSet) {
         for (k, f) in c.owns.iter().enumerate() {
             let v = free.get_mut(f.0).expect("live free variable");
             let s = &mut c.slide.vars[k];
+            s.caught = false;
             if s.broke {
                 s.broke = false;
                 continue;
