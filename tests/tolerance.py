@@ -601,8 +601,8 @@ SUPPORT_FORCE_SUM_REL = CONTACT_FORCE_SUM_REL
 #: springs hold; measured 2.7e-13 J (the top eyelets' creep, below).
 LACE_REST_KE = 1e-9
 #: Lace drawn through a top eyelet in the last 0.5 s (2.5-3 s), held at the friction limit:
-#: the eyelet stays in slip with |f_t| = mu f_n (it leaves slip only when its slip velocity
-#: would reverse) and the lace creeps through it, decelerating: measured 0.032-0.034 mm in
-#: 2-2.5 s, 0.017-0.020 mm in 2.5-3 s; bound 0.1 mm (0.1 % of the end it feeds). Not a hold in
-#: the sense of stick: stated in the scene file and docs/scenes.md.
+#: the eyelet stays in slip with |f_t| = mu f_n and the lace creeps through it, decelerating:
+#: measured 0.032-0.034 mm in 2-2.5 s, 0.017-0.020 mm in 2.5-3 s; bound 0.1 mm (0.1 % of the
+#: end it feeds). Not a hold in the sense of stick: the stick test (session 4) catches the
+#: eyelet, but its held |f_t| is 1.006-1.012 mu f_n, so it slips again (bench/RESULTS.md).
 LACE_TOP_CREEP = 1e-4
