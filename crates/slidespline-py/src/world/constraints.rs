@@ -153,6 +153,7 @@ impl World {
                 normal,
                 tangential,
                 broke,
+                caught: false,
             })
             .collect();
         self.inner.set_slide_state(cid(id), &vars).map_err(py_err)

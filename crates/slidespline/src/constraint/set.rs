@@ -256,7 +256,8 @@ impl ConstraintSet {
         Ok(())
     }
     /// Set the whole state of one of a constraint's free variables (`which` = 0 or 1): value,
-    /// rate and the end-of-domain flags, as a saved world had them. `pinned` (held at an end)
+    /// rate and the end-of-domain flags, as a saved world had them (a parameter with friction
+    /// starts stuck at rest, slipping when moving). `pinned` (held at an end)
     /// needs `on_exit = clamp` and a value of 0 or 1; `exited` needs `on_exit = release`.
     /// Nothing changes on error.
     pub fn set_free_state(&mut self, id: ConstraintId, which: usize, state: FreeState) -> Result<()> {
@@ -278,6 +279,16 @@ impl ConstraintSet {
         v.velocity = state.velocity;
         v.pinned = state.pinned;
         v.exited = state.exited;
+        // Friction (issue 10): the parameter's stick/slip state follows its new rate, as
+        // setting the friction starts it (at rest: stuck; moving: slipping along `sign σ̇`);
+        // a saved friction state is set after this ([`Self::set_slide_state`]).
+        let c = self.constraints.get_mut(id.0).expect("live");
+        if let Some(k) = c.owns.iter().position(|x| *x == f) {
+            if let Some(sl) = c.slide.vars.get_mut(k) {
+                sl.stuck = state.velocity == 0.0;
+                sl.dir = state.velocity.signum();
+            }
+        }
         Ok(())
     }
     /// Put back free-variable values from a copy of this set's store; false if the store's
@@ -299,8 +310,12 @@ impl ConstraintSet {
                 ),
             ));
         }
-        if !vars.iter().all(|v| v.dir.is_finite() && v.normal.is_finite() && v.tangential.is_finite()) {
-            return Err(Error::arg("slide_state", "dir, normal and tangential must be finite"));
+        for v in vars {
+            error::finite("slide_state.tangential", v.tangential)?;
+            error::non_negative("slide_state.normal", v.normal)?;
+            if !(v.dir == -1.0 || v.dir == 0.0 || v.dir == 1.0) {
+                return Err(Error::arg("slide_state.dir", format!("must be -1, 0 or 1, got {}", v.dir)));
+            }
         }
         self.get_mut(id)?.slide.vars.copy_from_slice(vars);
         Ok(())
@@ -317,7 +332,6 @@ impl ConstraintSet {
             }
         }
     }
-
     /// `g` of a constraint now (per row).
     pub fn residual_rows(&self, bodies: &BodySet, id: ConstraintId) -> Result<Vec<f64>> {
         let c = self.get(id)?;
