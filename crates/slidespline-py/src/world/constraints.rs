@@ -7,6 +7,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use slidespline::{Axes, ConstraintSpec as S};
 
+/// One free parameter's stick/slip state: `(stuck, dir, normal, tangential, broke)`.
+type SlideRow = (bool, f64, f64, f64, bool);
+
 #[pymethods]
 impl World {
     // ---- constraints ----
@@ -139,12 +142,12 @@ impl World {
     }
     /// The stick/slip state of a constraint's free parameters: `(stuck, dir, normal,
     /// tangential, broke)` per parameter (empty without friction or a drive).
-    fn slide_state(&self, id: usize) -> PyResult<Vec<(bool, f64, f64, f64, bool)>> {
+    fn slide_state(&self, id: usize) -> PyResult<Vec<SlideRow>> {
         let v = self.inner.slide_state(cid(id)).map_err(py_err)?;
         Ok(v.iter().map(|s| (s.stuck, s.dir, s.normal, s.tangential, s.broke)).collect())
     }
     /// Set it, as a saved world had it.
-    fn set_slide_state(&mut self, id: usize, state: Vec<(bool, f64, f64, f64, bool)>) -> PyResult<()> {
+    fn set_slide_state(&mut self, id: usize, state: Vec<SlideRow>) -> PyResult<()> {
         let vars: Vec<_> = state
             .into_iter()
             .map(|(stuck, dir, normal, tangential, broke)| slidespline::constraint::slide::VarSlide {
