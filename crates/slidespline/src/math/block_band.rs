@@ -305,6 +305,51 @@ impl BlockBand {
     }
 }
 
+impl BlockBand {
+    /// Whether `(i, j)` lies in the block band (`|⌊i/3⌋ − ⌊j/3⌋| ≤ p`).
+    #[inline]
+    pub fn in_band(&self, i: usize, j: usize) -> bool {
+        (i / 3).abs_diff(j / 3) <= self.p
+    }
+
+    /// The entries of `H⁻¹` inside the block band (the selected inverse; Takahashi,
+    /// Erisman and Tinney), into `z` (same layout; read with [`BlockBand::get`]), after
+    /// [`BlockBand::factor`]. With `Z = H⁻¹ = L⁻ᵀ L⁻¹`, `Lᵀ Z = L⁻¹` is lower triangular with
+    /// diagonal `1/L_ii`, so for `j ≥ i`
+    ///
+    /// ```text
+    /// Z_ji = (δ_ij / L_ii − Σ_{k > i} L_ki Z_kj) / L_ii,
+    /// ```
+    ///
+    /// `k` over column `i` of `L` (rows `i < k`, `⌊k/3⌋ ≤ ⌊i/3⌋ + p`). Taken for `i` from the
+    /// last row up and `j` from the band's end down to `i`, every `Z_kj` it reads has `k, j > i`
+    /// and lies in the band (the band is the factor's own pattern), so it is already computed:
+    /// `O(n p²)`, where `diag(C H⁻¹ Cᵀ)` row by row through forward substitutions costs `O(n)`
+    /// per row.
+    pub fn selected_inverse(&self, z: &mut BlockBand) {
+        z.reset(self.n / 3, self.p);
+        let n = self.n;
+        let mut col = Vec::with_capacity(3 * self.p + 3);
+        for i in (0..n).rev() {
+            let kmax = (3 * (i / 3 + self.p) + 2).min(n.saturating_sub(1));
+            col.clear();
+            col.extend((i + 1..=kmax).map(|k| self.data[self.idx(k, i)]));
+            let inv = self.inv_diag[i];
+            for j in (i..=kmax).rev() {
+                let mut acc = if j == i { inv } else { 0.0 };
+                for (m, &l) in col.iter().enumerate() {
+                    let k = i + 1 + m;
+                    let (r, c) = if k >= j { (k, j) } else { (j, k) };
+                    acc -= l * z.data[z.idx(r, c)];
+                }
+                let v = acc * inv;
+                let at = z.idx(j, i);
+                z.data[at] = v;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -354,5 +399,37 @@ mod tests {
         bad.reset(1, 1);
         bad.add_lower(0, 0, -1.0);
         assert!(!bad.factor());
+    }
+
+    /// The selected inverse equals `H⁻¹` (columns by the solves) inside the block band.
+    #[test]
+    fn selected_inverse_matches_the_inverse_in_the_band() {
+        for (n, p) in [(1, 3), (2, 1), (7, 2), (20, 3), (12, 5)] {
+            let mut h = BlockBand::default();
+            h.reset(n, p);
+            let m = 3 * n;
+            let val = |r: usize, c: usize| ((r * 29 + c * 13) as f64 * 0.41).sin();
+            for r in 0..m {
+                for c in 3 * (r / 3).saturating_sub(p)..=r {
+                    let v = if r == c { 4.0 * (3 * p + 3) as f64 } else { val(r, c) + val(c, r) };
+                    h.add_lower(r, c, v);
+                }
+            }
+            assert!(h.factor());
+            let mut z = BlockBand::default();
+            h.selected_inverse(&mut z);
+            for j in 0..m {
+                let mut e = vec![0.0; m];
+                e[j] = 1.0;
+                h.forward_rows(&mut e, 1);
+                h.backward(&mut e);
+                for (i, &x) in e.iter().enumerate() {
+                    if h.in_band(i, j) {
+                        let zi = z.get(i, j);
+                        assert!((zi - x).abs() < SOLVE_TOL, "n = {n}, p = {p}, ({i}, {j}): {zi} vs {x}");
+                    }
+                }
+            }
+        }
     }
 }

@@ -113,6 +113,8 @@ pub fn solve(
                             super::sparse::coupled_triplets(&band, &mut ws.sparse.coupled_h[b]);
                         }
                         if band.factor() {
+                            // Its selected inverse (`sparse.rs`) is of the old factor.
+                            ws.sparse.zinv_ok.iter_mut().for_each(|z| *z = false);
                             Factor::Coupled(band)
                         } else {
                             ws.hbands[b] = Some(band);

@@ -15,8 +15,13 @@
 //! Eliminating `v⁺` from the first block row gives back `S Λ = e − C H⁻¹ (M v + h f)`, so both
 //! paths solve the same system; to agree to round-off they also share the regularisation
 //! `δ = DELTA_REL · mean diag(C H⁻¹ Cᵀ)` of each group (`schur::regularise_rows`). Its diagonal
-//! needs one `H⁻¹` solve per term (separable) or one forward substitution per row (coupled):
-//! the `O(T n)` part of the dense path, without the `c²` Gram matrix and the `c³` Cholesky.
+//! needs one `H⁻¹` solve per term (separable); for a coupled body it is read from the entries
+//! of `H⁻¹` inside the block band (the selected inverse, `BlockBand::selected_inverse`,
+//! `O(n p²)` once per factorisation), `c_rᵀ Z c_r` over the row's own entries, `O(1)` per row
+//! whose entries lie within `p` blocks of each other (a contact point, a point constraint); a row
+//! spread wider (a constraint joining far points of one curve) takes one forward substitution,
+//! `|L⁻¹ c_r|²`. Before the selected inverse every row took the forward substitution, `O(c n)`:
+//! 215 ms of a 1 000-point rope's solve with 2 259 contacts (bench/RESULTS.md).
 
 use super::schur::regularise_rows;
 use super::{Factor, ImplicitWs};
@@ -41,6 +46,12 @@ pub struct SparseWs {
     z: Vec<f64>,
     /// Number of symbolic analyses so far.
     pub analyses: usize,
+    /// Per coupled body: the selected inverse of its `H` and whether it is of the current factor
+    /// (cleared where `H` is factored, `saddle.rs`).
+    zinv: Vec<crate::math::block_band::BlockBand>,
+    pub(super) zinv_ok: Vec<bool>,
+    /// A row's (unknown, coefficient) entries on one body.
+    ent: Vec<(usize, f64)>,
 }
 
 /// The upper triangle of a coupled body's `H` (before [`crate::math::block_band::BlockBand::factor`]).
@@ -96,13 +107,47 @@ fn schur_diagonal(bodies: &[Body], rows: &Rows, ws: &mut ImplicitWs) {
                 }
             }
         }
-        // Coupled bodies: |L⁻¹ c_r|² per row and body.
+        // Coupled bodies: c_rᵀ Z c_r from the selected inverse `Z` when the row's entries lie in
+        // the band, else |L⁻¹ c_r|² (module docs), per row and body.
         for r in 0..g.nrows {
             for (k0, &t) in g.terms.iter().enumerate() {
                 let b = rows.terms[t].body.index();
                 let Factor::Coupled(llt) = &ws.factors[b] else { continue };
                 // Each body once per row: at its first term in the group.
                 if g.terms[..k0].iter().any(|&t0| rows.terms[t0].body.index() == b) {
+                    continue;
+                }
+                sp.ent.clear();
+                for (kt, &t2) in g.terms.iter().enumerate() {
+                    let td = &rows.terms[t2];
+                    if td.body.index() != b {
+                        continue;
+                    }
+                    for i in 0..td.len {
+                        for a in 0..3 {
+                            sp.ent.push((3 * td.idx[i] + a, g.c[r * w3 + 3 * kt + a] * td.w[i]));
+                        }
+                    }
+                }
+                let lo = sp.ent.iter().map(|e| e.0 / 3).min().unwrap_or(0);
+                let hi = sp.ent.iter().map(|e| e.0 / 3).max().unwrap_or(0);
+                if hi - lo <= llt.block_bandwidth() {
+                    if sp.zinv.len() <= b {
+                        sp.zinv.resize_with(b + 1, Default::default);
+                        sp.zinv_ok.resize(b + 1, false);
+                    }
+                    if !sp.zinv_ok[b] {
+                        llt.selected_inverse(&mut sp.zinv[b]);
+                        sp.zinv_ok[b] = true;
+                    }
+                    let z = &sp.zinv[b];
+                    let mut q = 0.0;
+                    for &(i, ci) in &sp.ent {
+                        for &(j, cj) in &sp.ent {
+                            q += ci * cj * z.get(i, j);
+                        }
+                    }
+                    sp.diag[g.row0 + r] += q;
                     continue;
                 }
                 sp.z.clear();
