@@ -181,10 +181,11 @@ def test_restore_with_contacts_reproduces_the_run(solver):
 
 
 def _slipping_cable_routing():
-    """The shipped cable-routing scene after 300 steps: two of its friction clips slip with
-    s' = 0 at that instant (a reload that infers the state from s' makes them stuck)."""
+    """The shipped cable-routing scene after 250 steps: a friction clip slips with s' = 0 at
+    that instant (a reload that infers the state from s' makes it stuck; since session 4's stick
+    test the clips' states at a given step differ from the ones this test first used, 300)."""
     sc = ss.load_scene("cable-routing")
-    sc.advance(steps=300)
+    sc.advance(steps=250)
     clips = [sc.objects[f"clip{k}"] for k in range(1, 5)]
     assert any(not c.stuck[0] and c.free_velocities[0] == 0.0 for c in clips)
     return sc, clips

@@ -135,6 +135,5 @@ def test_implicit_kkt_matches_the_schur_complement(solver):
     assert nd > 10 and nd == ns
     scale = np.abs(qd).max()
     assert_close(qs / scale, qd / scale, SADDLE_PATHS_REL, "control points, kkt vs schur")
-    f_tol = SADDLE_PATHS_GEOMETRIC_REL if solver == "epsilon" else SADDLE_PATHS_REL
-    assert_close(fs, fd, f_tol, "normal forces, kkt vs schur", relative=True)
+    assert_close(fs, fd, SADDLE_PATHS_GEOMETRIC_REL, "normal forces, kkt vs schur", relative=True)
     assert_close(s2, sd, SADDLE_PATHS_REL, "ring parameter, kkt vs schur")

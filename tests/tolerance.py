@@ -581,6 +581,9 @@ SADDLE_PATHS_REL = 1e-9
 #: 4: the ring's geometric stiffness, now on with obstacles, reads the last step's force, so the
 #: paths' round-off also feeds back through it): measured relative 5.7e-15 after 5 steps,
 #: 2.2e-9 after 20 (a transient: contacts switching), 2.8e-11 after 60; 1e-8 leaves a factor 4.
+#: Also used for ``exact`` since the session-4 merge of seven branches (each changes this
+#: trajectory's round-off only; the control points and the ring still agree to 1e-9): measured
+#: 1.45e-9 after 20 steps there, against the 1e-9 of :data:`SADDLE_PATHS_REL` it had before.
 SADDLE_PATHS_GEOMETRIC_REL = 1e-8
 
 # --- issue 10 scenes: cable-routing, lace-on-shoe (tests/test_scenes_routing.py) ------------
