@@ -53,12 +53,22 @@
 //! Works the same for both integrators (the implicit step's `Λ` are impulses: `f = Λ / h`) and
 //! both resolutions. With `friction = 0` and no drive nothing here runs: the step is the
 //! frictionless one bit for bit.
+//!
+//! Split by concern: this file holds the constants, [`Slide`] and its state, the checks and
+//! the set-up; `forces.rs` the known forces of a step (held parameters, force drive, sliding
+//! friction); `stick.rs` the stick/slip decisions after a solve.
 
-use super::{Constraint, ConstraintSet};
+mod forces;
+mod stick;
+
+use super::Constraint;
 use crate::body::{Body, BodySet};
 use crate::error::{self, Error, Result};
-use crate::solver::{Group, Rows, Solution};
+use crate::solver::Group;
 use crate::term::FreeVars;
+
+pub(crate) use forces::{any_on, apply_forces, before_step};
+pub(crate) use stick::{after_solve, after_step, implicit_rhs, revise};
 
 /// `|f_t| ≤ μ f_n (1 + STICK_REL)` sticks (round-off of the solve).
 pub const STICK_REL: f64 = 1e-9;
@@ -195,33 +205,6 @@ pub(crate) fn reconfigure(c: &mut Constraint, free: &mut FreeVars) {
     }
 }
 
-/// Stage 0: mark the held parameters and set their rates (stuck: 0; speed drive: `v/|P'|`).
-pub(crate) fn before_step(set: &mut ConstraintSet, bodies: &BodySet) {
-    let active: Vec<_> = set.iter().filter(|(_, c)| c.slide.is_on()).map(|(id, _)| id).collect();
-    for id in active {
-        let on = set.is_active(id).unwrap_or(false);
-        let (cons, free) = set.parts_mut();
-        let c = cons.get_mut(id.0).expect("live");
-        for (k, f) in c.owns.iter().enumerate() {
-            let v = free.get_mut(f.0).expect("live free variable");
-            v.held = false;
-            if !on || v.pinned || v.exited {
-                continue;
-            }
-            if let Some(speed) = c.slide.speed() {
-                let Ok(Body::Curve(curve)) = bodies.get(v.body) else { continue };
-                let d = curve.eval(v.value, 1);
-                let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                v.held = true;
-                v.velocity = if norm > 0.0 { speed / norm } else { 0.0 };
-            } else if c.slide.friction > 0.0 && c.slide.vars[k].stuck {
-                v.held = true;
-                v.velocity = 0.0;
-            }
-        }
-    }
-}
-
 /// The column `c_j` on rows `r0..r0 + n` of a group (from `Ls`, or the kept column of a held
 /// or pinned parameter), its norm.
 fn column(g: &Group, j: usize, r0: usize, n: usize, out: &mut [f64; 3]) -> f64 {
@@ -234,290 +217,6 @@ fn column(g: &Group, j: usize, r0: usize, n: usize, out: &mut [f64; 3]) -> f64 {
         };
     }
     out[..n].iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-/// After the rows: the known tangential forces (force drive, sliding friction) into `B`
-/// (`B += Lᵀ Λ_f`), and into each constraint's `slide.applied`.
-pub(crate) fn apply_forces(set: &mut ConstraintSet, rows: &Rows, forces: &mut [Vec<[f64; 3]>]) {
-    let mut applied = Vec::new();
-    for g in &rows.groups {
-        let w3 = 3 * g.terms.len();
-        let (mut r0, mut t0) = (0, 0);
-        for &id in &g.constraints {
-            let Ok(c) = set.get(id) else { continue };
-            let n = c.dirs.len();
-            if c.slide.is_on() && c.slide.speed().is_none() && n <= 3 {
-                let mut lam_f = [0.0; 3];
-                for (k, f) in c.owns.iter().enumerate() {
-                    let Some(j) = g.free.iter().position(|x| x == f) else { continue };
-                    let v = set.free().get(f.0).expect("live free variable");
-                    if v.pinned || v.exited {
-                        continue;
-                    }
-                    let s = &c.slide.vars[k];
-                    let mut alpha = c.slide.push();
-                    if c.slide.friction > 0.0 && !s.stuck {
-                        alpha += c.slide.friction * s.normal * s.dir;
-                    }
-                    let mut col = [0.0; 3];
-                    let norm = column(g, j, r0, n, &mut col);
-                    if alpha == 0.0 || norm == 0.0 {
-                        continue;
-                    }
-                    for r in 0..n {
-                        lam_f[r] += alpha * col[r] / norm;
-                    }
-                }
-                // B += C_rawᵀ Λ_f on the constraint's own terms.
-                for (k, _) in c.terms.iter().enumerate() {
-                    let td = &rows.terms[g.terms[t0 + k]];
-                    let fb = &mut forces[td.body.index()];
-                    let mut fx = [0.0; 3];
-                    for (r, l) in lam_f.iter().enumerate().take(n) {
-                        for (a, x) in fx.iter_mut().enumerate() {
-                            *x += l * g.c_raw[(r0 + r) * w3 + 3 * (t0 + k) + a];
-                        }
-                    }
-                    for i in 0..td.len {
-                        for a in 0..3 {
-                            fb[td.idx[i]][a] += td.w[i] * fx[a];
-                        }
-                    }
-                }
-                let sign = c.terms.first().map_or(1.0, |t| t.sign);
-                let mut out = [0.0; 3];
-                for (r, d) in c.dirs.iter().enumerate() {
-                    for a in 0..3 {
-                        out[a] += sign * lam_f[r] * d[a];
-                    }
-                }
-                applied.push((id, out));
-            }
-            r0 += n;
-            t0 += c.terms.len();
-        }
-    }
-    let ids: Vec<_> = set.iter().filter(|(_, c)| c.slide.is_on()).map(|(id, _)| id).collect();
-    let (cons, _) = set.parts_mut();
-    for id in ids {
-        let c = cons.get_mut(id.0).expect("live");
-        c.slide.applied = applied.iter().find(|(k, _)| *k == id).map_or([0.0; 3], |(_, f)| *f);
-    }
-}
-
-/// Whether any constraint has friction or a drive (then the pipeline keeps `B` before
-/// [`apply_forces`], to solve a step again after [`revise`]).
-pub(crate) fn any_on(set: &ConstraintSet) -> bool {
-    set.iter().any(|(_, c)| c.slide.is_on())
-}
-
-/// After a solve, before [`after_solve`]: whether the step must be solved again because a
-/// slipping parameter's Coulomb force was not admissible — its `f_n` (the previous step's) is
-/// above the one this solve gives by more than [`NORMAL_DROP_REL`] (the smaller is used: an
-/// impulsive normal force of one step must not become the friction of the next), or its new
-/// rate `σ̇⁺` points against its slip direction (the friction would reverse the sliding and
-/// feed energy in: it sticks instead, held at rest from this step on).
-pub(crate) fn revise(
-    set: &mut ConstraintSet,
-    bodies: &BodySet,
-    rows: &Rows,
-    sol: &Solution,
-    scale: f64,
-    rate: RateOf,
-) -> bool {
-    let slipping = |c: &Constraint, k: usize| {
-        c.slide.friction > 0.0 && c.slide.speed().is_none() && c.slide.vars.get(k).is_some_and(|s| !s.stuck)
-    };
-    let mut normals = Vec::new();
-    for g in &rows.groups {
-        let any = g.constraints.iter().any(|id| set.get(*id).is_ok_and(|c| (0..c.owns.len()).any(|k| slipping(c, k))));
-        if !any {
-            continue;
-        }
-        let lam = g.raw_lambda(&sol.lambda[g.row0..g.row0 + g.nrows]);
-        let mut r0 = 0;
-        for &id in &g.constraints {
-            let Ok(c) = set.get(id) else { continue };
-            let n = c.dirs.len();
-            if n <= 3 {
-                for (k, f) in c.owns.iter().enumerate() {
-                    let Some(j) = g.free.iter().position(|x| x == f) else { continue };
-                    if !slipping(c, k) {
-                        continue;
-                    }
-                    let mut col = [0.0; 3];
-                    let norm = column(g, j, r0, n, &mut col);
-                    if norm == 0.0 {
-                        continue;
-                    }
-                    let l: Vec<f64> = (0..n).map(|r| scale * lam[r0 + r]).collect();
-                    let ft: f64 = (0..n).map(|r| l[r] * col[r] / norm).sum();
-                    let fn2: f64 = (0..n).map(|r| (l[r] - ft * col[r] / norm).powi(2)).sum();
-                    normals.push((id, k, fn2.sqrt()));
-                }
-            }
-            r0 += n;
-        }
-    }
-    let mut again = false;
-    let ids: Vec<_> = set.iter().filter(|(_, c)| c.slide.friction > 0.0).map(|(id, _)| id).collect();
-    let (cons, free) = set.parts_mut();
-    for (id, k, fnow) in normals {
-        let s = &mut cons.get_mut(id.0).expect("live").slide.vars[k];
-        if fnow < s.normal * (1.0 - NORMAL_DROP_REL) {
-            s.normal = fnow;
-            again = true;
-        }
-    }
-    for id in ids {
-        let c = cons.get_mut(id.0).expect("live");
-        if c.slide.speed().is_some() {
-            continue;
-        }
-        for (k, f) in c.owns.iter().enumerate() {
-            let s = &mut c.slide.vars[k];
-            let v = free.get_mut(f.0).expect("live free variable");
-            if s.stuck || v.pinned || v.exited {
-                continue;
-            }
-            let Some(&(_, a)) = sol.sigma_acc.iter().find(|(x, _)| x == f) else { continue };
-            let next = match rate {
-                RateOf::Explicit(h) => v.velocity + h * a,
-                RateOf::ImplicitEpsilon => v.velocity + a,
-                RateOf::ImplicitExact => a,
-            };
-            if next * s.dir < 0.0 {
-                s.stuck = true;
-                v.held = true;
-                v.velocity = 0.0;
-                again = true;
-            } else if next.abs() < v.velocity.abs() && slip_speed(bodies, v, next) <= STICK_SPEED {
-                // The stick test: decelerating, so the force along the curve that holds the
-                // ring at rest (without the impulse that stops the rest of its slip) is within
-                // μ f_n, and slow enough that stopping it is below the test's resolution.
-                s.stuck = true;
-                s.caught = true;
-                v.held = true;
-                v.velocity = 0.0;
-                again = true;
-            }
-        }
-    }
-    again
-}
-
-/// The speed (m/s) of material through the ring at the rate `rate` of free variable `v`:
-/// `|rate| |P'(σ)|` (infinite off a curve: never caught).
-fn slip_speed(bodies: &BodySet, v: &crate::term::FreeVar, rate: f64) -> f64 {
-    let Ok(Body::Curve(curve)) = bodies.get(v.body) else { return f64::INFINITY };
-    let d = curve.eval(v.value, 1);
-    rate.abs() * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-}
-
-/// The implicit step's first right-hand side: a held parameter's rate enters the position-level
-/// row `L v⁺ + c_j σ̇_j = −β g/h` as `e −= c_j σ̇_j` (its column is not in `Ls`).
-pub(crate) fn implicit_rhs(rows: &mut Rows, free: &FreeVars) {
-    for g in &mut rows.groups {
-        for (j, col) in &g.pinned {
-            let v = free.get(g.free[*j].0).expect("live free variable");
-            if v.held && v.velocity != 0.0 {
-                for (e, c) in g.e_raw.iter_mut().zip(col) {
-                    *e -= c * v.velocity;
-                }
-            }
-        }
-    }
-}
-
-/// After the solve: `f_n`, `f_t` of every parameter with friction or a drive, and the stick
-/// test (`scale` turns `λ` into N: 1, or `1/h` for the implicit step's impulses).
-pub(crate) fn after_solve(set: &mut ConstraintSet, rows: &Rows, sol: &Solution, scale: f64) {
-    let mut updates = Vec::new();
-    for g in &rows.groups {
-        let any = g.constraints.iter().any(|id| set.get(*id).is_ok_and(|c| c.slide.is_on()));
-        if !any {
-            continue;
-        }
-        let lam = g.raw_lambda(&sol.lambda[g.row0..g.row0 + g.nrows]);
-        let mut r0 = 0;
-        for &id in &g.constraints {
-            let Ok(c) = set.get(id) else { continue };
-            let n = c.dirs.len();
-            if c.slide.is_on() && n <= 3 {
-                for (k, f) in c.owns.iter().enumerate() {
-                    let Some(j) = g.free.iter().position(|x| x == f) else { continue };
-                    let mut col = [0.0; 3];
-                    let norm = column(g, j, r0, n, &mut col);
-                    if norm == 0.0 {
-                        continue;
-                    }
-                    let mut l = [0.0; 3];
-                    for r in 0..n {
-                        l[r] = scale * lam[r0 + r];
-                    }
-                    let ft: f64 = (0..n).map(|r| l[r] * col[r] / norm).sum();
-                    let fn2: f64 = (0..n).map(|r| (l[r] - ft * col[r] / norm).powi(2)).sum();
-                    updates.push((id, k, ft, fn2.sqrt()));
-                }
-            }
-            r0 += n;
-        }
-    }
-    let (cons, free) = set.parts_mut();
-    for (id, k, ft, fnorm) in updates {
-        let c = cons.get_mut(id.0).expect("live");
-        let (mu, push, driven) = (c.slide.friction, c.slide.push(), c.slide.speed().is_some());
-        let held = free.get(c.owns[k].0).is_some_and(|v| v.held || v.pinned);
-        let s = &mut c.slide.vars[k];
-        if driven || mu == 0.0 {
-            // The winch's pull (speed drive), or the force drive alone.
-            s.tangential = ft + push;
-        } else if s.stuck {
-            s.tangential = ft + push;
-            // Not in the step that caught it (the stick test, [`revise`]): that solve's f_t
-            // also stops what was left of the slip (≤ STICK_SPEED), an impulse, not a force
-            // the ring must resist. From the next step on, the held solve's |f_t| > μ f_n
-            // breaks it loose as any stuck ring.
-            if held && !s.caught && ft.abs() > mu * fnorm * (1.0 + STICK_REL) {
-                s.stuck = false;
-                s.broke = true;
-                s.dir = ft.signum();
-            }
-        } else {
-            // The Coulomb force applied in this step (with the normal force it used).
-            s.tangential = ft + push + mu * s.normal * s.dir;
-        }
-        s.normal = fnorm;
-    }
-}
-
-/// After the step: a slipping parameter whose rate is no longer along its slip direction is
-/// caught by the ring (`σ̇ = 0`, stuck); a slipping one keeps `dir = sign σ̇`.
-pub(crate) fn after_step(set: &mut ConstraintSet) {
-    let ids: Vec<_> = set.iter().filter(|(_, c)| c.slide.friction > 0.0).map(|(id, _)| id).collect();
-    let (cons, free) = set.parts_mut();
-    for id in ids {
-        let c = cons.get_mut(id.0).expect("live");
-        if c.slide.speed().is_some() {
-            continue;
-        }
-        for (k, f) in c.owns.iter().enumerate() {
-            let v = free.get_mut(f.0).expect("live free variable");
-            let s = &mut c.slide.vars[k];
-            s.caught = false;
-            if s.broke {
-                s.broke = false;
-                continue;
-            }
-            if s.stuck || v.pinned || v.exited {
-                continue;
-            }
-            if v.velocity * s.dir <= 0.0 {
-                s.stuck = true;
-                v.velocity = 0.0;
-            }
-        }
-    }
 }
 
 #[cfg(test)]
